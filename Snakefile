@@ -13,8 +13,14 @@ report: "workflow/report/workflow.rst"
 
 
 include: "workflow/rules/common.smk"
+
+
+wildcard_constraints:
+    name=NAME,
+
+
+
 include: "workflow/rules/chain.smk"
-include: "workflow/rules/figures.smk"
 include: "workflow/rules/fit.smk"
 include: "workflow/rules/packing.smk"
 

@@ -35,6 +35,7 @@ import os
 import platform
 import subprocess
 from dataclasses import dataclass
+from importlib import metadata
 from pathlib import Path
 
 import h5py
@@ -82,12 +83,18 @@ def _git(*args: str) -> str:
         return ""
 
 
+def _package_version() -> str:
+    """The installed grainsound distribution's version (analysis never imports grainsound)."""
+    try:
+        return metadata.version("grainsound")
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
 def provenance(lammps_version: str = "") -> dict:
     """Versions and git state recorded with every result."""
-    from grainsound import __version__  # the package version, importable without LAMMPS
-
     return {
-        "grainsound_version": __version__,
+        "grainsound_version": _package_version(),
         "git_commit": _git("rev-parse", "HEAD") or "unknown",
         "git_dirty": bool(_git("status", "--porcelain", "--untracked-files=no")),
         "lammps_version": lammps_version,

@@ -1,25 +1,114 @@
-"""Plan a chain run: timestep, duration and sampling, as concrete deck variables.
+"""System ``chain``: the driven 1D grain chain of thesis ch. 2-4.
 
-The run lasts at most N - 1 time units (t̂ = t√(κ/m)).  No disturbance in the
-chain travels faster than one spacing per time unit (the largest group speed
-of the lattice is c₀), so nothing the drive emits can reach the fixed far end
-and return to any grain: the records are free of the far-end reflection by
+What this module owns (see ``docs/architecture.md``):
+
+* the expansion of a validated config into :class:`~grainsound.specs.ChainRun` specs
+  (:func:`expand`), ω̂ outer, γ̂ inner;
+* the physics checks the schema cannot express (:func:`check`): an undamped chain
+  driven above its cut-off, an amplitude that would open contacts, a chain too short
+  for the drive schedule and the fit;
+* the plan of a run, i.e. its timestep, duration and sampling as concrete deck
+  variables (:func:`plan_chain_run`, :func:`deck_variables`);
+* the sweep's targets (:func:`targets`) and the result files guarded against
+  corruption (:func:`result_files`).
+
+Its rules are ``workflow/rules/chain.smk``; its jobs (render, run, extract,
+aggregate, figures) are :mod:`grainsound.chain_jobs`.
+
+The run lasts at most N − 1 time units (t̂ = t√(κ/m)).  No disturbance in the
+chain travels faster than one spacing per time unit (the largest group speed of
+the lattice is c₀), so nothing the drive emits can reach the fixed far end and
+return to any grain: the records are free of the far-end reflection by
 construction.  Extraction still checks this from the signal.
 """
 
 from __future__ import annotations
 
+import cmath
+import itertools
 import math
 from dataclasses import dataclass
 
-from analysis.theory import group_speed_hat_lattice
-from grainsound.config import ChainRun, ConfigError
+from analysis.theory import LATTICE_CUTOFF_OMEGA_HAT, group_speed_hat_lattice, q_hat_lattice
+from grainsound import paths
+from grainsound.specs import ChainRun, ConfigError
 from grainsound.timestep import TimestepPlan, plan_timestep
 
-__all__ = ["ChainPlan", "plan_chain_run", "deck_variables"]
+__all__ = ["SYSTEM", "ChainPlan", "expand", "check", "check_config", "targets", "result_files",
+           "plan_chain_run", "deck_variables", "MIN_PULSE_GRAINS", "AMPLITUDE_OVERLAP_FRACTION"]
 
+SYSTEM = "chain"
 #: Pulse: it must have fully passed at least this many grains inside the record.
 MIN_PULSE_GRAINS = 20
+#: Largest relative compression of the driven contact, as a fraction of the overlap δ0, that
+#: keeps every contact closed and the Hookean response linear.
+AMPLITUDE_OVERLAP_FRACTION = 0.1
+
+
+def expand(config: dict) -> list[ChainRun]:
+    """All runs of a validated config, in a stable order (ω̂ outer, γ̂ inner)."""
+    if config.get("system") != SYSTEM:
+        return []
+    drive, sweep = config["drive"], config["sweep"]
+    runs, seen = [], set()
+    for omega_hat, gamma_hat in itertools.product(sweep["omega_hat"], sweep["gamma_hat"]):
+        run = ChainRun(
+            name=config["name"], n_grains=int(config["n_grains"]), overlap=float(config["overlap"]),
+            omega_hat=float(omega_hat), gamma_hat=float(gamma_hat), mode=drive["mode"],
+            amplitude=float(drive["amplitude"]), ramp_periods=int(drive["ramp_periods"]),
+            lockin_periods=int(drive["lockin_periods"]), pulse_cycles=float(drive["pulse_cycles"]),
+            pulse_peak_factor=float(drive["pulse_peak_factor"]),
+            samples_per_period=int(drive["samples_per_period"]),
+            tolerance=float(config["timestep"]["tolerance"]),
+        )
+        if run.run_id in seen:
+            raise ConfigError(f"sweep: ω̂={omega_hat}, γ̂={gamma_hat} appears twice (run {run.run_id})")
+        seen.add(run.run_id)
+        runs.append(run)
+    return runs
+
+
+def check_config(config: dict) -> None:
+    """Config-level checks of a chain sweep: every run passes :func:`check`."""
+    for run in expand(config):
+        check(run)
+
+
+def check(run: ChainRun) -> None:
+    """Physical checks on one run; raise :class:`ConfigError` naming the key and the range."""
+    w, g = run.omega_hat, run.gamma_hat
+    if g == 0 and w >= LATTICE_CUTOFF_OMEGA_HAT:
+        raise ConfigError(
+            f"sweep.omega_hat = {w} with sweep.gamma_hat = 0: an undamped chain carries no wave at or "
+            f"above its cut-off ω̂ = 2 (the disturbance is evanescent). Allowed: 0 < omega_hat < 2 "
+            "when gamma_hat = 0.")
+    # Contacts stay closed if the largest relative displacement of neighbours, |1 - e^{iq̂}|·A
+    # for a wave e^{iq̂j}, stays below the static overlap (with a factor 10 of margin).
+    q = complex(q_hat_lattice(w, g))
+    strain_per_amplitude = abs(1 - cmath.exp(1j * q))
+    strain = strain_per_amplitude * run.amplitude
+    if strain >= AMPLITUDE_OVERLAP_FRACTION * run.overlap:
+        limit = AMPLITUDE_OVERLAP_FRACTION * run.overlap / strain_per_amplitude
+        raise ConfigError(
+            f"drive.amplitude = {run.amplitude} would compress the first contact by {strain:.3g} d, more "
+            f"than 10 % of the overlap {run.overlap} d, so contacts would open or turn nonlinear at "
+            f"ω̂={w}, γ̂={g}. Allowed: amplitude < {limit:.3g} for this run.")
+    plan_chain_run(run)  # raises ConfigError if the chain is too short for the drive and the fit
+
+
+def targets(config: dict) -> list[str]:
+    """Everything ``rule all`` builds for a chain sweep."""
+    name = config["name"]
+    figures = [f"{paths.FIGURES.format(name=name)}/{fig}.{ext}"
+               for fig in paths.FIGURE_NAMES for ext in ("png", "pdf")]
+    # Every run result is a target too: one moved aside as corrupted is rebuilt even though the
+    # summary built from it earlier still exists.
+    return [paths.SUMMARY.format(name=name), *figures, *result_files(config)]
+
+
+def result_files(config: dict) -> list[str]:
+    """The per-run HDF5 results of the sweep (the files the corruption guard checks)."""
+    return [paths.RESULT.format(name=config["name"], run_id=run.run_id) for run in expand(config)]
 
 
 @dataclass(frozen=True)
@@ -36,6 +125,15 @@ class ChainPlan:
     def duration(self) -> float:
         """Simulated time t̂ of the whole run."""
         return self.n_steps * self.timestep.dt_hat
+
+    def as_dict(self) -> dict:
+        """The plan as recorded in ``params.json`` and the result file."""
+        t = self.timestep
+        return {"dt_hat": t.dt_hat, "steps_per_period": t.steps_per_period, "sample_every": t.sample_every,
+                "samples_per_period": t.samples_per_period, "integrator_error": t.error_estimate,
+                "limited_by": t.limited_by, "n_periods": self.n_periods, "n_steps": self.n_steps,
+                "sample_start": self.sample_start, "thermo_every": self.thermo_every,
+                "duration": self.duration}
 
 
 def plan_chain_run(run: ChainRun) -> ChainPlan:

@@ -16,11 +16,8 @@ from __future__ import annotations
 
 import math
 import re
-from pathlib import Path
 
-__all__ = ["DeckError", "WORD_VALUES", "template_variables", "render_deck", "TEMPLATE_DIR"]
-
-TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "lammps_inputs"
+__all__ = ["DeckError", "WORD_VALUES", "template_variables", "render_deck"]
 
 #: The only non-numeric values a deck accepts, per variable.
 WORD_VALUES = {

@@ -23,3 +23,23 @@ PACKING_LAMMPS_LOG = PACKING_DIR + "/log.lammps"
 PACKINGS_CSV = RESULTS + "/packings.csv"
 PACKING_FIGURE = RESULTS + "/figures/packing_{packing_id}"
 PACKING_SWEEP_FIGURE = RESULTS + "/figures/packings_sweep"
+SIGNAL_DUMP = RUN_DIR + "/signal.dump"
+INITIAL_DUMP = RUN_DIR + "/initial.dump"
+DRIVE_TXT = RUN_DIR + "/drive.txt"
+FINAL_DUMP = RUN_DIR + "/final.dump"
+ENERGY_TXT = RUN_DIR + "/energy.txt"
+
+
+def figure(stem: str, ext: str = "png") -> str:
+    """A sweep figure, e.g. ``results/{name}/figures/dispersion.png``."""
+    return f"{FIGURES}/{stem}.{ext}"
+
+
+def rule_log(rule: str, wildcard: str | None = None) -> str:
+    """A rule's own script log: one per sweep, or one per job when ``wildcard`` names it."""
+    return f"{RESULTS}/logs/{rule}" + (f"/{{{wildcard}}}" if wildcard else "") + ".log"
+
+
+def rule_benchmark(rule: str, wildcard: str | None = None) -> str:
+    """A rule's Snakemake benchmark file, like :func:`rule_log`."""
+    return f"{RESULTS}/benchmarks/{rule}" + (f"/{{{wildcard}}}" if wildcard else "") + ".tsv"

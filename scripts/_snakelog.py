@@ -1,11 +1,33 @@
-"""Send the ``grainsound`` logger of a Snakemake script to the rule's log file."""
+"""Send a Snakemake script's ``grainsound`` logger *and* its stderr to the rule's own script log.
+
+The script log is ``log.script`` when the rule names its logs (a LAMMPS rule also has
+``log.lammps``, which LAMMPS writes and nothing else touches), else the rule's only log.
+File descriptor 2 is redirected too, so a traceback, a warning or a message that C code
+(LAMMPS in-process) writes to stderr lands in the same file.
+"""
 
 import logging
+import os
+import sys
+
+
+def script_log_path(snakemake):
+    """The rule's script log: ``log.script`` if named, else its single log, else None."""
+    if hasattr(snakemake.log, "script"):
+        return snakemake.log.script
+    return snakemake.log[0] if len(snakemake.log) else None
 
 
 def setup(snakemake) -> None:
-    path = snakemake.log[0] if len(snakemake.log) else None
-    handler = logging.FileHandler(path, mode="w") if path else logging.StreamHandler()
+    path = script_log_path(snakemake)
+    if path:
+        stream = open(path, "a", buffering=1, encoding="utf-8")  # noqa: SIM115  (lives as long as the job)
+        sys.stderr.flush()
+        os.dup2(stream.fileno(), 2)
+        sys.stderr = stream
+        handler = logging.StreamHandler(stream)
+    else:
+        handler = logging.StreamHandler()
     handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
     logger = logging.getLogger("grainsound")
     logger.addHandler(handler)

@@ -9,15 +9,14 @@ one line per (size, ranks). Speed targets belong here, never in the test suite.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
-import sys
 import tempfile
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from grainsound.chain_jobs import run_point
+from grainsound.chain_validation import validation_run
 
-from tests.conftest import make_run, run_point  # noqa: E402
+TEMPLATE = Path(__file__).resolve().parent.parent / "lammps_inputs" / "chain.lmp"
 
 
 def main() -> None:
@@ -29,9 +28,9 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for n in args.sizes:
             for ranks in args.ranks:
-                run = dataclasses.replace(make_run(1.0, 0.1, n_grains=n), mpi_ranks=ranks)
+                run = validation_run(1.0, 0.1, n_grains=n)
                 folder = Path(tmp) / f"n{n}_r{ranks}"
-                run_point(run, folder)
+                run_point(run, folder, TEMPLATE, mpi_ranks=ranks)
                 info = json.loads((folder / "run.json").read_text())
                 print(f"{n:>8} {ranks:>5} {info['n_steps']:>8} {info['wall_seconds']:>8.2f} "
                       f"{info['atom_steps_per_second']:>13.3g}")

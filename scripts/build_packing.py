@@ -1,4 +1,7 @@
-"""Snakemake script: build one jammed packing (grainsound.packing.run_packing_job)."""
+"""Snakemake script: build one jammed packing (grainsound.packing_jobs.run_packing_job).
+
+The deck templates are the rule's declared inputs, so an edited copy is the one used.
+"""
 import logging
 import sys
 from pathlib import Path
@@ -6,9 +9,10 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))  # noqa: F821
 import _snakelog  # noqa: E402
 
-from grainsound.packing import run_packing_job  # noqa: E402
+from grainsound.packing_jobs import run_packing_job  # noqa: E402
 
 _snakelog.setup(snakemake)  # noqa: F821
 log = logging.getLogger("grainsound.packing")
+templates = {"packing": Path(snakemake.input.deck), "check": Path(snakemake.input.check_deck)}  # noqa: F821
 run_packing_job(snakemake.params.packing, Path(snakemake.output.h5), Path(snakemake.output.data),  # noqa: F821
-                Path(snakemake.log.lammps), progress=log.info)  # noqa: F821
+                Path(snakemake.log.lammps), templates, progress=log.info)  # noqa: F821

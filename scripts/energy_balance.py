@@ -17,7 +17,10 @@ import tempfile
 from pathlib import Path
 
 from analysis.results import load_run
-from tests.conftest import make_run, run_points
+from grainsound.chain_jobs import run_points
+from grainsound.chain_validation import validation_run
+
+TEMPLATE = Path(__file__).resolve().parent.parent / "lammps_inputs" / "chain.lmp"
 
 POINTS = [("continuous", 0.2, 0.1, 400), ("continuous", 0.5, 1.0, 400), ("continuous", 1.0, 10.0, 120),
           ("continuous", 0.5, 0.0, 200), ("pulse", 0.5, 0.1, 600), ("pulse", 1.0, 1.0, 400)]
@@ -25,8 +28,8 @@ POINTS = [("continuous", 0.2, 0.1, 400), ("continuous", 0.5, 1.0, 400), ("contin
 
 def main(argv: list[str]) -> int:
     out = Path(argv[0]) if argv else Path(tempfile.mkdtemp(prefix="energy_balance-"))
-    runs = [make_run(w, g, mode=m, n_grains=n) for m, w, g, n in POINTS]
-    results = run_points(runs, out)
+    runs = [validation_run(w, g, mode=m, n_grains=n) for m, w, g, n in POINTS]
+    results = run_points(runs, out, TEMPLATE)
     print(f"{'run':24s} {'W':>11s} {'D':>11s} {'ΔK+ΔŨ':>11s} {'residual':>10s} {'relative':>9s} ok")
     for run in runs:
         h = load_run(results[run.run_id]).health

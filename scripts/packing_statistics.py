@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -27,12 +26,13 @@ import numpy as np
 import pandas as pd
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
+TEMPLATES = {"packing": ROOT / "lammps_inputs" / "packing.lmp", "check": ROOT / "lammps_inputs" / "packing_check.lmp"}
 
-from analysis.figures import plot_packing_sweep, save_figure  # noqa: E402
-from analysis.packing import jamming_scaling  # noqa: E402
-from analysis.results import PACKING_COLUMNS, load_packing, packing_row, provenance  # noqa: E402
-from grainsound.packing import PackingRun, run_packing_job  # noqa: E402
+from analysis.figures import plot_packing_sweep, save_figure
+from analysis.packing import jamming_scaling
+from analysis.results import PACKING_COLUMNS, load_packing, packing_row, provenance
+from grainsound.packing_jobs import run_packing_job
+from grainsound.specs import PackingRun
 
 PRESSURES = [1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 1e-1]
 
@@ -44,7 +44,7 @@ def build(args) -> tuple[dict, float]:
     folder = Path(folder)
     start = time.perf_counter()
     run_packing_job(run.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
-                    progress=lambda m: None)
+                    TEMPLATES, progress=lambda m: None)
     elapsed = time.perf_counter() - start
     print(f"  {run.run_id}: {elapsed:.1f} s", flush=True)
     return packing_row(load_packing(folder / "packing.h5")), elapsed

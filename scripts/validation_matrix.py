@@ -9,19 +9,18 @@ time-discrete values, timings) and ``continuum_vs_lattice.{png,pdf}``.
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from analysis.figures import plt, save_figure
+from analysis.results import load_run, summary_row, timing_row
+from analysis.theory import q_hat_continuum, q_hat_lattice
+from grainsound.chain_jobs import run_points
+from grainsound.chain_validation import CONTINUOUS_MATRIX, PULSE_MATRIX, validation_run
 
-from analysis.figures import plt, save_figure  # noqa: E402
-from analysis.results import load_run, summary_row, timing_row  # noqa: E402
-from analysis.theory import q_hat_continuum, q_hat_lattice  # noqa: E402
-from tests.conftest import make_run, run_points  # noqa: E402
-from tests.test_chain_validation import CONTINUOUS_MATRIX, PULSE_MATRIX  # noqa: E402
+TEMPLATE = Path(__file__).resolve().parent.parent / "lammps_inputs" / "chain.lmp"
 
 
 def main() -> None:
@@ -31,9 +30,9 @@ def main() -> None:
     args = parser.parse_args()
     out, work = Path(args.out), Path(args.workdir)
     out.mkdir(parents=True, exist_ok=True)
-    runs = [make_run(w, g, "continuous") for w, g in CONTINUOUS_MATRIX]
-    runs += [make_run(w, g, "pulse") for w, g in PULSE_MATRIX]
-    paths = run_points(runs, work)
+    runs = [validation_run(w, g, "continuous") for w, g in CONTINUOUS_MATRIX]
+    runs += [validation_run(w, g, "pulse") for w, g in PULSE_MATRIX]
+    paths = run_points(runs, work, TEMPLATE)
     rows = []
     for path in paths.values():
         result = load_run(path)

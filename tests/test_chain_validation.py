@@ -23,17 +23,10 @@ from __future__ import annotations
 import pytest
 
 from analysis.results import load_run
+from grainsound.chain_validation import CONTINUOUS_MATRIX, PULSE_MATRIX
 from tests.conftest import make_run, run_points
 
 pytestmark = pytest.mark.lammps
-
-#: (ω̂, γ̂): ω̂γ̂ = 0.01 … 100, γ̂ = 0.01 … 100, ω̂ ≤ 1.5.
-CONTINUOUS_MATRIX = [
-    (1.0, 0.01), (1.5, 0.02), (1.2, 0.05), (0.1, 1.0), (0.5, 0.2), (1.0, 0.3), (0.5, 2.0),
-    (1.5, 1.0), (0.3, 10.0), (1.0, 10.0), (0.2, 50.0), (0.3, 100.0), (1.0, 100.0),
-]
-#: Pulse points whose decay length 1/α̂ exceeds ~20 grains.
-PULSE_MATRIX = [(1.0, 0.01), (1.5, 0.02), (0.5, 0.2), (0.8, 0.1), (0.5, 0.3), (0.3, 0.5)]
 
 
 @pytest.fixture(scope="module")

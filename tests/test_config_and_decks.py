@@ -7,9 +7,10 @@ from pathlib import Path
 import pytest
 
 from grainsound.chain import deck_variables
-from grainsound.config import ConfigError, expand_runs, validate_config
+from grainsound.chain import expand as expand_runs
+from grainsound.config import ConfigError, validate_config
 from grainsound.decks import DeckError, format_value, render_deck, template_variables
-from tests.conftest import TEMPLATE, make_run
+from tests.conftest import TEMPLATE, TEMPLATES, make_run
 
 GOOD = {"name": "t", "system": "chain", "n_grains": 400,
         "sweep": {"omega_hat": [0.5], "gamma_hat": [0.1]}}
@@ -149,7 +150,6 @@ PACKING_DECK_KEYS = ["dimension", "n_grains", "sweep.pressure", "sweep.seed", "p
 def test_injection_is_refused_in_every_packing_field(payload):
     """Every packing key (each reaches the decks or the initial data file) refuses the payload,
     and the packing templates refuse it in every index variable."""
-    from grainsound.decks import TEMPLATE_DIR
 
     for key in PACKING_DECK_KEYS:
         config = copy.deepcopy(PACKING_BASE)
@@ -163,7 +163,7 @@ def test_injection_is_refused_in_every_packing_field(payload):
             validate_config(config)
     for template, values in (("packing.lmp", {"dimension": 2, "seed": 1, "fire_dt": 0.05}),
                              ("packing_check.lmp", {"kappa": 1.0, "dt": 0.05})):
-        text = (TEMPLATE_DIR / template).read_text()
+        text = (TEMPLATES / template).read_text()
         render_deck(text, values, template)  # the clean values render
         for name in values:
             with pytest.raises(DeckError, match=name):

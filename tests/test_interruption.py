@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from analysis.results import load_run
-from grainsound.pipeline import execute_run, extract_run, render_run
+from grainsound.chain_jobs import execute_run, extract_run, render_run
 from tests.conftest import TEMPLATE, make_run, run_point
 
 pytestmark = pytest.mark.lammps
@@ -21,7 +21,7 @@ RUN = make_run(1.0, 1.0, n_grains=600)  # 15-30 s of LAMMPS: long enough to inte
 
 
 def _start(folder: Path) -> subprocess.Popen:
-    code = ("import sys; from pathlib import Path; from grainsound.pipeline import execute_run; "
+    code = ("import sys; from pathlib import Path; from grainsound.chain_jobs import execute_run; "
             f"f = Path({str(folder)!r}); "
             "execute_run(f / 'in.chain.lmp', f / 'params.json', f / 'run.json', f / 'log.lammps')")
     return subprocess.Popen([sys.executable, "-c", code])

@@ -13,9 +13,14 @@ import numpy as np
 import pytest
 
 from analysis.packing import JAMMING_PHI, contact_network, packing_stats, rattler_mask, virial_stress
-from grainsound.config import ConfigError, expand_packings, validate_config
-from grainsound.packing import (STATIC_KE_PER_GRAIN, PackingRun, PressureController,
-                                initial_configuration, species_diameters)
+from grainsound.config import ConfigError, validate_config
+from grainsound.packing import expand as expand_packings
+from grainsound.packing import initial_configuration, species_diameters
+from grainsound.packing_jobs import run_packing_job
+from grainsound.packing_protocol import STATIC_KE_PER_GRAIN, PackingFailed
+from grainsound.pressure_control import PressureController
+from grainsound.specs import PackingRun
+from tests.conftest import PACKING_TEMPLATES
 
 # ---------------------------------------------------------------------------------------
 # Pure numpy: definitions checked on configurations with known answers
@@ -153,13 +158,11 @@ def _small_run(dim: int, pressure: float, seed: int = 1) -> PackingRun:
 
 
 def _build(args):
-    from grainsound.packing import run_packing_job
-
     dim, pressure, seed, folder = args
     run = _small_run(dim, pressure, seed)
     folder = Path(folder)
     run_packing_job(run.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
-                    progress=lambda message: None)
+                    PACKING_TEMPLATES, progress=lambda message: None)
     return str(folder / "packing.h5")
 
 
@@ -278,29 +281,25 @@ def test_same_seed_same_packing_and_data_file_reads(tmp_path):
 
 
 @pytest.mark.lammps
-def test_failed_protocol_leaves_no_valid_looking_output(tmp_path, monkeypatch):
+def test_failed_protocol_leaves_no_valid_looking_output(tmp_path):
     """A packing that cannot reach its pressure in max_cycles raises PackingFailed with the
     numbers, and leaves neither packing.h5 nor packing.data (the LAMMPS log is kept)."""
-    from grainsound.packing import PackingFailed, run_packing_job
-
     run = PackingRun(name="t", dimension=2, n_grains=N_SMALL, pressure_target=1e-4, seed=1, max_cycles=5)
     with pytest.raises(PackingFailed, match=r"pressure not within 0.002 of P̂ = 0.0001 after 5 cycles"):
         run_packing_job(run.as_dict(), tmp_path / "packing.h5", tmp_path / "packing.data",
-                        tmp_path / "log.lammps", progress=lambda m: None)
+                        tmp_path / "log.lammps", PACKING_TEMPLATES, progress=lambda m: None)
     assert not (tmp_path / "packing.h5").exists() and not (tmp_path / "packing.data").exists()
     # a LAMMPS error (here: an unknown pair style in a bad template copy) names the ERROR line and the log
-    import grainsound.packing as packing_module
-
     bad = tmp_path / "templates"
     bad.mkdir()
-    for name in ("packing.lmp", "packing_check.lmp"):
-        (bad / name).write_text((packing_module.TEMPLATE_DIR / name).read_text())
+    templates = {role: bad / path.name for role, path in PACKING_TEMPLATES.items()}
+    for role, path in templates.items():
+        path.write_text(PACKING_TEMPLATES[role].read_text())
     (bad / "packing.lmp").write_text((bad / "packing.lmp").read_text().replace("pair_style      harmonic/cut",
                                                                                 "pair_style      no/such/style"))
-    monkeypatch.setattr(packing_module, "TEMPLATE_DIR", bad)
     with pytest.raises(PackingFailed, match=r"(?s)ERROR: Unrecognized pair style.*LAMMPS log: .*log2.lammps"):
         run_packing_job(run.as_dict(), tmp_path / "p2.h5", tmp_path / "p2.data", tmp_path / "log2.lammps",
-                        progress=lambda m: None)
+                        templates, progress=lambda m: None)
     assert not (tmp_path / "p2.h5").exists()
     assert "minimize" in (tmp_path / "log.lammps").read_text()
     assert not list(tmp_path.glob(".scratch-*"))
@@ -314,12 +313,10 @@ def test_polydisperse_3d_packing_and_its_data_file(tmp_path):
     import MDAnalysis as mda
 
     from analysis.results import load_packing
-    from grainsound.packing import run_packing_job
-
     run = PackingRun(name="t", dimension=3, n_grains=N_SMALL, pressure_target=1e-2, seed=2,
                      polydispersity=0.1, size_bins=4, width_factor=4.0)
     run_packing_job(run.as_dict(), tmp_path / "packing.h5", tmp_path / "packing.data", tmp_path / "log.lammps",
-                    progress=lambda m: None)
+                    PACKING_TEMPLATES, progress=lambda m: None)
     pk = load_packing(tmp_path / "packing.h5")
     assert np.abs(np.diag(pk.stress) / 1e-2 - 1).max() < 0.01
     assert pk.check["ke_mean_per_grain_max"] < STATIC_KE_PER_GRAIN
@@ -356,23 +353,21 @@ def test_truncated_packing_file_is_refused(small_packings, tmp_path):
 
 
 @pytest.mark.lammps
-def test_a_moving_packing_fails_the_static_check(tmp_path, monkeypatch):
+def test_a_moving_packing_fails_the_static_check(tmp_path):
     """Negative control for the static check: a check deck that kicks one grain (as a packing
     that is not at rest would be) makes the job fail with "not static" and leave no output."""
     import grainsound.packing as packing_module
-    from grainsound.packing import PackingFailed, run_packing_job
-
     bad = tmp_path / "templates"
     bad.mkdir()
-    (bad / "packing.lmp").write_text((packing_module.TEMPLATE_DIR / "packing.lmp").read_text())
-    check = (packing_module.TEMPLATE_DIR / "packing_check.lmp").read_text()
+    (bad / "packing.lmp").write_text(PACKING_TEMPLATES["packing"].read_text())
+    check = PACKING_TEMPLATES["check"].read_text()
     kicked = check.replace("velocity        all set 0.0 0.0 0.0",
                            "velocity        all set 0.0 0.0 0.0\ngroup kick id 7\nvelocity kick set 1.0e-6 0.0 0.0")
     assert kicked != check
     (bad / "packing_check.lmp").write_text(kicked)
-    monkeypatch.setattr(packing_module, "TEMPLATE_DIR", bad)
+    templates = {"packing": bad / "packing.lmp", "check": bad / "packing_check.lmp"}
     run = _small_run(2, 1e-2)
     with pytest.raises(PackingFailed, match="not static"):
         run_packing_job(run.as_dict(), tmp_path / "p.h5", tmp_path / "p.data", tmp_path / "log.lammps",
-                        progress=lambda m: None)
+                        templates, progress=lambda m: None)
     assert not (tmp_path / "p.h5").exists() and not (tmp_path / "p.data").exists()

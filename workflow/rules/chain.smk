@@ -1,4 +1,13 @@
-# The 1D chain: render a deck per run, run LAMMPS, extract α̂ and k̂.
+# system: chain — the 1D chain (grainsound/chain.py): render a deck per run, run LAMMPS, extract
+# α̂ and k̂, aggregate summary.csv, draw the sweep's figures.
+from grainsound import chain as chain_system
+
+# every validated value of each run: its identity (execution settings are not in it)
+CHAIN_RUNS = SpecTable(chain_system.expand(config), "run_id")
+
+
+wildcard_constraints:
+    run_id=CHAIN_RUNS.constraint,
 
 
 rule render_chain_deck:
@@ -8,11 +17,13 @@ rule render_chain_deck:
         deck=paths.DECK,
         params=paths.PARAMS,
     params:
-        run=run_params,
+        run=CHAIN_RUNS.params,
     log:
         paths.LOGS.replace("{rule}", "render"),
     benchmark:
         paths.BENCHMARKS.replace("{rule}", "render")
+    conda:
+        "../envs/grainsound.yaml"
     script:
         "../../scripts/render_deck.py"
 
@@ -23,18 +34,23 @@ rule run_chain:
         params=paths.PARAMS,
     output:
         run_json=paths.RUN_JSON,
-        signal=paths.RUN_DIR + "/signal.dump",
-        initial=paths.RUN_DIR + "/initial.dump",
-        drive=paths.RUN_DIR + "/drive.txt",
-        final=paths.RUN_DIR + "/final.dump",
-        energy=paths.RUN_DIR + "/energy.txt",
+        signal=paths.SIGNAL_DUMP,
+        initial=paths.INITIAL_DUMP,
+        drive=paths.DRIVE_TXT,
+        final=paths.FINAL_DUMP,
+        energy=paths.ENERGY_TXT,
     log:
-        lammps=paths.LAMMPS_LOG,
         script=paths.LOGS.replace("{rule}", "run"),
+        lammps=paths.LAMMPS_LOG,
     benchmark:
         paths.BENCHMARKS.replace("{rule}", "run")
+    threads: lammps_threads
     resources:
-        mpi_ranks=1,
+        mpi_ranks=lammps_threads,
+        runtime=lammps_runtime,
+        mem_mb=lammps_mem_mb,
+    conda:
+        "../envs/grainsound.yaml"
     script:
         "../../scripts/run_lammps.py"
 
@@ -44,29 +60,54 @@ rule extract_chain:
         deck=paths.DECK,
         params=paths.PARAMS,
         run_json=paths.RUN_JSON,
-        signal=paths.RUN_DIR + "/signal.dump",
-        initial=paths.RUN_DIR + "/initial.dump",
-        final=paths.RUN_DIR + "/final.dump",
-        energy=paths.RUN_DIR + "/energy.txt",
+        signal=paths.SIGNAL_DUMP,
+        initial=paths.INITIAL_DUMP,
+        final=paths.FINAL_DUMP,
+        energy=paths.ENERGY_TXT,
     output:
         result=paths.RESULT,
     log:
         paths.LOGS.replace("{rule}", "extract"),
     benchmark:
         paths.BENCHMARKS.replace("{rule}", "extract")
+    conda:
+        "../envs/grainsound.yaml"
     script:
         "../../scripts/extract_run.py"
 
 
 rule aggregate_sweep:
     input:
-        results=all_results,
+        results=chain_system.result_files(config),
     output:
         summary=paths.SUMMARY,
         timings=paths.TIMINGS,
     log:
-        paths.RESULTS + "/logs/aggregate.log",
+        paths.rule_log("aggregate"),
     benchmark:
-        paths.RESULTS + "/benchmarks/aggregate.tsv"
+        paths.rule_benchmark("aggregate")
+    conda:
+        "../envs/grainsound.yaml"
     script:
         "../../scripts/aggregate.py"
+
+
+rule sweep_figures:
+    input:
+        summary=paths.SUMMARY,
+        results=chain_system.result_files(config),
+    output:
+        dispersion=report(paths.figure("dispersion"), caption="../report/dispersion.rst", category="Sweep"),
+        snapshot=report(paths.figure("snapshot"), caption="../report/snapshot.rst", category="Sweep"),
+        profile=report(paths.figure("profile"), caption="../report/profile.rst", category="Sweep"),
+        pdf=[paths.figure(fig, "pdf") for fig in paths.FIGURE_NAMES],
+    params:
+        name=NAME,
+    log:
+        paths.rule_log("figures"),
+    benchmark:
+        paths.rule_benchmark("figures")
+    conda:
+        "../envs/grainsound.yaml"
+    script:
+        "../../scripts/plot_sweep.py"

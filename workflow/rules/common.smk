@@ -1,67 +1,49 @@
-# Config validation (before any LAMMPS time is spent), run table and small input helpers.
+# Generic: config validation (before any LAMMPS time is spent), the active system, execution settings.
+# Nothing here knows a system; each system's run table and rules are in workflow/rules/<system>.smk.
 import re
 import sys
 from pathlib import Path
 
-sys.path.insert(0, workflow.basedir)
-
 from grainsound import paths
-from grainsound.config import ConfigError, expand_packings, expand_runs, validate_config
-from grainsound.pipeline import quarantine_incomplete
+from grainsound.config import ConfigError, load_schema, validate_config
+from grainsound.results_guard import quarantine_incomplete
+from grainsound.systems import SpecTable, get_system
 
 try:
-    config = validate_config(config)
+    config = validate_config(config, load_schema(Path(workflow.basedir) / "workflow/schemas/config.schema.yaml"))
 except ConfigError as exc:
     raise WorkflowError(str(exc)) from None
 
 NAME = config["name"]
+SYSTEM = get_system(config["system"])
 #: The deck templates, absolute so that --directory elsewhere still finds them.
 TEMPLATES = Path(workflow.basedir) / "lammps_inputs"
-RUNS = {run.run_id: run.as_dict() for run in expand_runs(config)}
-PACKINGS = {packing.run_id: packing.as_dict() for packing in expand_packings(config)}
 
 
-wildcard_constraints:
-    name=NAME,
-    run_id="|".join(map(re.escape, sorted(RUNS))) or "no-runs",
-    packing_id="|".join(map(re.escape, sorted(PACKINGS))) or "no-packings",
+# How a LAMMPS job is executed is not what it is: these reach threads:/resources:, never params.
+def lammps_threads(wildcards):
+    """Cores a chain run reserves: one per MPI rank (resources.mpi_ranks)."""
+    return config["resources"]["mpi_ranks"]
 
 
-def run_params(wildcards):
-    """Every validated value of one run (the render rule's params)."""
-    return RUNS[wildcards.run_id]
+def lammps_runtime(wildcards):
+    """Wall-time request of a LAMMPS job in minutes (resources.runtime_minutes)."""
+    return config["resources"]["runtime_minutes"]
 
 
-def packing_params(wildcards):
-    """Every validated value of one packing (the build rule's params)."""
-    return PACKINGS[wildcards.packing_id]
-
-
-def all_packings(wildcards=None):
-    return [paths.PACKING_H5.format(name=NAME, packing_id=pid) for pid in sorted(PACKINGS)]
-
-
-def all_results(wildcards=None):
-    return [paths.RESULT.format(name=NAME, run_id=run_id) for run_id in RUNS]
-
-
-# A result file that exists but is truncated or corrupted is moved aside (never read) and rebuilt.
-for _moved in quarantine_incomplete(all_results() + all_packings()):
-    print(f"grainsound: {_moved.name[:-len('.corrupt')]} of {_moved.parent.name} is incomplete or corrupted; "
-          f"moved to {_moved} and rebuilt", file=sys.stderr)
+def lammps_mem_mb(wildcards):
+    """Memory request of a LAMMPS job (resources.mem_mb)."""
+    return config["resources"]["mem_mb"]
 
 
 def all_targets():
-    if config["system"] == "fit":
-        return [paths.FIT_JSON.format(name=NAME), paths.FIT_FIGURE.format(name=NAME) + ".png",
-                paths.MODELS_FIGURE.format(name=NAME) + ".png"]
-    if config["system"] == "packing":
-        figures = [paths.PACKING_FIGURE.format(name=NAME, packing_id=pid) + ".png" for pid in sorted(PACKINGS)]
-        return [paths.PACKINGS_CSV.format(name=NAME), paths.PACKING_SWEEP_FIGURE.format(name=NAME) + ".png",
-                *figures, *all_packings(),
-                *(paths.PACKING_DATA.format(name=NAME, packing_id=pid) for pid in sorted(PACKINGS))]
-    figures = [f"{paths.FIGURES.format(name=NAME)}/{fig}.{ext}"
-               for fig in paths.FIGURE_NAMES for ext in ("png", "pdf")]
-    # Every run result is a target too: one moved aside as corrupted is rebuilt even though the
-    # summary built from it earlier still exists.
-    return [paths.SUMMARY.format(name=NAME)] + figures + all_results()
+    """The default target: the active system's targets."""
+    return SYSTEM.targets(config)
+
+
+# A result file that exists but is truncated or corrupted is moved aside (never read) and rebuilt.
+# Only the main Snakemake process does this; a cluster job re-parsing the Snakefile does not.
+if getattr(workflow, "is_main_process", True):
+    for _moved in quarantine_incomplete(SYSTEM.result_files(config)):
+        print(f"grainsound: {_moved.name[:-len('.corrupt')]} of {_moved.parent.name} is incomplete or corrupted; "
+              f"moved to {_moved} and rebuilt", file=sys.stderr)

@@ -7,17 +7,19 @@ rule fit_sediment_data:
         data=config["fit"]["data"],
     output:
         json=paths.FIT_JSON,
-        figure=report(paths.FIT_FIGURE + ".png", caption="../report/fit.rst", category="Fit"),
-        figure_pdf=paths.FIT_FIGURE + ".pdf",
-        models=report(paths.MODELS_FIGURE + ".png", caption="../report/models.rst", category="Fit"),
-        models_pdf=paths.MODELS_FIGURE + ".pdf",
+        figure=report(f"{paths.FIT_FIGURE}.png", caption="../report/fit.rst", category="Fit"),
+        figure_pdf=f"{paths.FIT_FIGURE}.pdf",
+        models=report(f"{paths.MODELS_FIGURE}.png", caption="../report/models.rst", category="Fit"),
+        models_pdf=f"{paths.MODELS_FIGURE}.pdf",
     params:
         c_water=config["fit"]["c_water_m_s"],
         c0=config["fit"]["c0_m_s"],
         f_star=config["fit"]["f_star_hz"],
     log:
-        paths.RESULTS + "/logs/fit.log",
+        paths.rule_log("fit"),
     benchmark:
-        paths.RESULTS + "/benchmarks/fit.tsv"
+        paths.rule_benchmark("fit")
+    conda:
+        "../envs/grainsound.yaml"
     script:
         "../../scripts/fit_sediment.py"

@@ -1,4 +1,13 @@
-# system: packing — jammed 2D/3D packings at target pressures (grainsound/packing.py).
+# system: packing — jammed 2D/3D packings at target pressures (grainsound/packing.py): build each
+# packing, aggregate packings.csv, one force-network figure per packing and the sweep figure.
+from grainsound import packing as packing_system
+
+# every validated value of each packing: its identity
+PACKINGS = SpecTable(packing_system.expand(config), "packing_id")
+
+
+wildcard_constraints:
+    packing_id=PACKINGS.constraint,
 
 
 rule build_packing:
@@ -9,25 +18,34 @@ rule build_packing:
         h5=paths.PACKING_H5,
         data=paths.PACKING_DATA,
     params:
-        packing=packing_params,
+        packing=PACKINGS.params,
     log:
-        script=paths.RESULTS + "/logs/packing/{packing_id}.log",
+        script=paths.rule_log("packing", "packing_id"),
         lammps=paths.PACKING_LAMMPS_LOG,
     benchmark:
-        paths.RESULTS + "/benchmarks/packing/{packing_id}.tsv"
+        paths.rule_benchmark("packing", "packing_id")
+    # in-process serial LAMMPS (MPI for packings: issue 13), so one core whatever mpi_ranks says
+    threads: 1
     resources:
-        mpi_ranks=1,
+        runtime=lammps_runtime,
+        mem_mb=lammps_mem_mb,
+    conda:
+        "../envs/grainsound.yaml"
     script:
         "../../scripts/build_packing.py"
 
 
 rule aggregate_packings:
     input:
-        all_packings,
+        packing_system.result_files(config),
     output:
         paths.PACKINGS_CSV,
     log:
-        paths.RESULTS + "/logs/aggregate_packings.log",
+        paths.rule_log("aggregate_packings"),
+    benchmark:
+        paths.rule_benchmark("aggregate_packings")
+    conda:
+        "../envs/grainsound.yaml"
     script:
         "../../scripts/aggregate_packings.py"
 
@@ -36,11 +54,15 @@ rule packing_figure:
     input:
         paths.PACKING_H5,
     output:
-        png=report(paths.PACKING_FIGURE + ".png", caption="../report/packing.rst", category="Packings",
+        png=report(f"{paths.PACKING_FIGURE}.png", caption="../report/packing.rst", category="Packings",
                    subcategory="{packing_id}"),
-        pdf=paths.PACKING_FIGURE + ".pdf",
+        pdf=f"{paths.PACKING_FIGURE}.pdf",
     log:
-        paths.RESULTS + "/logs/packing_figure/{packing_id}.log",
+        paths.rule_log("packing_figure", "packing_id"),
+    benchmark:
+        paths.rule_benchmark("packing_figure", "packing_id")
+    conda:
+        "../envs/grainsound.yaml"
     script:
         "../../scripts/plot_packings.py"
 
@@ -49,12 +71,16 @@ rule packing_sweep_figure:
     input:
         table=paths.PACKINGS_CSV,
     output:
-        png=report(paths.PACKING_SWEEP_FIGURE + ".png", caption="../report/packings_sweep.rst",
+        png=report(f"{paths.PACKING_SWEEP_FIGURE}.png", caption="../report/packings_sweep.rst",
                    category="Packings"),
-        pdf=paths.PACKING_SWEEP_FIGURE + ".pdf",
+        pdf=f"{paths.PACKING_SWEEP_FIGURE}.pdf",
     params:
         name=NAME,
     log:
-        paths.RESULTS + "/logs/packing_sweep_figure.log",
+        paths.rule_log("packing_sweep_figure"),
+    benchmark:
+        paths.rule_benchmark("packing_sweep_figure")
+    conda:
+        "../envs/grainsound.yaml"
     script:
         "../../scripts/plot_packings.py"

@@ -169,13 +169,15 @@ properties:
         maximum: 20
         default: 5
       width_factor:
-        type: number
+        type: [number, "null"]
         description: >
           W of thesis eq. 3.2: the channel is about N d / W^(D-1) long and about W d wide
-          (thesis 10: 10,000 discs in a 1000 d channel).
+          (thesis 10: 10,000 discs in a 1000 d channel). null = the dimension's default,
+          10 in 2D and 4 in 3D (grainsound.packing.DIMENSION_DEFAULTS: in 3D W = 10 would
+          leave 1000 spheres a channel 10 d long, shorter than its two walls).
         minimum: 2.0
         maximum: 1000.0
-        default: 10.0
+        default: null
       wall_thickness:
         type: number
         description: >
@@ -245,13 +247,31 @@ properties:
         default: null
   resources:
     type: object
-    description: Per-run execution settings (threads and memory live in the Snakemake profile).
+    description: >
+      How LAMMPS jobs are executed, not what they compute: these values reach Snakemake's
+      `threads:` and `resources:` (never a rule's params or a run's identity), so changing
+      them reruns nothing. A profile's set-resources/set-threads still override them.
     additionalProperties: false
     default: {}
     properties:
       mpi_ranks:
         type: integer
-        description: MPI ranks per LAMMPS run (1 = in-process serial run).
+        description: >
+          MPI ranks per LAMMPS chain run (1 = serial). The job reserves this many cores
+          (threads), so `--cores 2` with 2 ranks runs one job at a time. Packings run serial
+          in-process whatever this says.
         minimum: 1
         maximum: 1024
         default: 1
+      runtime_minutes:
+        type: integer
+        description: Wall-time limit requested per LAMMPS job (Snakemake resource `runtime`, minutes).
+        minimum: 1
+        maximum: 100000
+        default: 120
+      mem_mb:
+        type: integer
+        description: Memory requested per LAMMPS job (Snakemake resource `mem_mb`).
+        minimum: 100
+        maximum: 10000000
+        default: 2000

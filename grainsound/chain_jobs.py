@@ -1,31 +1,34 @@
-"""The steps of the chain pipeline, callable from Snakemake scripts, tests and notebooks.
+"""The jobs of system ``chain``: render, run, extract, aggregate, figures.
 
-Each step reads files and writes files, nothing else, so Snakemake decides
-what reruns.  Path patterns live in :mod:`grainsound.paths`.
+Each job reads files and writes files, nothing else, so Snakemake decides what
+reruns (``workflow/rules/chain.smk``); tests, scripts and notebooks call the same
+functions (:func:`run_point` chains the first three in one folder).  Path
+patterns live in :mod:`grainsound.paths`.
 """
 
 from __future__ import annotations
 
 import json
 import logging
-import os
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import pandas as pd
 
 from analysis.extract import WaveFit, fit_chain
+from analysis.figures import plot_dispersion, plot_profiles, plot_snapshots, save_figure
 from analysis.health import assess, signal_is_finite
 from analysis.results import (SUMMARY_COLUMNS, TIMING_COLUMNS, atomic_write_csv, load_run, provenance,
                               summary_row, timing_row, write_run)
 from analysis.signals import ChainSignal
 from analysis.theory import q_hat_continuum, q_hat_lattice, q_hat_lattice_verlet
 from grainsound.chain import deck_variables, plan_chain_run
-from grainsound.config import ChainRun
 from grainsound.decks import render_deck
 from grainsound.runner import atomic_write_text, run_deck, write_run_json
+from grainsound.specs import ChainRun, spec_from_dict
 
 __all__ = ["render_run", "execute_run", "extract_run", "aggregate", "make_figures", "RUN_OUTPUTS",
-           "quarantine_incomplete"]
+           "run_point", "run_points"]
 
 log = logging.getLogger("grainsound")
 
@@ -33,37 +36,33 @@ log = logging.getLogger("grainsound")
 RUN_OUTPUTS = ["initial.dump", "signal.dump", "drive.txt", "final.dump", "energy.txt"]
 
 
-def _plan_dict(run: ChainRun) -> dict:
-    plan = plan_chain_run(run)
-    t = plan.timestep
-    return {"dt_hat": t.dt_hat, "steps_per_period": t.steps_per_period, "sample_every": t.sample_every,
-            "samples_per_period": t.samples_per_period, "integrator_error": t.error_estimate,
-            "limited_by": t.limited_by, "n_periods": plan.n_periods, "n_steps": plan.n_steps,
-            "sample_start": plan.sample_start, "thermo_every": plan.thermo_every, "duration": plan.duration}
-
-
 def render_run(run_params: dict, template: Path, deck_out: Path, params_out: Path) -> None:
     """Render the concrete deck and the parameter file of one run."""
-    run = ChainRun(**{k: v for k, v in run_params.items() if k != "run_id"})
-    text = render_deck(Path(template).read_text(encoding="utf-8"), deck_variables(run),
+    run = spec_from_dict(ChainRun, run_params)
+    plan = plan_chain_run(run)
+    text = render_deck(Path(template).read_text(encoding="utf-8"), deck_variables(run, plan),
                        source=f"lammps_inputs/{Path(template).name}")
-    payload = {"run": run.as_dict(), "plan": _plan_dict(run), "template": Path(template).name}
+    payload = {"run": run.as_dict(), "plan": plan.as_dict(), "template": Path(template).name}
     atomic_write_text(Path(params_out), json.dumps(payload, indent=2, sort_keys=True))
     atomic_write_text(Path(deck_out), text)
 
 
-def execute_run(deck: Path, params: Path, run_json: Path, log_path: Path) -> None:
-    """Run a rendered deck; its outputs land next to ``run_json``, which is written last."""
+def execute_run(deck: Path, params: Path, run_json: Path, log_path: Path, mpi_ranks: int = 1) -> None:
+    """Run a rendered deck; its outputs land next to ``run_json``, which is written last.
+
+    ``mpi_ranks`` is how the run is executed, not what it is: it is not in ``params``
+    (the run's identity), so changing it reruns nothing.
+    """
     payload = json.loads(Path(params).read_text())
     folder = Path(run_json).parent
-    info = run_deck(Path(deck), RUN_OUTPUTS, folder, Path(log_path), mpi_ranks=payload["run"]["mpi_ranks"])
+    info = run_deck(Path(deck), RUN_OUTPUTS, folder, Path(log_path), mpi_ranks=mpi_ranks)
     version = ""
     for line in Path(log_path).read_text(errors="replace").splitlines()[:3]:
         if line.startswith("LAMMPS ("):
             version = line.strip()
     write_run_json(Path(run_json), info, {"lammps_version": version})
-    log.info("run %s: %.1f s wall, %.3g atom-steps/s", payload["run"]["run_id"], info.wall_seconds,
-             info.atom_steps_per_second)
+    log.info("run %s: %.1f s wall on %d rank(s), %.3g atom-steps/s", payload["run"]["run_id"],
+             info.wall_seconds, mpi_ranks, info.atom_steps_per_second)
 
 
 def extract_run(params: Path, run_json: Path, deck: Path, result: Path) -> None:
@@ -113,8 +112,6 @@ def aggregate(results: list[Path], summary: Path, timings: Path | None = None) -
 
 def make_figures(summary: Path, results: list[Path], out_dir: Path, name: str) -> None:
     """Dispersion, snapshot and profile figures (PNG and PDF) of a sweep."""
-    from analysis.figures import plot_dispersion, plot_profiles, plot_snapshots, save_figure
-
     out_dir = Path(out_dir)
     frame = pd.read_csv(summary)
     loaded = [load_run(p) for p in results]
@@ -132,23 +129,19 @@ def make_figures(summary: Path, results: list[Path], out_dir: Path, name: str) -
                               title=f"{name}: amplitude profiles (dots: fit window)"), out_dir / "profile", prov)
 
 
-def quarantine_incomplete(results: list[Path]) -> list[Path]:
-    """Move every existing but incomplete or corrupted result file aside, so it is rebuilt.
+def run_point(run: ChainRun, folder: Path, template: Path, mpi_ranks: int = 1) -> Path:
+    """Render, run and extract one run in ``folder`` (outside Snakemake); return the result path."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    deck, params = folder / "in.chain.lmp", folder / "params.json"
+    render_run(run.as_dict(), Path(template), deck, params)
+    execute_run(deck, params, folder / "run.json", folder / "log.lammps", mpi_ranks=mpi_ranks)
+    extract_run(params, folder / "run.json", deck, folder / "result.h5")
+    return folder / "result.h5"
 
-    Snakemake trusts an output that exists and is newer than its inputs; a
-    truncated or corrupted ``result.h5`` (disk full, a bad copy) would be read by
-    the aggregate step.  The workflow calls this before building its DAG: each
-    such file is renamed ``result.h5.corrupt`` (kept for inspection, never read),
-    so Snakemake sees the result missing and reruns its extraction.  Returns the
-    moved paths.
-    """
-    from analysis.results import is_complete
 
-    moved = []
-    for path in map(Path, results):
-        if path.exists() and not is_complete(path):
-            target = path.with_name(path.name + ".corrupt")
-            os.replace(path, target)
-            log.warning("result %s is incomplete or corrupted: moved to %s, it will be rebuilt", path, target)
-            moved.append(target)
-    return moved
+def run_points(runs: list[ChainRun], base: Path, template: Path, workers: int = 2) -> dict[str, Path]:
+    """Run several points in parallel worker processes; ``{run_id: result path}``."""
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = {run.run_id: pool.submit(run_point, run, Path(base) / run.run_id, template) for run in runs}
+        return {key: fut.result() for key, fut in futures.items()}

@@ -1,0 +1,154 @@
+"""Run specifications of every system: frozen dataclasses, one per system.
+
+This is a leaf module: it imports nothing of the project, so every other module
+can import it and no import circle can form through it.  A spec holds every value
+that defines *what* a run is (and so its identity, ``run_id``, and its rendered
+deck); *how* it is executed (MPI ranks, threads, runtime, memory) is not part of
+it, so changing those reruns nothing (see ``workflow/rules/common.smk``).
+
+Units are the project's dimensionless ones (κ = m_small = d_small = 1):
+ω̂ = ω√(m/κ), γ̂ = γ/√(κm), t̂ = t√(κ/m), lengths in d_small.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+
+__all__ = ["ConfigError", "ChainRun", "PackingRun", "spec_from_dict"]
+
+
+class ConfigError(ValueError):
+    """A configuration value is missing, of the wrong type or out of range."""
+
+
+@dataclass(frozen=True)
+class ChainRun:
+    """One chain run of a sweep: every value that reaches the deck, validated.
+
+    Attributes
+    ----------
+    name : str
+        Sweep name.
+    n_grains : int
+        N grains; grain 1 is driven, grain N fixed.
+    overlap : float
+        Static overlap δ0/d of neighbours (spacing a = 1 − δ0).
+    omega_hat, gamma_hat : float
+        Drive frequency ω̂ and dashpot γ̂.
+    mode : str
+        ``continuous`` or ``pulse``.
+    amplitude : float
+        Drive amplitude A/d.
+    ramp_periods, lockin_periods : int
+        Start-up ramp and lock-in window, in drive periods.
+    pulse_cycles, pulse_peak_factor : float
+        Pulse half-power width τ in periods, envelope peak at ``pulse_peak_factor``·τ.
+    samples_per_period : int
+        Recorded frames per drive period.
+    tolerance : float
+        Integrator error bound on q̂ (``grainsound.timestep``).
+    """
+
+    name: str
+    n_grains: int
+    overlap: float
+    omega_hat: float
+    gamma_hat: float
+    mode: str
+    amplitude: float
+    ramp_periods: int
+    lockin_periods: int
+    pulse_cycles: float
+    pulse_peak_factor: float
+    samples_per_period: int
+    tolerance: float
+
+    @property
+    def run_id(self) -> str:
+        """Stable folder name, e.g. ``continuous_w0.5_g0.1``."""
+        return f"{self.mode}_w{self.omega_hat:.6g}_g{self.gamma_hat:.6g}"
+
+    def as_dict(self) -> dict:
+        out = asdict(self)
+        out["run_id"] = self.run_id
+        return out
+
+
+@dataclass(frozen=True)
+class PackingRun:
+    """One packing of a sweep: every parameter, validated (see the config schema).
+
+    Attributes
+    ----------
+    name : str
+        Sweep name.
+    dimension : int
+        D = 2 (discs) or 3 (spheres).
+    n_grains : int
+        N.
+    pressure_target : float
+        Target P̂ = P d^(D-2)/κ.
+    seed : int
+        Seed of the initial placement and of the species assignment.
+    diameter_ratio, fraction_large : float
+        Large/small diameter ratio (thesis 1.4) and number fraction of large grains (0.5).
+    polydispersity : float
+        Relative standard deviation σ of the diameter within each species (0: none).
+    size_bins : int
+        Number of discrete diameters per species when σ > 0 (each is one LAMMPS type).
+    width_factor : float
+        W of eq. 3.2: the final channel length is about N d / W^(D-1).
+    wall_thickness : float
+        Thickness of each frozen wall slab at the x faces, in d_small.
+    phi_init : float or None
+        Packing fraction of the random initial state (None: φ_J + 0.03).
+    pressure_tolerance : float
+        Allowed relative deviation of every diagonal stress component from the target.
+    max_cycles : int
+        Minimise-and-rescale cycles before the protocol gives up.
+    check_time : float
+        Duration t̂ of the free static check under ``pair granular``.
+    kappa : float
+        Contact stiffness κ (1 in the project's units).
+    """
+
+    name: str
+    dimension: int
+    n_grains: int
+    pressure_target: float
+    seed: int
+    diameter_ratio: float = 1.4
+    fraction_large: float = 0.5
+    polydispersity: float = 0.0
+    size_bins: int = 1
+    width_factor: float = 10.0
+    wall_thickness: float = 3.0
+    phi_init: float | None = None
+    pressure_tolerance: float = 2.0e-3
+    max_cycles: int = 120
+    check_time: float = 20.0
+    kappa: float = 1.0
+
+    @property
+    def run_id(self) -> str:
+        """Stable folder name, e.g. ``d2_p0.01_s1``."""
+        return f"d{self.dimension}_p{self.pressure_target:.6g}_s{self.seed}"
+
+    @property
+    def n_species_types(self) -> int:
+        """LAMMPS types of the bulk grains: two species, each split into size bins if polydisperse."""
+        return 2 * (self.size_bins if self.polydispersity > 0 else 1)
+
+    def as_dict(self) -> dict:
+        out = asdict(self)
+        out["run_id"] = self.run_id
+        return out
+
+
+def spec_from_dict(cls, params: dict):
+    """Rebuild a spec from its :meth:`as_dict` (e.g. Snakemake params); unknown keys are an error."""
+    known = {f.name for f in fields(cls)}
+    extra = sorted(set(params) - known - {"run_id"})
+    if extra:
+        raise ConfigError(f"{cls.__name__}: unknown parameter(s) {extra}")
+    return cls(**{k: v for k, v in params.items() if k in known})

@@ -1,0 +1,69 @@
+"""The registry of systems: adding a system is one line here (see ``docs/architecture.md``).
+
+A system module provides
+
+``SYSTEM``
+    its name, the value of the config key ``system``;
+``check_config(config)``
+    the physics checks the schema cannot express, raising :class:`~grainsound.specs.ConfigError`
+    naming the key and the allowed range (run before any LAMMPS time is spent);
+``expand(config)``
+    the run specs (frozen dataclasses of :mod:`grainsound.specs`) of the sweep;
+``targets(config)``
+    the files ``rule all`` builds;
+``result_files(config)``
+    the result files the corruption guard checks before the DAG is built;
+
+and optionally ``complete_config(config)``, which fills defaults that depend on other keys
+(for example on ``dimension``).  Its rules are ``workflow/rules/<system>.smk``; its config
+block is in ``workflow/schemas/config.schema.yaml``.
+"""
+
+from __future__ import annotations
+
+import re
+from types import ModuleType
+
+from grainsound import chain, fit, packing
+from grainsound.specs import ConfigError
+
+__all__ = ["SYSTEMS", "get_system", "SpecTable"]
+
+#: Every system, by the value of the config key ``system``.
+SYSTEMS: dict[str, ModuleType] = {module.SYSTEM: module for module in (chain, fit, packing)}
+
+
+def get_system(name: str) -> ModuleType:
+    """The module of system ``name``; :class:`ConfigError` naming the allowed values otherwise."""
+    try:
+        return SYSTEMS[name]
+    except KeyError:
+        raise ConfigError(f"system = {name!r} is invalid. Allowed: one of {', '.join(sorted(SYSTEMS))}") from None
+
+
+class SpecTable:
+    """A system's run specs keyed by their id, in the shape Snakemake rules consume.
+
+    The rules files hold rules only (``snakemake --lint``): their input and params
+    functions are the bound methods of a table built from ``expand(config)``.
+
+    Parameters
+    ----------
+    specs : list
+        Frozen specs with a ``run_id`` and ``as_dict()``.
+    wildcard : str
+        The wildcard that names one spec in the rules' paths (``run_id``, ``packing_id``).
+    """
+
+    def __init__(self, specs: list, wildcard: str):
+        self.wildcard = wildcard
+        self.by_id = {spec.run_id: spec.as_dict() for spec in specs}
+
+    @property
+    def constraint(self) -> str:
+        """A regular expression matching exactly the ids (the rules' wildcard constraint)."""
+        return "|".join(map(re.escape, sorted(self.by_id))) or "no-such-id"
+
+    def params(self, wildcards) -> dict:
+        """Every validated value of the spec the job's wildcard names (its identity)."""
+        return self.by_id[getattr(wildcards, self.wildcard)]
