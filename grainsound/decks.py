@@ -22,6 +22,7 @@ __all__ = ["DeckError", "WORD_VALUES", "template_variables", "render_deck"]
 #: The only non-numeric values a deck accepts, per variable.
 WORD_VALUES = {
     "drive_mode": frozenset({"continuous", "pulse"}),
+    "initial": frozenset({"random", "data"}),  # packing.lmp: create the grains, or read initial.data
 }
 
 _INDEX_LINE = re.compile(r"^(variable\s+)([A-Za-z_][A-Za-z0-9_]*)(\s+index\s+)(\S+)(.*)$")

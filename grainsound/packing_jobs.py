@@ -13,7 +13,7 @@ from analysis.figures import plot_packing, plot_packing_sweep, save_figure
 from analysis.packing import net_forces, packing_stats
 from analysis.results import (PACKING_COLUMNS, atomic_write_csv, load_packing, packing_row, provenance,
                               write_packing)
-from grainsound.packing import check
+from grainsound.packing import check as check_packing
 from grainsound.packing_protocol import (CHECK_DT, MAX_ITERATIONS, STATIC_KE_PER_GRAIN, PackingFailed,
                                          build_packing)
 from grainsound.specs import PackingRun, spec_from_dict
@@ -35,7 +35,7 @@ def run_packing_job(params: dict, h5_out: Path, data_out: Path, lammps_log: Path
     copied to ``lammps_log`` whatever happens.
     """
     run = spec_from_dict(PackingRun, params)
-    check(run)  # geometry errors name the key, before any LAMMPS time
+    check_packing(run)  # geometry errors name the key, before any LAMMPS time
     h5_out, data_out, lammps_log = Path(h5_out), Path(data_out), Path(lammps_log)
     h5_out.parent.mkdir(parents=True, exist_ok=True)
     scratch = Path(tempfile.mkdtemp(prefix=".scratch-", dir=h5_out.parent))
@@ -67,7 +67,8 @@ def run_packing_job(params: dict, h5_out: Path, data_out: Path, lammps_log: Path
         }
         protocol = {"cycles": outcome.cycles_json(), "n_cycles": len(outcome.cycles),
                     "wall_seconds": outcome.wall_seconds, "ftol": outcome.ftol, "ftol_loose": outcome.ftol_loose,
-                    "max_iterations_per_cycle": MAX_ITERATIONS, "check_dt": CHECK_DT}
+                    "max_iterations_per_cycle": MAX_ITERATIONS, "check_dt": CHECK_DT,
+                    "deck_pressure": outcome.deck_pressure}
         shutil.move(str(scratch / "packing.data"), data_out)
         try:
             write_packing(

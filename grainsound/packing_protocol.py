@@ -45,6 +45,7 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.packing import JAMMING_PHI
 from grainsound import lammps_shim
 from grainsound.decks import render_deck
 from grainsound.packing import initial_configuration, wall_flags
@@ -61,6 +62,14 @@ STATIC_KE_PER_GRAIN = 1.0e-20
 MAX_ITERATIONS = 400000
 #: Timestep t̂ of the static check (stable: ω_max ≈ 2√(Zκ/m) ≈ 6, so ω_max Δt ≈ 0.3 ≪ 2).
 CHECK_DT = 0.05
+#: The deck's own compression (packing.lmp) stops within this multiple of pressure_tolerance: 5 × 0.2 %
+#: = 1 %, where the refiner switches to the tight force tolerance (``close`` in build_packing).
+DECK_TOLERANCE_FACTOR = 5.0
+#: packing.lmp's compression settings (lammps_inputs/README.md): first bulk modulus and shear modulus
+#: of its Newton step, largest Δ ln V per cycle, MD steps per `fix deform` box change, fix viscous γ
+#: and the MD timestep (well below the stability limit, as CHECK_DT).
+DECK_COMPRESSION = {"bulk_guess": 0.3, "shear": 0.1, "max_step": 0.05, "compress_steps": 200,
+                    "damping": 1.0, "md_dt": 0.05}
 #: The deck templates the protocol reads, by role; the caller passes their paths (rule inputs).
 TEMPLATE_NAMES = {"packing": "packing.lmp", "check": "packing_check.lmp"}
 
@@ -102,6 +111,7 @@ class PackingOutcome:
     decks: dict
     ftol: float = 0.0
     ftol_loose: float = 0.0
+    deck_pressure: float = float("nan")
 
     def cycles_json(self) -> str:
         return json.dumps(self.cycles)
@@ -154,8 +164,16 @@ def build_packing(run: PackingRun, workdir: Path, templates: dict[str, Path], pr
                      8.0 * np.finfo(float).eps * run.kappa * float(np.max(config["box"]))))
     loose_ftol = 1.0e-5 * force_scale
     decks = {
+        # the deck compresses the numpy-seeded initial.data to within DECK_TOLERANCE_FACTOR ×
+        # pressure_tolerance (n_grains ... phi_init only matter for `initial random`, a hand run)
         "packing.lmp": render_deck(Path(templates["packing"]).read_text(), {
-            "dimension": dim, "seed": run.seed, "fire_dt": 0.05},
+            "dimension": dim, "seed": run.seed, "initial": "data", "n_grains": run.n_grains,
+            "diameter_ratio": run.diameter_ratio, "fraction_large": run.fraction_large,
+            "width_factor": run.width_factor,
+            "phi_init": run.phi_init if run.phi_init is not None else JAMMING_PHI[dim] + 0.03,
+            "kappa": run.kappa, "pressure": run.pressure_target,
+            "tolerance": DECK_TOLERANCE_FACTOR * run.pressure_tolerance, "max_cycles": run.max_cycles,
+            **DECK_COMPRESSION, "ftol": 1.0e-5, "max_iterations": MAX_ITERATIONS, "fire_dt": 0.05},
             source="lammps_inputs/packing.lmp"),
         "packing_check.lmp": render_deck(Path(templates["check"]).read_text(), {
             "kappa": run.kappa, "dt": CHECK_DT}, source="lammps_inputs/packing_check.lmp"),
@@ -169,7 +187,9 @@ def build_packing(run: PackingRun, workdir: Path, templates: dict[str, Path], pr
     with _working_directory(workdir):
         lmp = lammps_shim.new_instance(["-screen", "none", "-nocite", "-log", "log.lammps"])
         try:
-            lmp.file("packing.lmp")
+            lmp.file("packing.lmp")  # compresses to near the target and writes compressed.data
+            deck_pressure = float(_stress(lmp, dim).mean())
+            progress(f"[{run.run_id}] deck: P/P_target - 1 = {deck_pressure / pt - 1.0:+.2e}")
             controller = PressureController(pt, dim)
             converged = False
             close = False  # within 5x the tolerance: from then on, the tight force tolerance
@@ -255,7 +275,8 @@ def build_packing(run: PackingRun, workdir: Path, templates: dict[str, Path], pr
         run=run, positions=positions, diameters=2.0 * radius, masses=masses, types=types, walls=walls,
         box_lo=boxlo, box_lengths=boxhi - boxlo, stress_lammps=stress_lammps, stress_after_check=stress_after,
         ke_max_per_grain=ke_max, ke_mean_per_grain_max=ke_mean_max, fmax_lammps=fmax_final, cycles=cycles,
-        wall_seconds=wall_seconds, lammps_version=version, decks=decks, ftol=ftol, ftol_loose=loose_ftol)
+        wall_seconds=wall_seconds, lammps_version=version, decks=decks, ftol=ftol, ftol_loose=loose_ftol,
+        deck_pressure=deck_pressure)
 
 
 def _int_array(values: np.ndarray):

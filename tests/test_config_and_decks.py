@@ -161,7 +161,12 @@ def test_injection_is_refused_in_every_packing_field(payload):
             config[head] = value
         with pytest.raises(ConfigError):
             validate_config(config)
-    for template, values in (("packing.lmp", {"dimension": 2, "seed": 1, "fire_dt": 0.05}),
+    packing_values = {"dimension": 2, "seed": 1, "initial": "data", "n_grains": 300, "diameter_ratio": 1.4,
+                      "fraction_large": 0.5, "width_factor": 10.0, "phi_init": 0.87, "kappa": 1.0,
+                      "pressure": 1e-2, "tolerance": 0.01, "max_cycles": 120, "bulk_guess": 0.3, "shear": 0.1,
+                      "max_step": 0.05, "compress_steps": 200, "damping": 1.0, "md_dt": 0.05, "ftol": 1e-5,
+                      "max_iterations": 400000, "fire_dt": 0.05}
+    for template, values in (("packing.lmp", packing_values),
                              ("packing_check.lmp", {"kappa": 1.0, "dt": 0.05})):
         text = (TEMPLATES / template).read_text()
         render_deck(text, values, template)  # the clean values render

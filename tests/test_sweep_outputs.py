@@ -160,12 +160,14 @@ def test_failing_job_under_keep_going(tmp_path):
     hook = 'timestep        ${dt}\nif "${gamma} > 5" then "timestep 2.5"'
     assert "timestep        ${dt}" in text
     template.write_text(text.replace("timestep        ${dt}", hook))
-    proc = snakemake(work, "--keep-going")
+    proc = snakemake(work, "--keep-going", "--show-failed-logs")
     out = proc.stdout + proc.stderr
     assert proc.returncode != 0
-    assert "ERROR: Lost atoms" in out  # the LAMMPS error line ...
+    assert "ERROR: Lost atoms" in out  # the LAMMPS error line, from the job's script log ...
     failed = work / "results/tiny/runs/continuous_w1_g10"
-    assert str(failed / "log.lammps") in out  # ... and where its log is
+    assert str(failed / "log.lammps") in out  # ... and where its LAMMPS log is
+    script_log = (work / "results/tiny/logs/run/continuous_w1_g10.log").read_text()
+    assert "ERROR: Lost atoms" in script_log and str(failed / "log.lammps") in script_log
     assert "ERROR: Lost atoms" in (failed / "log.lammps").read_text()
     good = work / "results/tiny/runs/continuous_w1_g1"
     assert is_complete(good / "result.h5") and load_run(good / "result.h5").health["valid"]
