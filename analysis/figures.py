@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
 
+from analysis.packing import JAMMING_PHI, jamming_scaling  # noqa: E402
 from analysis.theory import q_hat_continuum, q_hat_lattice  # noqa: E402
 
 __all__ = ["plot_dispersion", "plot_snapshots", "plot_profiles", "save_figure", "figure_provenance"]
@@ -213,7 +214,6 @@ def plot_packing_sweep(table, title: str = ""):
     The reference lines are the jamming point (φ_J, Z_iso = 2D) and the harmonic-contact
     scalings φ − φ_J ∝ P̂ and Z − Z_iso ∝ P̂^(1/2) (O'Hern et al. 2003).
     """
-    from analysis.packing import JAMMING_PHI, jamming_scaling
 
     fig, axes = plt.subplots(1, 3, figsize=(13, 4))
     for dim, sub in table.groupby("dimension"):

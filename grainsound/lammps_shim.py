@@ -108,6 +108,10 @@ def lmp_binary() -> tuple[str, dict]:
     binary = os.path.join(os.path.dirname(lammps.__file__), "lmp")
     mpi = _preload_mpi()
     env = dict(os.environ)
+    # One thread per rank: Snakemake exports OMP_NUM_THREADS = the job's threads (= its MPI
+    # ranks), and LAMMPS would start that many OpenMP threads in every rank, oversubscribing
+    # the cores the job reserved (pair granular gains nothing from OpenMP anyway).
+    env["OMP_NUM_THREADS"] = "1"
     if mpi:
         env["LD_LIBRARY_PATH"] = os.pathsep.join(
             p for p in (os.path.dirname(mpi), env.get("LD_LIBRARY_PATH", "")) if p)

@@ -173,3 +173,63 @@ def test_injection_is_refused_in_every_packing_field(payload):
         for name in values:
             with pytest.raises(DeckError, match=name):
                 render_deck(text, dict(values, **{name: payload}), template)
+
+
+# ---- non-finite numbers (issue 9, item 8): JSON Schema ranges let NaN through, so they are refused first
+
+NON_FINITE_CASES = [
+    ({"sweep": {"gamma_hat": [float("nan")]}}, r"sweep\.gamma_hat\[0\] = nan"),
+    ({"sweep": {"omega_hat": [0.5, float("inf")]}}, r"sweep\.omega_hat\[1\] = inf"),
+    ({"overlap": float("nan")}, r"overlap = nan"),
+    ({"drive": {"amplitude": float("-inf")}}, r"drive\.amplitude = -inf"),
+    ({"timestep": {"tolerance": float("nan")}}, r"timestep\.tolerance = nan"),
+    ({"system": "packing", "packing": {"phi_init": float("nan")}}, r"packing\.phi_init = nan"),
+    ({"system": "packing", "sweep": {"pressure": [float("nan")]}}, r"sweep\.pressure\[0\] = nan"),
+    ({"system": "fit", "fit": {"c0_m_s": float("inf")}}, r"fit\.c0_m_s = inf"),
+]
+
+
+@pytest.mark.parametrize("override,message", NON_FINITE_CASES)
+def test_non_finite_numbers_are_refused_naming_the_key_before_planning(override, message, monkeypatch):
+    import grainsound.chain
+    import grainsound.fit
+    import grainsound.packing
+
+    def planning_must_not_run(*args, **kwargs):
+        raise AssertionError("planning code ran on a config with a non-finite number")
+
+    for module in (grainsound.chain, grainsound.packing, grainsound.fit):
+        monkeypatch.setattr(module, "check_config", planning_must_not_run)
+    config = {"name": "t", **override}
+    with pytest.raises(ConfigError, match=message + r".*finite"):
+        validate_config(config)
+
+
+def test_nan_from_yaml_is_refused_with_the_key():
+    """`.nan` in YAML (what a user types) becomes a float NaN and is refused like any other."""
+    import yaml
+
+    config = yaml.safe_load("name: t\nsweep:\n  gamma_hat: [.nan]\n")
+    with pytest.raises(ConfigError, match=r"sweep\.gamma_hat\[0\] = nan"):
+        validate_config(config)
+
+
+# ---- defaults that depend on the dimension (issue 9, item 8)
+
+def test_packing_defaults_follow_the_dimension():
+    """The 2D default channel factor W = 10 would give 1000 spheres a 10 d channel (refused: shorter
+    than four walls); a 3D config gets W = 4 and validates, an explicit W is kept."""
+    from grainsound.packing import expand as expand_packings
+
+    three = validate_config({"name": "t", "system": "packing", "dimension": 3, "n_grains": 1000})
+    assert three["packing"]["width_factor"] == 4.0
+    (run,) = expand_packings(three)
+    assert run.width_factor == 4.0
+    two = validate_config({"name": "t", "system": "packing", "dimension": 2, "n_grains": 1000})
+    assert two["packing"]["width_factor"] == 10.0
+    explicit = validate_config({"name": "t", "system": "packing", "dimension": 3, "n_grains": 1000,
+                                "packing": {"width_factor": 3.5}})
+    assert explicit["packing"]["width_factor"] == 3.5
+    with pytest.raises(ConfigError, match="packing.width_factor = 10.0|shorter than 4 wall"):
+        validate_config({"name": "t", "system": "packing", "dimension": 3, "n_grains": 1000,
+                         "packing": {"width_factor": 10.0}})

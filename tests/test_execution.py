@@ -83,7 +83,7 @@ def test_a_run_on_n_ranks_reserves_n_cores_and_runs_on_n_ranks(tiny, tmp_path):
     proc = _snakemake(work, "--cores", "2", "--configfile", config)
     assert proc.returncode == 0, proc.stderr[-3000:]
     log = (work / "results/tiny/runs/continuous_w1_g1/log.lammps").read_text()
-    assert "on 2 procs" in log
+    assert "using 1 OpenMP thread(s) per MPI task" in log and " on 2 procs for " in log  # 2 ranks × 1 thread
     one = pd.read_csv(tiny / "results/tiny/summary.csv")
     two = pd.read_csv(work / "results/tiny/summary.csv")
     # The same run on 1 and 2 ranks: the fit agrees far inside its tolerances (domain decomposition
@@ -148,10 +148,10 @@ def test_an_edited_packing_template_takes_effect(tmp_path):
     check.write_text(text.replace("thermo          500", "thermo          500\n" + marker))
     proc = _snakemake(work, "--cores", "1", "--configfile", "pack.yaml")
     assert proc.returncode == 0, proc.stderr[-3000:]
-    from analysis.results import load_packing
+    import h5py
 
-    packing = load_packing(work / "results/tinypack/packings/d2_p0.01_s1/packing.h5")
-    assert marker in packing.decks["packing_check.lmp"]
+    with h5py.File(work / "results/tinypack/packings/d2_p0.01_s1/packing.h5", "r") as h5:
+        assert marker in h5["protocol/packing_check.lmp"][()].decode()
     assert marker in (work / "results/tinypack/packings/d2_p0.01_s1/log.lammps").read_text()
     script_log = (work / "results/tinypack/logs/packing/d2_p0.01_s1.log").read_text()
     assert "cycle" in script_log and "static check" in script_log

@@ -102,6 +102,12 @@ def test_bad_config_fails_before_any_job(workdir):
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode != 0
     assert "sweep.gamma_hat[0] = -1" in proc.stdout + proc.stderr
+    bad.write_text("name: tiny\nsweep:\n  gamma_hat: [.nan]\n")  # NaN passes JSON-schema ranges
+    proc = subprocess.run(SNAKEMAKE + ["--cores", "1", "--configfile", "bad.yaml", "-n"], cwd=workdir,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode != 0
+    text = proc.stdout + proc.stderr
+    assert "sweep.gamma_hat[0] = nan" in text and "finite" in text and "Traceback" not in text, text[-2000:]
 
 
 def test_fit_system_writes_fit_json_and_figure(workdir):
