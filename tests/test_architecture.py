@@ -77,3 +77,11 @@ def test_module_imports_sees_from_imports_of_modules():
     """`from grainsound import chain` is an edge to grainsound.chain (what the registry does)."""
     top, _ = module_imports(ROOT)["grainsound.systems"]
     assert {"grainsound.chain", "grainsound.packing", "grainsound.fit", "grainsound.specs"} <= top
+
+
+def test_the_documented_graph_is_the_current_one(graph):
+    from grainsound.architecture import mermaid
+
+    text = (ROOT / "docs" / "architecture.md").read_text()
+    block = text.split("```mermaid\n", 1)[1].split("\n```", 1)[0]
+    assert block == mermaid(graph), "regenerate: .venv/bin/python scripts/import_graph.py"

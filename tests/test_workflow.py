@@ -123,3 +123,12 @@ def test_fit_system_writes_fit_json_and_figure(workdir):
     assert (workdir / "results" / "fit_demo" / "figures" / "fit.png").stat().st_size > 1000
     # the one figure with the data, the granular fit and the continuum models (analysis.model_comparison)
     assert (workdir / "results" / "fit_demo" / "figures" / "models_vs_data.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("configfile", [None, "config/packing_demo.yaml", "config/fit_demo.yaml"])
+def test_workflow_is_lint_clean(configfile):
+    """`snakemake --lint` exits non-zero on any lint; CI runs it too (.ci/run)."""
+    args = ["--lint"] + (["--configfile", configfile] if configfile else [])
+    proc = subprocess.run(SNAKEMAKE + args, cwd=PROJECT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert "Congratulations, your workflow is in a good condition!" in proc.stdout + proc.stderr
