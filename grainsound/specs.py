@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields
 
-__all__ = ["ConfigError", "ChainRun", "PackingRun", "spec_from_dict"]
+__all__ = ["ConfigError", "ChainRun", "PackingRun", "WavesRun", "spec_from_dict"]
 
 
 class ConfigError(ValueError):
@@ -138,6 +138,82 @@ class PackingRun:
     def n_species_types(self) -> int:
         """LAMMPS types of the bulk grains: two species, each split into size bins if polydisperse."""
         return 2 * (self.size_bins if self.polydispersity > 0 else 1)
+
+    def as_dict(self) -> dict:
+        out = asdict(self)
+        out["run_id"] = self.run_id
+        return out
+
+
+@dataclass(frozen=True)
+class WavesRun:
+    """One wall-driven wave run through a packing (system ``waves``), validated.
+
+    Its identity is the packing it runs on (``packing_id`` and the values that name it) plus
+    the drive, the absorber and the engine.  The timestep and the schedule are derived from
+    the packing at render time (``grainsound.waves.plan_waves_run``); execution settings are
+    not part of it.
+
+    Attributes
+    ----------
+    name : str
+        Sweep name.
+    packing_id : str
+        Run id of the packing (``PackingRun.run_id``, e.g. ``d2_p0.01_s1``).
+    dimension : int
+        D = 2 or 3.
+    pressure : float
+        Target pressure P̂ of the packing.
+    seed : int
+        Seed of the packing.
+    omega_hat, gamma_hat : float
+        Drive frequency ω̂ = ω√(m_small/κ) and dashpot γ̂ = γ/√(κ m_small).
+    mode : str
+        ``continuous`` (the only mode of this slice).
+    amplitude : float
+        Wall displacement amplitude A/d_small.
+    ramp_periods, lockin_periods : int
+        sin² start-up ramp and lock-in window, in drive periods.
+    samples_per_period : int
+        Recorded frames per drive period.
+    tolerance : float
+        Integrator error bound on q̂ at ω̂ (``grainsound.timestep``).
+    absorber_length : float
+        Length (d_small) of the graded viscous layer in front of the right wall; 0 disables it.
+    absorber_strength : float
+        Largest ``fix viscous`` coefficient γ_abs (at the wall side), in √(κ m_small).
+    absorber_slabs : int
+        Number of slabs of the quadratic ramp γ_i = γ_abs ((i − ½)/n)².
+    slab_width : float
+        Width (d_small) of the slabs along x in which the extraction takes medians.
+    engine : str
+        ``lammps`` (the time-domain MD of this system; ``linear`` is to come).
+    """
+
+    name: str
+    packing_id: str
+    dimension: int
+    pressure: float
+    seed: int
+    omega_hat: float
+    gamma_hat: float
+    mode: str = "continuous"
+    amplitude: float = 1.0e-5
+    ramp_periods: int = 3
+    lockin_periods: int = 4
+    samples_per_period: int = 32
+    tolerance: float = 1.0e-3
+    absorber_length: float = 0.0
+    absorber_strength: float = 0.0
+    absorber_slabs: int = 8
+    slab_width: float = 1.0
+    engine: str = "lammps"
+
+    @property
+    def run_id(self) -> str:
+        """Stable folder name, e.g. ``d2_p0.01_s1_w0.5_g1`` (``_<engine>`` appended unless lammps)."""
+        base = f"{self.packing_id}_w{self.omega_hat:.6g}_g{self.gamma_hat:.6g}"
+        return base if self.engine == "lammps" else f"{base}_{self.engine}"
 
     def as_dict(self) -> dict:
         out = asdict(self)
