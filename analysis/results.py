@@ -47,7 +47,9 @@ from analysis.signals import ChainSignal
 __all__ = ["SCHEMA", "SUMMARY_COLUMNS", "TIMING_COLUMNS", "timing_row", "is_complete", "IncompleteResult",
            "RunResult", "write_run", "load_run",
            "PACKING_SCHEMA", "PACKING_COLUMNS", "PackingResult", "write_packing", "load_packing", "packing_row",
-           "summary_row", "provenance", "atomic_write_csv"]
+           "summary_row", "provenance", "atomic_write_csv",
+           "WAVES_SCHEMA", "WAVES_COLUMNS", "WAVES_TIMING_COLUMNS", "WavesResult", "write_waves_run", "load_waves_run",
+           "waves_row", "waves_timing_row"]
 
 SCHEMA = "grainsound.run/1"
 
@@ -292,7 +294,7 @@ def timing_row(result: RunResult) -> dict:
 
 def is_complete(path: str | Path) -> bool:
     """True if ``path`` is a readable, complete run or packing file (of either schema)."""
-    for loader in (load_run, load_packing):
+    for loader in (load_run, load_packing, load_waves_run):
         try:
             loader(path)
         except IncompleteResult:
@@ -438,3 +440,169 @@ def packing_row(result: PackingResult) -> dict:
         "n_wall_grains": int(np.count_nonzero(result.grains["walls"])),
     }
     return {key: row[key] for key in PACKING_COLUMNS}
+
+
+# ----------------------------------------------------------------------------------------
+# Wave runs through packings (system: waves).  A run file
+# (results/<name>/waves/<run_id>/result.h5)::
+#
+#     /            attrs  schema "grainsound.waves/1", complete (set last), run_id, system, dimension,
+#                         engine, mode
+#     /provenance  attrs  as for runs
+#     /parameters  attrs  every run parameter (and ``json``)
+#     /plan        attrs  timestep, schedule, the packing's bounds (packing_mu_max, packing_c_max, ...)
+#     /deck               the concrete deck that ran (text)
+#     /packing     attrs  packing_h5 (relative to the results folder), packing_id, pressure, z, phi, ...
+#     /signal      time (n_frames,), displacement (n_frames, N) float64 of every grain
+#     /grains      x0, walls, rattler, amplitude_real/imag (lock-in Z), unsteadiness, snr, used
+#     /fit         attrs  k_hat(_err), alpha_hat(_err), c_hat(_err), fit_x_min/max, n_fit, n_slabs,
+#                         reliable, reliability (the reason), window limits
+#     /fit/slabs          per slab x, log_amplitude, phase (unwrapped), count, used
+#     /theory      attrs  a reference, if the packing has one (the square lattice: the chain's q̂)
+#     /health      attrs  finite_ok, contacts_changed (all grains), contacts_changed_backbone, contacts_ok, valid
+#     /run         attrs  wall_seconds, atom_steps_per_second, ...
+# ----------------------------------------------------------------------------------------
+
+WAVES_SCHEMA = "grainsound.waves/1"
+
+#: Columns of a waves sweep's summary.csv, in order.
+WAVES_COLUMNS = [
+    "run_id", "system", "dimension", "engine", "mode", "omega_hat", "gamma_hat", "omega_gamma", "pressure",
+    "pressure_measured", "seed", "packing_id", "packing_h5", "n_grains", "amplitude", "absorber_length",
+    "k_hat", "k_hat_err", "alpha_hat", "alpha_hat_err", "c_hat", "c_hat_err", "fit_x_min", "fit_x_max", "n_fit",
+    "n_slabs", "k_residual", "alpha_residual", "reliable", "reliability", "dt_hat", "integrator_error",
+    "duration", "finite_ok", "contacts_changed", "contacts_changed_backbone", "contacts_ok", "valid",
+    "grainsound_version", "git_commit", "lammps_version",
+]
+
+#: Columns of a waves sweep's timings.csv.
+WAVES_TIMING_COLUMNS = ["run_id", "omega_hat", "gamma_hat", "pressure", "seed", "n_grains", "n_steps",
+                        "wall_seconds", "loop_seconds", "atom_steps_per_second"]
+
+#: Fitted values that are NaN for a run that is not finite.
+WAVES_FITTED = ["k_hat", "k_hat_err", "alpha_hat", "alpha_hat_err", "c_hat", "c_hat_err", "k_residual",
+                "alpha_residual"]
+
+
+def write_waves_run(path: str | Path, *, parameters: dict, plan: dict, deck_text: str, packing: dict,
+                    time, displacement, grains: dict, fit: dict, slabs: dict, theory: dict, health: dict,
+                    run_info: dict, prov: dict) -> Path:
+    """Write one waves run atomically and mark it complete last."""
+    path = Path(path)
+    opts = {"compression": "gzip", "shuffle": True}
+    with _atomic_result(path, WAVES_SCHEMA) as h5:
+        h5.attrs["run_id"] = parameters["run_id"]
+        h5.attrs["system"] = "waves"
+        h5.attrs["dimension"] = int(parameters["dimension"])
+        h5.attrs["engine"] = parameters["engine"]
+        h5.attrs["mode"] = parameters["mode"]
+        _set_attrs(h5.create_group("provenance"), prov)
+        par = h5.create_group("parameters")
+        _set_attrs(par, parameters)
+        par.attrs["json"] = json.dumps(parameters, sort_keys=True)
+        _set_attrs(h5.create_group("plan"), plan)
+        h5.create_dataset("deck", data=deck_text, dtype=h5py.string_dtype())
+        _set_attrs(h5.create_group("packing"), packing)
+        sig = h5.create_group("signal")
+        sig.create_dataset("time", data=np.asarray(time, float), **opts)
+        sig.create_dataset("displacement", data=np.asarray(displacement, float), **opts)
+        grp = h5.create_group("grains")
+        for key, value in grains.items():
+            grp.create_dataset(key, data=np.asarray(value))
+        fgrp = h5.create_group("fit")
+        _set_attrs(fgrp, fit)
+        sgrp = fgrp.create_group("slabs")
+        for key, value in slabs.items():
+            sgrp.create_dataset(key, data=np.asarray(value))
+        _set_attrs(h5.create_group("theory"), theory)
+        _set_attrs(h5.create_group("health"), health)
+        _set_attrs(h5.create_group("run"), run_info)
+    return path
+
+
+@dataclass
+class WavesResult:
+    """A loaded waves run: scalars as dicts, arrays loaded on access."""
+
+    path: Path
+    parameters: dict
+    plan: dict
+    packing: dict
+    fit: dict
+    theory: dict
+    health: dict
+    run: dict
+    provenance: dict
+
+    def grains(self) -> dict:
+        """Per-grain arrays; ``amplitude`` is the complex lock-in Z."""
+        with h5py.File(self.path, "r") as h5:
+            out = {key: ds[()] for key, ds in h5["grains"].items()}
+        out["amplitude"] = out["amplitude_real"] + 1j * out["amplitude_imag"]
+        return out
+
+    def slabs(self) -> dict:
+        with h5py.File(self.path, "r") as h5:
+            return {key: ds[()] for key, ds in h5["fit/slabs"].items()}
+
+    def signal(self) -> tuple[np.ndarray, np.ndarray]:
+        """(time, displacement) of every grain, float64."""
+        with h5py.File(self.path, "r") as h5:
+            return h5["signal/time"][()], h5["signal/displacement"][()]
+
+
+def load_waves_run(path: str | Path) -> WavesResult:
+    """Open a waves run file, refusing incomplete or corrupted ones (:class:`IncompleteResult`)."""
+    path = Path(path)
+    with _refuse_unreadable(path, "waves result"):
+        with h5py.File(path, "r") as h5:
+            if h5.attrs.get("schema") != WAVES_SCHEMA or not bool(h5.attrs.get("complete", False)):
+                raise IncompleteResult(f"{path}: not a complete {WAVES_SCHEMA} file")
+            result = WavesResult(path=path, parameters=json.loads(h5["parameters"].attrs["json"]),
+                                 plan=_attrs(h5["plan"]), packing=_attrs(h5["packing"]), fit=_attrs(h5["fit"]),
+                                 theory=_attrs(h5["theory"]), health=_attrs(h5["health"]), run=_attrs(h5["run"]),
+                                 provenance=_attrs(h5["provenance"]))
+            _ = h5["signal/displacement"].shape  # touch the data to detect truncation
+    return result
+
+
+def waves_row(result: WavesResult) -> dict:
+    """One summary.csv row of a waves sweep."""
+    p, f, h, pk = result.parameters, result.fit, result.health, result.packing
+    finite = bool(h.get("finite_ok", False))
+    row = {
+        "run_id": p["run_id"], "system": "waves", "dimension": p["dimension"], "engine": p["engine"],
+        "mode": p["mode"], "omega_hat": p["omega_hat"], "gamma_hat": p["gamma_hat"],
+        "omega_gamma": p["omega_hat"] * p["gamma_hat"], "pressure": p["pressure"],
+        "pressure_measured": pk.get("pressure", math.nan), "seed": p["seed"], "packing_id": p["packing_id"],
+        "packing_h5": pk.get("packing_h5", ""), "n_grains": pk.get("n_grains", -1), "amplitude": p["amplitude"],
+        "absorber_length": p["absorber_length"],
+        **{key: f.get(key, math.nan) for key in ("k_hat", "k_hat_err", "alpha_hat", "alpha_hat_err", "c_hat",
+                                                  "c_hat_err", "fit_x_min", "fit_x_max", "k_residual",
+                                                  "alpha_residual")},
+        "n_fit": f.get("n_fit", 0), "n_slabs": f.get("n_slabs", 0),
+        "reliable": bool(f.get("reliable", False)) and bool(h.get("valid", False)),
+        "reliability": f.get("reliability", "") if bool(h.get("valid", False)) else
+        f"invalid run ({h.get('reason', 'health')}); fit: {f.get('reliability', '')}",
+        "dt_hat": result.plan["dt_hat"], "integrator_error": result.plan["integrator_error"],
+        "duration": result.plan["duration"], "finite_ok": finite,
+        "contacts_changed": int(h.get("contacts_changed", -1)),
+        "contacts_changed_backbone": int(h.get("contacts_changed_backbone", -1)),
+        "contacts_ok": bool(h.get("contacts_ok", False)), "valid": bool(h.get("valid", False)),
+        "grainsound_version": result.provenance.get("grainsound_version", ""),
+        "git_commit": result.provenance.get("git_commit", ""),
+        "lammps_version": result.provenance.get("lammps_version", ""),
+    }
+    if not finite:
+        row.update({key: math.nan for key in WAVES_FITTED})
+    return {key: row[key] for key in WAVES_COLUMNS}
+
+
+def waves_timing_row(result: WavesResult) -> dict:
+    """One timings.csv row of a waves sweep."""
+    p, r = result.parameters, result.run
+    row = {"run_id": p["run_id"], "omega_hat": p["omega_hat"], "gamma_hat": p["gamma_hat"], "pressure": p["pressure"],
+           "seed": p["seed"], "n_grains": result.packing.get("n_grains", -1), "n_steps": r.get("n_steps", -1),
+           "wall_seconds": r.get("wall_seconds", math.nan), "loop_seconds": r.get("loop_seconds", math.nan),
+           "atom_steps_per_second": r.get("atom_steps_per_second", math.nan)}
+    return {key: row[key] for key in WAVES_TIMING_COLUMNS}

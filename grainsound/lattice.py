@@ -64,6 +64,6 @@ def write_square_lattice(folder: Path, n_columns: int, n_rows: int, spacing: flo
         folder / "packing.h5", parameters=run.as_dict(), positions=positions, diameters=diameters,
         masses=np.ones(n), types=types, walls=walls, box_lo=np.zeros(2), box_lengths=lengths, stats=stats,
         network=network, rattlers=rattlers, net_force=net_forces(n, network), stress_lammps=voigt,
-        stress_after_check=voigt, check={"lattice": True}, protocol={"cycles": "[]", "lattice": True},
+        stress_after_check=voigt, check={"lattice": True}, protocol={"cycles": "[]", "lattice": True, "spacing": a},
         decks={}, prov=provenance())
     return data, h5

@@ -29,6 +29,18 @@ DRIVE_TXT = RUN_DIR + "/drive.txt"
 FINAL_DUMP = RUN_DIR + "/final.dump"
 ENERGY_TXT = RUN_DIR + "/energy.txt"
 
+# system waves: one folder per run (its own wildcard, so the chain's run_id constraint never applies)
+WAVES_DIR = RESULTS + "/waves/{waves_id}"
+WAVES_DECK = WAVES_DIR + "/in.waves.lmp"
+WAVES_PARAMS = WAVES_DIR + "/params.json"
+WAVES_LAMMPS_LOG = WAVES_DIR + "/log.lammps"
+WAVES_RUN_JSON = WAVES_DIR + "/run.json"
+WAVES_SIGNAL = WAVES_DIR + "/signal.dump"
+WAVES_INITIAL = WAVES_DIR + "/initial.dump"
+WAVES_FINAL = WAVES_DIR + "/final.dump"
+WAVES_CONTACTS = WAVES_DIR + "/contacts.txt"
+WAVES_RESULT = WAVES_DIR + "/result.h5"
+
 
 def figure(stem: str, ext: str = "png") -> str:
     """A sweep figure, e.g. ``results/{name}/figures/dispersion.png``."""

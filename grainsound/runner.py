@@ -79,7 +79,7 @@ def _loop_stats(log_text: str) -> tuple[float, int, int]:
 
 
 def run_deck(deck: Path, outputs: list[str], destination: Path, log_path: Path,
-             mpi_ranks: int = 1) -> RunInfo:
+             mpi_ranks: int = 1, inputs: dict[str, Path] | None = None) -> RunInfo:
     """Run ``deck`` and move the named ``outputs`` into ``destination``.
 
     Parameters
@@ -94,6 +94,9 @@ def run_deck(deck: Path, outputs: list[str], destination: Path, log_path: Path,
         Where the LAMMPS log (with progress lines) is kept.
     mpi_ranks : int
         MPI ranks; 1 runs serial.
+    inputs : dict, optional
+        ``{name: path}`` of files the deck reads, copied into the scratch folder under ``name``
+        (decks take fixed file names, never paths).
 
     Raises
     ------
@@ -106,6 +109,8 @@ def run_deck(deck: Path, outputs: list[str], destination: Path, log_path: Path,
     shutil.rmtree(scratch, ignore_errors=True)
     scratch.mkdir()
     shutil.copyfile(deck, scratch / "in.lmp")
+    for name, source in (inputs or {}).items():
+        shutil.copyfile(source, scratch / name)
     log_path = Path(log_path).resolve()
     log_path.parent.mkdir(parents=True, exist_ok=True)
     argv = lmp_argv(mpi_ranks) + ["-in", "in.lmp", "-log", str(log_path), "-screen", "none", "-nocite"]

@@ -1,0 +1,346 @@
+"""System ``waves``: sound through a jammed 2D/3D packing, driven by its left wall.
+
+What this module owns (see ``docs/architecture.md`` and ``docs/waves.md``):
+
+* the expansion of a validated config into :class:`~grainsound.specs.WavesRun` specs
+  (:func:`expand`): the packings of :func:`grainsound.packing.packings_of` (pressure outer,
+  seed inner) × ω̂ × γ̂; each packing is built once (by ``packing.smk``) for all its runs;
+* the config-level checks (:func:`check_config`); the checks that need the packing itself
+  (the drive amplitude against its mean overlap, the channel long enough for the schedule)
+  run in the render job, before LAMMPS starts (:func:`check_against_packing`);
+* the plan of a run from its packing (:func:`plan_waves_run`): the timestep (the chain's rule
+  capped by a Gershgorin bound on the packing's stiffest mode), the duration (ramp, transit of
+  the fit window at a lower bound of the sound speed, lock-in) and the reflection guard (an
+  upper bound of the signal speed), and the deck variables (:func:`deck_variables`);
+* the targets and the guarded result files.
+
+Units: κ = m_small = d_small = 1; ω̂ = ω√(m_small/κ), γ̂ = γ/√(κ m_small); lengths in d_small.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from analysis.results import PackingResult
+from grainsound import paths
+from grainsound.packing import check as check_packing
+from grainsound.packing import complete_config, initial_configuration, packings_of
+from grainsound.specs import ConfigError, PackingRun, WavesRun
+from grainsound.timestep import STABILITY_SAFETY, TimestepPlan, integrator_error, plan_timestep, stability_limit
+
+__all__ = ["SYSTEM", "ENGINES", "complete_config", "expand", "check_config", "check_against_packing", "targets", "result_files",
+           "PackingBounds", "packing_bounds", "WavesPlan", "plan_waves_run", "deck_variables",
+           "AMPLITUDE_OVERLAP_FRACTION", "MIN_FIT_LENGTH", "WALL_SKIP"]
+
+SYSTEM = "waves"
+#: Engines a waves run may use (``linear``, the frequency-domain solve, is to come).
+ENGINES = ("lammps",)
+#: Largest relative displacement of neighbouring grains (bounded by 2A) as a fraction of the
+#: packing's mean contact overlap (as for the chain: contacts stay closed and linear).
+AMPLITUDE_OVERLAP_FRACTION = 0.1
+#: The planned fit window must be at least this long (d_small).
+MIN_FIT_LENGTH = 5.0
+#: Skip this many large diameters next to the driven wall (its layering) in the fit.
+WALL_SKIP = 2.0
+#: Extra periods between the end of the ramp and the lock-in (as the chain's two settling periods).
+SETTLE_PERIODS = 2
+#: The affine estimate of the longitudinal speed over-estimates the relaxed one (non-affine
+#: relaxation lowers the modulus); half of it is the lower bound used for the transit time.
+C_LOW_FRACTION = 0.5
+
+
+def expand(config: dict) -> list[WavesRun]:
+    """All runs of a validated config, in a stable order (packing outer, then ω̂, then γ̂)."""
+    if config.get("system") != SYSTEM:
+        return []
+    drive, sweep, block = config["drive"], config["sweep"], config["waves"]
+    runs, seen = [], set()
+    for packing, omega_hat, gamma_hat in itertools.product(packings_of(config), sweep["omega_hat"],
+                                                           sweep["gamma_hat"]):
+        run = WavesRun(
+            name=config["name"], packing_id=packing.run_id, dimension=packing.dimension,
+            pressure=packing.pressure_target, seed=packing.seed, omega_hat=float(omega_hat),
+            gamma_hat=float(gamma_hat), mode=drive["mode"], amplitude=float(drive["amplitude"]),
+            ramp_periods=int(drive["ramp_periods"]), lockin_periods=int(drive["lockin_periods"]),
+            samples_per_period=int(drive["samples_per_period"]), tolerance=float(config["timestep"]["tolerance"]),
+            absorber_length=float(block["absorber_length"]), absorber_strength=float(block["absorber_strength"]),
+            absorber_slabs=int(block["absorber_slabs"]), slab_width=float(block["slab_width"]),
+            engine=config["engine"],
+        )
+        if run.run_id in seen:
+            raise ConfigError(f"sweep: ω̂={omega_hat}, γ̂={gamma_hat} appears twice for packing "
+                              f"{packing.run_id} (run {run.run_id})")
+        seen.add(run.run_id)
+        runs.append(run)
+    return runs
+
+
+def check_config(config: dict) -> None:
+    """Config-level checks (no packing needed yet); each error names the key and the range."""
+    if config.get("system") != SYSTEM:
+        return
+    if config["drive"]["mode"] != "continuous":
+        raise ConfigError(f"drive.mode = {config['drive']['mode']!r}: system waves drives continuously only "
+                          "(the pulse is not implemented for packings). Allowed: continuous")
+    if config["engine"] not in ENGINES:
+        raise ConfigError(f"engine = {config['engine']!r} is not available for system waves. "
+                          f"Allowed: {', '.join(ENGINES)}")
+    block = config["waves"]
+    for packing in packings_of(config):
+        check_packing(packing)
+        length = float(initial_configuration(packing)["box"][0])  # the final box is within a few %
+        if block["absorber_length"] > 0 and block["absorber_length"] > 0.5 * length:
+            raise ConfigError(
+                f"waves.absorber_length = {block['absorber_length']} d is more than half the channel "
+                f"(about {length:.3g} d long for packing {packing.run_id}). Allowed: absorber_length <= "
+                f"{0.5 * length:.3g} (or more grains)")
+        if block["absorber_length"] > 0 and block["absorber_strength"] <= 0:
+            raise ConfigError("waves.absorber_strength must be > 0 when waves.absorber_length > 0 "
+                              "(or set absorber_length: 0 to disable the absorber)")
+    for omega_hat in config["sweep"]["omega_hat"]:
+        period = 2 * math.pi / float(omega_hat)
+        if period * (config["drive"]["ramp_periods"] + config["drive"]["lockin_periods"]) > 1e5:
+            raise ConfigError(f"sweep.omega_hat = {omega_hat}: ramp and lock-in alone last more than 1e5 "
+                              "time units. Allowed: a larger omega_hat or fewer periods")
+
+
+def targets(config: dict) -> list[str]:
+    """Everything ``rule all`` builds for a waves sweep: the summary and every run result."""
+    return [paths.SUMMARY.format(name=config["name"]), *result_files(config)]
+
+
+def result_files(config: dict) -> list[str]:
+    """The per-run HDF5 results of the sweep and the packings they use (corruption guard)."""
+    name = config["name"]
+    runs = expand(config)
+    packings = sorted({run.packing_id for run in runs})
+    return ([paths.WAVES_RESULT.format(name=name, waves_id=run.run_id) for run in runs]
+            + [paths.PACKING_H5.format(name=name, packing_id=pid) for pid in packings])
+
+
+# ----------------------------------------------------------------------------------------------
+#  What the packing sets: the stiffest mode, the speeds, the geometry
+# ----------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class PackingBounds:
+    """Bounds read off one packing (κ = m_small = d_small = 1).
+
+    Attributes
+    ----------
+    mu_max : float
+        Gershgorin bound on the largest eigenvalue of M^(-1/2) K M^(-1/2), K the contact
+        stiffness matrix (normal springs plus the geometric term f/ℓ of each preloaded
+        contact): ω_max² ≤ μ_max κ/m_small.  A chain has exactly 4.
+    stiffness_scale : float
+        s = √(μ_max/4): the packing's top mode is at most s times the chain's.
+    branch_max : float
+        Longest contact branch ℓ (centre distance).
+    c_max : float
+        Upper bound of the signal speed, s·ℓ_max (a chain: a per time unit, its largest group speed).
+    c_affine : float
+        Affine estimate of the longitudinal speed along x, √(M_aff/ρ) with
+        M_aff = (1/V) Σ_c κ ℓ_c² n_x⁴ and ρ = Σ m / V (exact for the square lattice: a).
+    c_low : float
+        Lower bound used for the transit time, ``C_LOW_FRACTION`` · c_affine.
+    mean_overlap : float
+        Mean contact overlap δ̄ (d_small).
+    x_left, x_right : float
+        Inner faces: largest x of a left-wall grain, smallest x of a right-wall grain.
+    d_max : float
+        Largest diameter.
+    n_species : int
+        S, the number of bulk types (walls are S+1..2S and 2S+1..3S).
+    """
+
+    mu_max: float
+    stiffness_scale: float
+    branch_max: float
+    c_max: float
+    c_affine: float
+    c_low: float
+    mean_overlap: float
+    x_left: float
+    x_right: float
+    d_max: float
+    n_species: int
+
+    @property
+    def length(self) -> float:
+        """Distance between the walls' inner faces (d_small)."""
+        return self.x_right - self.x_left
+
+
+def packing_bounds(packing: PackingResult) -> PackingBounds:
+    """The bounds of :class:`PackingBounds` from a loaded packing."""
+    g, c = packing.grains, packing.contacts
+    pairs = np.asarray(c["pairs"], int)
+    overlap = np.asarray(c["overlap"], float)
+    normal = np.asarray(c["normal"], float)
+    diam = np.asarray(g["diameters"], float)
+    mass = np.asarray(g["masses"], float)
+    walls = np.asarray(g["walls"])
+    x = np.asarray(g["positions"], float)[:, 0]
+    if len(pairs) == 0:
+        raise ConfigError(f"packing {packing.path}: no contacts")
+    i, j = pairs[:, 0], pairs[:, 1]
+    branch = 0.5 * (diam[i] + diam[j]) - overlap
+    # per contact, |K_ij| ≤ κ(1 + δ/ℓ): the normal spring plus the geometric stiffness f/ℓ of the preload
+    k_c = 1.0 + overlap / branch
+    row = np.zeros(len(diam))
+    off = k_c / np.sqrt(mass[i] * mass[j])
+    np.add.at(row, i, k_c / mass[i] + off)
+    np.add.at(row, j, k_c / mass[j] + off)
+    mu_max = float(row[walls == 0].max())
+    scale = math.sqrt(mu_max / 4.0)
+    volume = float(np.prod(packing.box_lengths))
+    modulus = float(np.sum(branch**2 * normal[:, 0] ** 4)) / volume
+    density = float(mass.sum()) / volume
+    c_aff = math.sqrt(modulus / density)
+    n_species = PackingRun(**{k: v for k, v in packing.parameters.items() if k != "run_id"}).n_species_types
+    return PackingBounds(mu_max=mu_max, stiffness_scale=scale, branch_max=float(branch.max()),
+                         c_max=scale * float(branch.max()), c_affine=c_aff, c_low=C_LOW_FRACTION * c_aff,
+                         mean_overlap=float(overlap.mean()), x_left=float(x[walls == -1].max()),
+                         x_right=float(x[walls == 1].min()), d_max=float(diam.max()), n_species=n_species)
+
+
+def check_against_packing(run: WavesRun, bounds: PackingBounds) -> None:
+    """The checks that need the packing, run before LAMMPS starts (:class:`ConfigError`)."""
+    strain = 2.0 * run.amplitude  # |u_i − u_j| ≤ 2A for any phase difference
+    limit = AMPLITUDE_OVERLAP_FRACTION * bounds.mean_overlap
+    if strain >= limit:
+        raise ConfigError(
+            f"drive.amplitude = {run.amplitude} d can move neighbouring grains by up to 2A = {strain:.3g} d, "
+            f"more than {AMPLITUDE_OVERLAP_FRACTION:.0%} of the mean overlap {bounds.mean_overlap:.3g} d of "
+            f"packing {run.packing_id} (P̂ = {run.pressure:g}): contacts would open or turn nonlinear. "
+            f"Allowed: amplitude < {limit / 2.0:.3g} for this packing")
+    if run.absorber_length >= bounds.length - MIN_FIT_LENGTH - WALL_SKIP * bounds.d_max:
+        raise ConfigError(
+            f"waves.absorber_length = {run.absorber_length} d leaves less than {MIN_FIT_LENGTH} d to fit in "
+            f"packing {run.packing_id} ({bounds.length:.4g} d between the walls). Allowed: absorber_length < "
+            f"{bounds.length - MIN_FIT_LENGTH - WALL_SKIP * bounds.d_max:.4g}")
+
+
+# ----------------------------------------------------------------------------------------------
+#  The plan of one run
+# ----------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class WavesPlan:
+    """Derived schedule of one waves run (steps are LAMMPS timesteps; x from the driven face)."""
+
+    timestep: TimestepPlan
+    n_periods: int
+    n_steps: int
+    sample_start: int
+    thermo_every: int
+    settle_time: float
+    fit_length_target: float
+    reflection_free_length: float
+    bounds: PackingBounds
+
+    @property
+    def duration(self) -> float:
+        return self.n_steps * self.timestep.dt_hat
+
+    def as_dict(self) -> dict:
+        t = self.timestep
+        out = {"dt_hat": t.dt_hat, "steps_per_period": t.steps_per_period, "sample_every": t.sample_every,
+               "samples_per_period": t.samples_per_period, "integrator_error": t.error_estimate,
+               "limited_by": t.limited_by, "n_periods": self.n_periods, "n_steps": self.n_steps,
+               "sample_start": self.sample_start, "thermo_every": self.thermo_every,
+               "duration": self.duration, "settle_time": self.settle_time,
+               "fit_length_target": self.fit_length_target,
+               "reflection_free_length": self.reflection_free_length}
+        out.update({f"packing_{k}": v for k, v in asdict(self.bounds).items()})
+        return out
+
+
+def _packing_timestep(run: WavesRun, bounds: PackingBounds) -> TimestepPlan:
+    """The chain's Δt̂ (accuracy at ω̂, ``grainsound.timestep``) capped by the packing's stability.
+
+    A mode of M^(-1/2) L M^(-1/2) with eigenvalue μ obeys ü + γμu̇ + κμu = 0 (springs and
+    dashpots share the contact geometry).  The chain's top mode has μ = 4 and is stable for
+    Δt̂ < 1/(γ̂ + √(γ̂² + 1)); with μ = 4s², rescaling time by s maps the mode onto the chain's with
+    γ̂ → sγ̂, so the packing is stable for Δt̂ < stability_limit(sγ̂)/s; we keep the chain's factor
+    ``STABILITY_SAFETY`` and take s from the Gershgorin bound (never below 1).
+    """
+    chain = plan_timestep(run.omega_hat, run.gamma_hat, run.tolerance, run.samples_per_period)
+    s = max(1.0, bounds.stiffness_scale)
+    dt_stab = STABILITY_SAFETY * stability_limit(s * run.gamma_hat) / s
+    if chain.dt_hat <= dt_stab:
+        return chain
+    period = 2.0 * math.pi / run.omega_hat
+    sample_every = max(1, math.ceil(period / dt_stab / run.samples_per_period))
+    steps = sample_every * run.samples_per_period
+    dt = period / steps
+    return TimestepPlan(dt_hat=dt, steps_per_period=steps, sample_every=sample_every,
+                        samples_per_period=run.samples_per_period,
+                        error_estimate=integrator_error(run.omega_hat, run.gamma_hat, dt),
+                        limited_by="packing stability")
+
+
+def plan_waves_run(run: WavesRun, bounds: PackingBounds) -> WavesPlan:
+    """Timestep and duration of ``run`` on a packing; :class:`ConfigError` if the channel is too short.
+
+    The wave must have crossed the fit window, x ≤ x_fit from the driven face, at the lower speed
+    bound c_low and then have lasted through ramp, settling and lock-in:
+    T ≥ t_settle + x_fit/c_low.  Without an absorber, no reflection from the right wall (at
+    distance L) may reach the window before the record ends: x_fit ≤ 2L − c_max·T.  Both hold
+    for T = (2L + c_low t_settle)/(c_low + c_max), which gives the largest window,
+    x_fit = c_low (T − t_settle).  With the absorber the window ends at its start (less a margin
+    of two diameters) and T follows from the first condition alone.
+    """
+    check_against_packing(run, bounds)
+    tplan = _packing_timestep(run, bounds)
+    period = 2.0 * math.pi / run.omega_hat
+    settle = (run.ramp_periods + SETTLE_PERIODS + run.lockin_periods) * period
+    length = bounds.length
+    skip = WALL_SKIP * bounds.d_max
+    if run.absorber_length > 0:
+        fit_target = length - run.absorber_length - 2.0 * bounds.d_max
+        duration = settle + fit_target / bounds.c_low
+    else:
+        duration = (2.0 * length + bounds.c_low * settle) / (bounds.c_low + bounds.c_max)
+        fit_target = bounds.c_low * (duration - settle)
+    if fit_target - skip < MIN_FIT_LENGTH:
+        need = settle * bounds.c_low * bounds.c_max / (bounds.c_low + bounds.c_max)
+        raise ConfigError(
+            f"packing {run.packing_id} is too short for ω̂ = {run.omega_hat}: the ramp, settling and lock-in "
+            f"last {settle:.4g} time units, and with the speed bounds c_low = {bounds.c_low:.3g}, c_max = "
+            f"{bounds.c_max:.3g} the reflection-free steady window is {fit_target:.3g} d long, less than "
+            f"{MIN_FIT_LENGTH:g} d beyond the wall layer ({skip:.3g} d). Allowed: a channel longer than about "
+            f"{length + (MIN_FIT_LENGTH + skip + need - fit_target) / 2:.4g} d (more grains), a larger "
+            "omega_hat, fewer ramp_periods/lockin_periods, or waves.absorber_length > 0")
+    n_periods = int(math.ceil(duration / period - 1e-9))
+    n_steps = n_periods * tplan.steps_per_period
+    duration = n_steps * tplan.dt_hat
+    reflection_free = (math.inf if run.absorber_length > 0 else 2.0 * length - bounds.c_max * duration)
+    sample_start = (n_periods - run.lockin_periods) * tplan.steps_per_period
+    thermo_every = max(tplan.sample_every, (n_steps // 20) // tplan.sample_every * tplan.sample_every)
+    return WavesPlan(timestep=tplan, n_periods=n_periods, n_steps=n_steps, sample_start=sample_start,
+                     thermo_every=thermo_every, settle_time=settle, fit_length_target=fit_target,
+                     reflection_free_length=reflection_free, bounds=bounds)
+
+
+def deck_variables(run: WavesRun, plan: WavesPlan) -> dict:
+    """The value of every ``index`` variable of ``lammps_inputs/waves.lmp`` for this run."""
+    return {
+        "dimension": run.dimension,
+        "n_species": plan.bounds.n_species,
+        "kappa": 1.0,
+        "gamma": run.gamma_hat,
+        "omega": run.omega_hat,
+        "amplitude": run.amplitude,
+        "ramp_periods": run.ramp_periods,
+        "absorber_length": run.absorber_length,
+        "absorber_strength": run.absorber_strength,
+        "absorber_slabs": run.absorber_slabs,
+        "dt": plan.timestep.dt_hat,
+        "n_steps": plan.n_steps,
+        "sample_start": plan.sample_start,
+        "sample_every": plan.timestep.sample_every,
+        "thermo_every": plan.thermo_every,
+    }

@@ -1,0 +1,156 @@
+"""The jobs of system ``waves``: render (with the packing's checks), run, extract, aggregate.
+
+Each job reads files and writes files (``workflow/rules/waves.smk``); tests and scripts call
+the same functions (:func:`run_point` chains the first three in one folder).  Path patterns
+live in :mod:`grainsound.paths`.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from analysis.results import (WAVES_COLUMNS, WAVES_TIMING_COLUMNS, atomic_write_csv, load_packing,
+                              load_waves_run, provenance, waves_row, waves_timing_row, write_waves_run)
+from analysis.signals import read_dump_positions
+from analysis.theory import q_hat_lattice, q_hat_lattice_verlet
+from analysis.waves import fit_waves
+from grainsound.decks import render_deck
+from grainsound.runner import atomic_write_text, run_deck, write_run_json
+from grainsound.specs import WavesRun, spec_from_dict
+from grainsound.waves import WALL_SKIP, deck_variables, packing_bounds, plan_waves_run
+
+__all__ = ["RUN_OUTPUTS", "render_run", "execute_run", "extract_run", "aggregate", "run_point"]
+
+log = logging.getLogger("grainsound")
+
+#: Files the waves deck writes, moved into the run folder only when the deck completes.
+RUN_OUTPUTS = ["initial.dump", "signal.dump", "final.dump", "contacts.txt"]
+#: The fixed name under which the packing's data file is handed to the deck.
+DATA_NAME = "packing.data"
+
+
+def render_run(run_params: dict, template: Path, packing_h5: Path, deck_out: Path, params_out: Path) -> None:
+    """Check the run against its packing (before any LAMMPS time), plan it, render deck and params.
+
+    Raises :class:`~grainsound.specs.ConfigError` if the amplitude is too large for the packing's
+    mean overlap or the channel too short for the schedule.
+    """
+    run = spec_from_dict(WavesRun, run_params)
+    packing = load_packing(packing_h5)
+    bounds = packing_bounds(packing)
+    plan = plan_waves_run(run, bounds)  # runs check_against_packing first
+    text = render_deck(Path(template).read_text(encoding="utf-8"), deck_variables(run, plan),
+                       source=f"lammps_inputs/{Path(template).name}")
+    payload = {"run": run.as_dict(), "plan": plan.as_dict(), "template": Path(template).name}
+    atomic_write_text(Path(params_out), json.dumps(payload, indent=2, sort_keys=True))
+    atomic_write_text(Path(deck_out), text)
+    log.info("render %s: Δt̂=%.4g (%s), %d steps, duration %.4g, fit target %.4g d, reflection-free %.4g d",
+             run.run_id, plan.timestep.dt_hat, plan.timestep.limited_by, plan.n_steps, plan.duration,
+             plan.fit_length_target, plan.reflection_free_length)
+
+
+def execute_run(deck: Path, params: Path, packing_data: Path, run_json: Path, log_path: Path,
+                mpi_ranks: int = 1) -> None:
+    """Run a rendered deck on the packing's data file; ``run.json`` is written last."""
+    payload = json.loads(Path(params).read_text())
+    folder = Path(run_json).parent
+    info = run_deck(Path(deck), RUN_OUTPUTS, folder, Path(log_path), mpi_ranks=mpi_ranks,
+                    inputs={DATA_NAME: Path(packing_data)})
+    version = ""
+    for line in Path(log_path).read_text(errors="replace").splitlines()[:3]:
+        if line.startswith("LAMMPS ("):
+            version = line.strip()
+    write_run_json(Path(run_json), info, {"lammps_version": version})
+    log.info("run %s: %.1f s wall on %d rank(s), %.3g atom-steps/s", payload["run"]["run_id"],
+             info.wall_seconds, mpi_ranks, info.atom_steps_per_second)
+
+
+def _read_final(path: Path) -> np.ndarray:
+    """final.dump rows (id type x vx fx ncontact0 ncontact changed), sorted by id."""
+    return np.loadtxt(path, skiprows=9, ndmin=2)
+
+
+def extract_run(params: Path, run_json: Path, deck: Path, packing_h5: Path, result: Path) -> None:
+    """Lock-in amplitudes, slab fit of α̂ and k̂ with errors, health flags → ``result.h5``."""
+    payload = json.loads(Path(params).read_text())
+    run, plan = payload["run"], payload["plan"]
+    folder = Path(run_json).parent
+    info = json.loads(Path(run_json).read_text())
+    packing = load_packing(packing_h5)
+    g = packing.grains
+    _, ids0, x_initial = read_dump_positions(folder / "initial.dump")
+    steps, ids, x = read_dump_positions(folder / "signal.dump")
+    n = len(g["diameters"])
+    if not (np.array_equal(ids0, np.arange(1, n + 1)) and np.array_equal(ids, ids0)):
+        raise ValueError(f"{folder}: dump ids do not match the packing's {n} grains")
+    x0 = x_initial[0]
+    time = steps * plan["dt_hat"]
+    displacement = x - x0
+    finite_ok = bool(np.isfinite(displacement).all())
+    walls, rattler = np.asarray(g["walls"]), np.asarray(g["rattler"], bool)
+    fit = fit_waves(time, np.where(np.isfinite(displacement), displacement, 0.0), x0, walls == 0, rattler,
+                    run["omega_hat"], x_left=plan["packing_x_left"], x_right=plan["packing_x_right"],
+                    d_max=plan["packing_d_max"], slab_width=run["slab_width"], wall_skip=WALL_SKIP,
+                    absorber_length=run["absorber_length"], reflection_free_length=plan["reflection_free_length"])
+    final = _read_final(folder / "final.dump")
+    changed = final[:, 7] > 0
+    changed_backbone = int((changed & ~rattler).sum())
+    health = {"finite_ok": finite_ok, "contacts_changed": int(changed.sum()),
+              "contacts_changed_backbone": changed_backbone, "contacts_ok": changed_backbone == 0}
+    health["valid"] = bool(finite_ok and health["contacts_ok"])
+    health["reason"] = ("ok" if health["valid"] else "non-finite signal" if not finite_ok else
+                        f"{changed_backbone} non-rattler grains changed their contact count")
+    theory = {}
+    if packing.protocol.get("lattice"):
+        a = float(packing.protocol["spacing"])  # q̂ is per spacing a; α̂, k̂ here are per d
+        qv = complex(q_hat_lattice_verlet(run["omega_hat"], run["gamma_hat"], plan["dt_hat"]))
+        ql = complex(q_hat_lattice(run["omega_hat"], run["gamma_hat"]))
+        theory = {"spacing": a, "k_hat_verlet": qv.real / a, "alpha_hat_verlet": qv.imag / a,
+                  "k_hat_lattice": ql.real / a, "alpha_hat_lattice": ql.imag / a}
+    results_root = Path(result).resolve().parents[2]
+    stats = packing.stats
+    packing_info = {"packing_id": run["packing_id"], "n_grains": n,
+                    "packing_h5": os.path.relpath(Path(packing_h5).resolve(), results_root),
+                    "pressure": stats["pressure"], "phi": stats["phi"], "z": stats["z"],
+                    "z_no_rattlers": stats["z_no_rattlers"], "rattler_fraction": stats["rattler_fraction"]}
+    slabs = dict(fit.fit.slabs)
+    grains = {**fit.grains, "walls": walls, "rattler": rattler}
+    write_waves_run(result, parameters=run, plan=plan, deck_text=Path(deck).read_text(), packing=packing_info,
+                    time=time, displacement=displacement, grains=grains, fit=fit.scalars(), slabs=slabs,
+                    theory=theory, health=health, run_info=info, prov=provenance(info.get("lammps_version", "")))
+    f = fit.fit
+    log.info("extract %s: k̂=%.6g±%.2g α̂=%.6g±%.2g over x∈[%.4g, %.4g) (%d slabs, %d grains), reliable=%s (%s); "
+             "contacts changed %d (backbone %d)", run["run_id"], f.k_hat, f.k_hat_err, f.alpha_hat, f.alpha_hat_err,
+             f.fit_x_min, f.fit_x_max, f.n_slabs, f.n_fit, fit.reliable, fit.reason, health["contacts_changed"],
+             changed_backbone)
+
+
+def aggregate(results: list[Path], summary: Path, timings: Path | None = None) -> pd.DataFrame:
+    """Collect waves results into ``summary.csv`` (deterministic) and ``timings.csv``."""
+    loaded = [load_waves_run(path) for path in results]
+    order = ["dimension", "pressure", "seed", "omega_hat", "gamma_hat"]
+    frame = pd.DataFrame([waves_row(r) for r in loaded], columns=WAVES_COLUMNS)
+    frame = frame.sort_values(order).reset_index(drop=True)
+    atomic_write_csv(frame, summary)
+    times = pd.DataFrame([waves_timing_row(r) for r in loaded], columns=WAVES_TIMING_COLUMNS)
+    times = times.sort_values(["pressure", "seed", "omega_hat", "gamma_hat"]).reset_index(drop=True)
+    atomic_write_csv(times, Path(timings) if timings else Path(summary).with_name("timings.csv"))
+    return frame
+
+
+def run_point(run: WavesRun, folder: Path, template: Path, packing_h5: Path, packing_data: Path,
+              mpi_ranks: int = 1) -> Path:
+    """Render, run and extract one run in ``folder`` (outside Snakemake); return the result path."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    deck, params = folder / "in.waves.lmp", folder / "params.json"
+    render_run(run.as_dict(), Path(template), Path(packing_h5), deck, params)
+    execute_run(deck, params, Path(packing_data), folder / "run.json", folder / "log.lammps", mpi_ranks=mpi_ranks)
+    extract_run(params, folder / "run.json", deck, Path(packing_h5), folder / "result.h5")
+    return folder / "result.h5"
