@@ -23,6 +23,7 @@ wildcard_constraints:
 include: "workflow/rules/chain.smk"
 include: "workflow/rules/fit.smk"
 include: "workflow/rules/packing.smk"
+include: "workflow/rules/waves.smk"
 
 
 rule all:

@@ -58,9 +58,13 @@ def complete_config(config: dict) -> dict:
     return config
 
 
+#: Systems whose runs need packings: packing.smk builds them once for all their runs.
+BUILT_FOR = (SYSTEM, "waves")
+
+
 def expand(config: dict) -> list[PackingRun]:
-    """All packings of a validated config (pressure outer, seed inner)."""
-    if config.get("system") != SYSTEM:
+    """All packings of a validated config (pressure outer, seed inner), also for systems that use them."""
+    if config.get("system") not in BUILT_FOR:
         return []
     return packings_of(config)
 
@@ -92,6 +96,8 @@ def packings_of(config: dict) -> list[PackingRun]:
 
 def check_config(config: dict) -> None:
     """Config-level checks of a packing sweep: every packing passes :func:`check`."""
+    if config.get("system") != SYSTEM:
+        return
     for run in expand(config):
         check(run)
 

@@ -24,13 +24,13 @@ from __future__ import annotations
 import re
 from types import ModuleType
 
-from grainsound import chain, fit, packing
+from grainsound import chain, fit, packing, waves
 from grainsound.specs import ConfigError
 
 __all__ = ["SYSTEMS", "get_system", "SpecTable"]
 
 #: Every system, by the value of the config key ``system``.
-SYSTEMS: dict[str, ModuleType] = {module.SYSTEM: module for module in (chain, fit, packing)}
+SYSTEMS: dict[str, ModuleType] = {module.SYSTEM: module for module in (chain, fit, packing, waves)}
 
 
 def get_system(name: str) -> ModuleType:
@@ -63,6 +63,16 @@ class SpecTable:
     def constraint(self) -> str:
         """A regular expression matching exactly the ids (the rules' wildcard constraint)."""
         return "|".join(map(re.escape, sorted(self.by_id))) or "no-such-id"
+
+    def path_of(self, pattern: str):
+        """An input function: ``pattern`` filled from the job's wildcards and its spec's values
+        (e.g. the packing files of a waves run, named by the spec's ``packing_id``)."""
+
+        def path(wildcards) -> str:
+            return pattern.format(**{**self.by_id[getattr(wildcards, self.wildcard)], **dict(wildcards.items())})
+
+        path.__name__ = f"path_of_{pattern.rsplit('/', 1)[-1].replace('.', '_')}"
+        return path
 
     def params(self, wildcards) -> dict:
         """Every validated value of the spec the job's wildcard names (its identity)."""

@@ -19,8 +19,17 @@ properties:
       What to do. `chain`: the 1D grain chain of thesis ch. 2-4. `fit`: fit the one-parameter
       granular model (c0, f*) to measured sediment data (the `fit` block). `packing`: jammed
       2D/3D packings at target pressures (the `packing` block, sweep.pressure × sweep.seed).
-    enum: [chain, fit, packing]
+      `waves`: sound through those packings, driven by the left wall (the packings of the
+      `packing` block × sweep.omega_hat × sweep.gamma_hat; the `waves` block), docs/waves.md.
+    enum: [chain, fit, packing, waves]
     default: chain
+  engine:
+    type: string
+    description: >
+      How a waves run is computed (system waves). `lammps`: time-domain MD of the driven packing
+      (lammps_inputs/waves.lmp). A frequency-domain linear engine is to come.
+    enum: [lammps]
+    default: lammps
   dimension:
     type: integer
     description: >
@@ -45,7 +54,9 @@ properties:
     default: 0.1
   drive:
     type: object
-    description: How grain 1 is driven (thesis §3.3).
+    description: >
+      How grain 1 (chain) or the left wall (waves) is driven (thesis §3.3). Waves: continuous only,
+      and the amplitude must stay below 5 % of the packing's mean overlap (checked when the packing exists).
     additionalProperties: false
     default: {}
     properties:
@@ -214,6 +225,42 @@ properties:
         minimum: 5.0
         maximum: 10000.0
         default: 20.0
+  waves:
+    type: object
+    description: Wave runs through packings (system waves), see grainsound/waves.py and docs/waves.md.
+    additionalProperties: false
+    default: {}
+    properties:
+      absorber_length:
+        type: number
+        description: >
+          Length (d_small) of the graded viscous absorbing layer of bulk grains in front of the right
+          wall; 0 disables it (then the run is cut short so the wall's reflection cannot reach the fit window).
+        minimum: 0.0
+        maximum: 10000.0
+        default: 0.0
+      absorber_strength:
+        type: number
+        description: >
+          Largest fix viscous coefficient γ_abs of the layer (units √(κ m_small)), reached at the wall;
+          slab i of n has γ_abs ((i - 1/2)/n)².
+        minimum: 0.0
+        maximum: 100.0
+        default: 1.0
+      absorber_slabs:
+        type: integer
+        description: Slabs of the absorber's quadratic ramp.
+        minimum: 1
+        maximum: 200
+        default: 8
+      slab_width:
+        type: number
+        description: >
+          Width (d_small) of the slabs along x in which the extraction takes medians of ln|Z| and of the
+          phase; k̂·slab_width must stay below π/2 (a run whose slab phases jump more is flagged).
+        exclusiveMinimum: 0.0
+        maximum: 20.0
+        default: 1.0
   fit:
     type: object
     description: Data fit (system fit), see analysis/fitting.py and docs/physical_units.md.

@@ -1,0 +1,21 @@
+"""Snakemake script: run one rendered waves deck on its packing's data file.
+
+The MPI rank count is the job's ``threads``, never a param (changing it reruns nothing).
+"""
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(snakemake.scriptdir)))  # noqa: F821
+import _snakelog  # noqa: E402
+
+from grainsound.runner import RunFailed  # noqa: E402
+from grainsound.waves_jobs import execute_run  # noqa: E402
+
+_snakelog.setup(snakemake)  # noqa: F821
+try:
+    execute_run(Path(snakemake.input.deck), Path(snakemake.input.params),  # noqa: F821
+                Path(snakemake.input.packing_data), Path(snakemake.output.run_json),  # noqa: F821
+                Path(snakemake.log.lammps), mpi_ranks=snakemake.threads)  # noqa: F821
+except RunFailed as exc:
+    print(f"[grainsound] {exc}", file=sys.stderr)
+    sys.exit(1)

@@ -1,0 +1,106 @@
+# system: waves — sound through jammed packings driven by the left wall (grainsound/waves.py):
+# render a deck per run (checked against its packing first), run LAMMPS, extract α̂ and k̂ with
+# uncertainties, aggregate summary.csv.  The packings are built by packing.smk, once for every
+# run that uses them (these rules depend on its outputs).
+from grainsound import waves as waves_system
+
+# every validated value of each run: its identity (execution settings are not in it)
+WAVES_RUNS = SpecTable(waves_system.expand(config), "waves_id")
+
+
+wildcard_constraints:
+    waves_id=WAVES_RUNS.constraint,
+
+
+# summary.csv is also the chain's aggregate output: the active system's rule makes it
+if config["system"] == waves_system.SYSTEM:
+
+    ruleorder: aggregate_waves > aggregate_sweep
+
+else:
+
+    ruleorder: aggregate_sweep > aggregate_waves
+
+
+rule render_waves_deck:
+    input:
+        template=str(TEMPLATES / "waves.lmp"),
+        packing_h5=WAVES_RUNS.path_of(paths.PACKING_H5),
+    output:
+        deck=paths.WAVES_DECK,
+        params=paths.WAVES_PARAMS,
+    params:
+        run=WAVES_RUNS.params,
+    log:
+        paths.rule_log("render_waves", "waves_id"),
+    benchmark:
+        paths.rule_benchmark("render_waves", "waves_id")
+    conda:
+        "../envs/grainsound.yaml"
+    script:
+        "../../scripts/render_waves_deck.py"
+
+
+rule run_waves:
+    input:
+        deck=paths.WAVES_DECK,
+        params=paths.WAVES_PARAMS,
+        packing_data=WAVES_RUNS.path_of(paths.PACKING_DATA),
+    output:
+        run_json=paths.WAVES_RUN_JSON,
+        signal=paths.WAVES_SIGNAL,
+        initial=paths.WAVES_INITIAL,
+        final=paths.WAVES_FINAL,
+        contacts=paths.WAVES_CONTACTS,
+    log:
+        script=paths.rule_log("run_waves", "waves_id"),
+        lammps=paths.WAVES_LAMMPS_LOG,
+    benchmark:
+        paths.rule_benchmark("run_waves", "waves_id")
+    threads: lammps_threads
+    resources:
+        mpi_ranks=lammps_threads,
+        runtime=lammps_runtime,
+        mem_mb=lammps_mem_mb,
+    conda:
+        "../envs/grainsound.yaml"
+    script:
+        "../../scripts/run_waves.py"
+
+
+rule extract_waves:
+    input:
+        deck=paths.WAVES_DECK,
+        params=paths.WAVES_PARAMS,
+        run_json=paths.WAVES_RUN_JSON,
+        signal=paths.WAVES_SIGNAL,
+        initial=paths.WAVES_INITIAL,
+        final=paths.WAVES_FINAL,
+        contacts=paths.WAVES_CONTACTS,
+        packing_h5=WAVES_RUNS.path_of(paths.PACKING_H5),
+    output:
+        result=paths.WAVES_RESULT,
+    log:
+        paths.rule_log("extract_waves", "waves_id"),
+    benchmark:
+        paths.rule_benchmark("extract_waves", "waves_id")
+    conda:
+        "../envs/grainsound.yaml"
+    script:
+        "../../scripts/extract_waves.py"
+
+
+rule aggregate_waves:
+    input:
+        results=[paths.WAVES_RESULT.format(name=NAME, waves_id=run.run_id) for run in waves_system.expand(config)],
+    output:
+        summary=paths.SUMMARY,
+        timings=paths.TIMINGS,
+    log:
+        paths.rule_log("aggregate_waves"),
+    benchmark:
+        paths.rule_benchmark("aggregate_waves")
+    conda:
+        "../envs/grainsound.yaml"
+    script:
+        "../../scripts/aggregate_waves.py"
