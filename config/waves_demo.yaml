@@ -18,7 +18,8 @@ drive:
 timestep:
   tolerance: 1.0e-2     # integrator error on q̂ at ω̂ (docs/timestep.md)
 waves:
-  absorber_length: 0.0  # no absorber: the run ends before the right wall's reflection returns
+  absorber_length: 15.0 # graded viscous layer in front of the right wall (no wait for its reflection)
+  absorber_strength: 1.0
   slab_width: 1.0
 sweep:
   pressure: [0.1, 0.01]
