@@ -58,7 +58,7 @@ def test_only_the_shim_imports_lammps():
 def test_every_registered_system_provides_the_interface():
     from grainsound.systems import SYSTEMS
 
-    assert set(SYSTEMS) == {"chain", "fit", "packing"}
+    assert set(SYSTEMS) == {"chain", "fit", "packing", "waves"}
     for name, module in SYSTEMS.items():
         assert module.SYSTEM == name
         for attribute in ("check_config", "expand", "targets", "result_files"):

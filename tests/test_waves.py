@@ -1,0 +1,235 @@
+"""System waves: the slab fit, the checks before LAMMPS, the square-lattice validation against the
+exact time-discrete chain, contact-change detection, and a small disordered packing through the
+whole Snakemake pipeline."""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from tests.conftest import PACKING_TEMPLATES, SNAKEMAKE, TEMPLATES
+
+from analysis.results import load_packing, load_waves_run
+from analysis.theory import q_hat_lattice_verlet
+from analysis.waves import fit_slabs
+from grainsound.config import validate_config
+from grainsound.lattice import write_square_lattice
+from grainsound.lammps_shim import lmp_binary
+from grainsound.packing_jobs import run_packing_job
+from grainsound.specs import ConfigError, PackingRun, WavesRun
+from grainsound.waves import packing_bounds
+from grainsound.waves_jobs import render_run, run_point
+
+PROJECT = Path(__file__).resolve().parent.parent
+WAVES_TEMPLATE = TEMPLATES / "waves.lmp"
+SPACING = 0.9
+
+
+def _lattice_run(omega_hat, gamma_hat, **kw) -> WavesRun:
+    opts = dict(amplitude=1e-4, tolerance=1e-2, slab_width=SPACING)
+    opts.update(kw)
+    return WavesRun(name="validation", packing_id="lattice", dimension=2, pressure=0.1, seed=0,
+                    omega_hat=omega_hat, gamma_hat=gamma_hat, **opts)
+
+
+# ------------------------------------------------------------------------------------------- fit
+def test_fit_slabs_recovers_a_damped_wave_despite_outliers_and_rattlers():
+    rng = np.random.default_rng(3)
+    x = rng.uniform(0, 40, 4000)
+    k, alpha = 0.7, 0.05
+    z = 1e-5 * np.exp((1j * k - alpha) * x) * (1 + 0.01 * rng.standard_normal(len(x)))
+    mask = np.ones(len(x), bool)
+    bad = rng.random(len(x)) < 0.05  # rattler-like grains with wild amplitudes and phases ...
+    z[bad] *= 30 * np.exp(1j * rng.uniform(-np.pi, np.pi, bad.sum()))
+    fit = fit_slabs(x, z, mask, slab_width=1.0, omega_hat=0.5)  # ... the slab medians ignore them
+    assert fit.status == "ok" and fit.n_slabs == 40
+    assert abs(fit.k_hat - k) < 5 * fit.k_hat_err + 1e-3
+    assert abs(fit.alpha_hat - alpha) < 5 * fit.alpha_hat_err + 1e-3
+    assert fit.c_hat == pytest.approx(0.5 / fit.k_hat)
+    masked = fit_slabs(x, z, mask & ~bad, slab_width=1.0)  # excluding them (the rattler mask) is better still
+    assert abs(masked.k_hat - k) < 2e-3 and abs(masked.alpha_hat - alpha) < 2e-3
+
+
+def test_fit_slabs_reports_too_few_slabs():
+    x = np.array([0.1, 0.2, 1.5])
+    assert fit_slabs(x, np.ones(3, complex), np.ones(3, bool), 1.0).status.startswith("only 2 slabs")
+
+
+# ----------------------------------------------------------------------------- checks before LAMMPS
+def test_amplitude_against_the_mean_overlap_is_refused_before_lammps(tmp_path):
+    data, h5 = write_square_lattice(tmp_path / "packing", 40, 4, SPACING)
+    run = _lattice_run(1.0, 1.0, amplitude=0.006)  # 2A = 0.012 > 10 % of the overlap 0.1
+    with pytest.raises(ConfigError, match="drive.amplitude"):
+        render_run(run.as_dict(), WAVES_TEMPLATE, h5, tmp_path / "in.lmp", tmp_path / "params.json")
+    assert not (tmp_path / "in.lmp").exists()
+
+
+def test_too_short_a_channel_is_refused_with_the_remedies(tmp_path):
+    _, h5 = write_square_lattice(tmp_path / "packing", 20, 4, SPACING)
+    with pytest.raises(ConfigError, match="too short"):
+        render_run(_lattice_run(0.5, 1.0).as_dict(), WAVES_TEMPLATE, h5, tmp_path / "in.lmp", tmp_path / "p.json")
+
+
+def test_config_checks_name_the_key():
+    base = {"name": "w", "system": "waves", "n_grains": 200, "sweep": {"pressure": [0.01], "seed": [1]}}
+    with pytest.raises(ConfigError, match="drive.mode"):
+        validate_config({**base, "drive": {"mode": "pulse"}})
+    with pytest.raises(ConfigError, match="absorber_strength"):
+        validate_config({**base, "waves": {"absorber_length": 5.0, "absorber_strength": 0.0}})
+    with pytest.raises(ConfigError, match="engine"):
+        validate_config({**base, "engine": "linear"})  # the schema allows only lammps for now
+
+
+def test_lattice_bounds_are_those_of_the_chain(tmp_path):
+    _, h5 = write_square_lattice(tmp_path / "packing", 30, 4, SPACING)
+    b = packing_bounds(load_packing(h5))
+    assert b.c_affine == pytest.approx(SPACING)  # the chain's c0 = a per time unit
+    assert b.mean_overlap == pytest.approx(1 - SPACING)
+    # 4 contacts of unit mass, each (1 + δ/ℓ)(1 + 1): Gershgorin 8(1 + 0.1/0.9) ≥ the true top μ = 4(1 + …)
+    assert b.mu_max == pytest.approx(8 * (1 + 0.1 / 0.9))
+    assert b.n_species == 2 and b.length == pytest.approx(29 * SPACING)  # between the wall columns' centres
+
+
+# ------------------------------------------------------------------- validation: the square lattice
+@pytest.mark.lammps
+@pytest.mark.parametrize("omega_hat,gamma_hat", [(1.0, 1.0), (1.2, 0.3)])
+def test_square_lattice_is_the_time_discrete_chain(tmp_path, omega_hat, gamma_hat):
+    """Uniform x-drive of a y-periodic square lattice: every row is the 1D chain, so the slab fit
+    and the column-to-column amplitude ratio must be exp(i q̂_Verlet(ω̂, γ̂, Δt̂)) per spacing a,
+    the exact dispersion of what LAMMPS integrates.  Tolerance 1e-5: observed ≤ 2e-7 (the
+    record is steady to 1e-3 per slab but the transient is far smaller in the window); it is 20×
+    stricter than the chain's 2e-4 validation, and any slip of the deck (drive velocity not the
+    half-step one, a wall sliding in y, masses not d^D, a dashpot missing at the wall contact)
+    shows at 1e-3 or more."""
+    data, h5 = write_square_lattice(tmp_path / "packing", 100, 4, SPACING)
+    run = _lattice_run(omega_hat, gamma_hat)
+    result = load_waves_run(run_point(run, tmp_path / "run", WAVES_TEMPLATE, h5, data))
+    f, th, h = result.fit, result.theory, result.health
+    assert h["valid"] and h["contacts_changed"] == 0
+    assert f["reliable"], f["reliability"]
+    assert f["n_slabs"] >= 10
+    assert f["k_hat"] == pytest.approx(th["k_hat_verlet"], rel=1e-5)
+    assert f["alpha_hat"] == pytest.approx(th["alpha_hat_verlet"], rel=1e-5)
+    assert f["k_hat_err"] < 1e-5 * f["k_hat"] and f["alpha_hat_err"] < 1e-5 * f["alpha_hat"]
+    # column by column, inside the fit window
+    g = result.grains()
+    cols = np.round(g["x0"] / SPACING - 0.5).astype(int)
+    inside = g["used"]
+    z_col = {c: g["amplitude"][inside & (cols == c)] for c in np.unique(cols[inside])}
+    for zc in z_col.values():  # the rows move identically (bitwise symmetric problem)
+        assert np.ptp(np.abs(zc)) <= 1e-12 * np.abs(zc).max()
+    q = complex(q_hat_lattice_verlet(omega_hat, gamma_hat, result.plan["dt_hat"]))
+    c = sorted(z_col)
+    ratios = np.array([z_col[b][0] / z_col[a][0] for a, b in zip(c[:-1], c[1:])])
+    np.testing.assert_allclose(np.log(ratios), 1j * q, rtol=0, atol=1e-5 * abs(q))
+
+
+@pytest.mark.lammps
+def test_absorber_lets_the_window_reach_it(tmp_path):
+    """With the graded absorber the run is not cut short for the reflection; the layer's own
+    reflection is weak, so the fit still matches the chain (1e-3: the gradient reflects a little)."""
+    data, h5 = write_square_lattice(tmp_path / "packing", 80, 4, SPACING)
+    run = _lattice_run(1.0, 1.0, absorber_length=20.0, absorber_strength=1.0)
+    result = load_waves_run(run_point(run, tmp_path / "run", WAVES_TEMPLATE, h5, data))
+    f, th = result.fit, result.theory
+    assert math.isinf(result.plan["reflection_free_length"])
+    assert f["k_hat"] == pytest.approx(th["k_hat_verlet"], rel=1e-3)
+    assert f["alpha_hat"] == pytest.approx(th["alpha_hat_verlet"], rel=1e-3)
+    assert "absorber slab 8" in (tmp_path / "run" / "log.lammps").read_text()
+
+
+@pytest.mark.lammps
+def test_contacts_that_open_are_counted(tmp_path):
+    """Negative control of the contact-change count: the deck by hand with A = 2 × the overlap."""
+    write_square_lattice(tmp_path, 20, 4, SPACING)
+    shutil.copy(WAVES_TEMPLATE, tmp_path / "waves.lmp")
+    binary, env = lmp_binary()
+    args = [binary, "-in", "waves.lmp", "-screen", "none", "-nocite", "-var", "n_species", "2",
+            "-var", "amplitude", "0.2", "-var", "omega", "1.0", "-var", "ramp_periods", "0",
+            "-var", "n_steps", "600", "-var", "sample_start", "0", "-var", "sample_every", "20"]
+    subprocess.run(args, cwd=tmp_path, env=env, check=True, capture_output=True, timeout=60)
+    text = (tmp_path / "contacts.txt").read_text()
+    assert int(text.split("grains_contacts_changed")[1].split()[0]) > 0
+
+
+# ------------------------------------------------------------ a disordered packing through Snakemake
+TINY_WAVES = """
+name: tinywaves
+system: waves
+dimension: 2
+n_grains: 240
+packing:
+  width_factor: 4
+drive:
+  amplitude: 1.0e-6
+  ramp_periods: 2
+  lockin_periods: 4
+timestep:
+  tolerance: 1.0e-2
+waves:
+  absorber_length: 10.0
+  absorber_strength: 1.0
+sweep:
+  pressure: [0.01]
+  seed: [1]
+  omega_hat: [0.5]
+  gamma_hat: [1.0]
+"""
+
+
+@pytest.mark.lammps
+def test_disordered_packing_through_the_pipeline(tmp_path):
+    work = tmp_path / "wf"
+    work.mkdir()
+    for part in ("Snakefile", "workflow", "scripts", "lammps_inputs", "config", "data"):
+        src = PROJECT / part
+        (shutil.copytree if src.is_dir() else shutil.copy)(src, work / part)
+    (work / "tiny.yaml").write_text(TINY_WAVES)
+    env = {**os.environ, "PYTHONPATH": str(PROJECT)}
+    cmd = SNAKEMAKE + ["--cores", "2", "--configfile", "tiny.yaml"]
+    proc = subprocess.run(cmd, cwd=work, env=env, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    summary = pd.read_csv(work / "results" / "tinywaves" / "summary.csv")
+    assert len(summary) == 1
+    row = summary.iloc[0]
+    for key in ("dimension", "engine", "mode", "omega_hat", "gamma_hat", "pressure", "seed", "packing_h5",
+                "k_hat", "k_hat_err", "alpha_hat", "alpha_hat_err", "c_hat", "fit_x_min", "fit_x_max", "n_fit",
+                "reliable", "contacts_ok", "valid"):
+        assert key in summary.columns, key
+    for key in ("k_hat", "k_hat_err", "alpha_hat", "alpha_hat_err", "c_hat"):
+        assert np.isfinite(row[key]) and row[key] > 0, (key, row[key])
+    assert row["engine"] == "lammps" and row["packing_h5"] == "packings/d2_p0.01_s1/packing.h5"
+    assert (work / "results" / "tinywaves" / row["packing_h5"]).exists()
+    assert row["valid"] and row["n_fit"] > 0
+    # nothing to do the second time; a new ω̂ reuses the packing (built once for every run)
+    again = subprocess.run(cmd + ["-n"], cwd=work, env=env, capture_output=True, text=True, timeout=300)
+    assert "Nothing to be done" in again.stdout + again.stderr
+    (work / "tiny.yaml").write_text(TINY_WAVES.replace("omega_hat: [0.5]", "omega_hat: [0.5, 1.0]"))
+    dry = subprocess.run(cmd + ["-n"], cwd=work, env=env, capture_output=True, text=True, timeout=300)
+    assert "build_packing" not in dry.stdout and "run_waves" in dry.stdout
+
+
+@pytest.mark.lammps
+def test_prebuilt_packing_runs_through_the_real_job(tmp_path):
+    """A packing built by run_packing_job (as tests/test_packing.py does) and one run on it."""
+    packing = PackingRun(name="t", dimension=2, n_grains=200, pressure_target=0.1, seed=2, width_factor=4.0)
+    folder = tmp_path / "packings" / packing.run_id
+    run_packing_job(packing.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
+                    PACKING_TEMPLATES, progress=lambda message: None)
+    run = WavesRun(name="t", packing_id=packing.run_id, dimension=2, pressure=0.1, seed=2, omega_hat=1.0,
+                   gamma_hat=1.0, amplitude=1e-6, tolerance=1e-2, ramp_periods=2, absorber_length=8.0,
+                   absorber_strength=1.0)
+    result = load_waves_run(run_point(run, tmp_path / "waves" / run.run_id, WAVES_TEMPLATE, folder / "packing.h5",
+                                      folder / "packing.data"))
+    f = result.fit
+    assert result.health["valid"] and result.health["contacts_changed_backbone"] == 0
+    assert np.isfinite([f["k_hat"], f["alpha_hat"], f["k_hat_err"], f["alpha_hat_err"]]).all()
+    assert f["k_hat"] > 0 and f["alpha_hat"] > 0
+    assert result.packing["packing_h5"] == f"packings/{packing.run_id}/packing.h5"
