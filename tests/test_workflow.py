@@ -125,7 +125,8 @@ def test_fit_system_writes_fit_json_and_figure(workdir):
     assert (workdir / "results" / "fit_demo" / "figures" / "models_vs_data.png").stat().st_size > 1000
 
 
-@pytest.mark.parametrize("configfile", [None, "config/packing_demo.yaml", "config/fit_demo.yaml"])
+@pytest.mark.parametrize("configfile", [None, "config/packing_demo.yaml", "config/fit_demo.yaml",
+                                        "config/waves_demo.yaml"])
 def test_workflow_is_lint_clean(configfile):
     """`snakemake --lint` exits non-zero on any lint; CI runs it too (.ci/run)."""
     args = ["--lint"] + (["--configfile", configfile] if configfile else [])
