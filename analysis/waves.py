@@ -63,7 +63,7 @@ class SlabFit:
     k_residual, alpha_residual : float
         rms residual of the phase (rad) and of ln|Z| about their lines.
     max_phase_step : float
-        Largest |Δ phase| between neighbouring used slabs (rad).
+        Largest |Δ phase| between neighbouring slabs (rad), over all slabs (the unwrapping's).
     status : str
         ``ok`` or why no fit was made.
     slabs : dict of ndarray
@@ -172,7 +172,8 @@ def fit_slabs(x, amplitude_complex, mask, slab_width: float = 1.0, x_min: float 
             used = keep
             slabs["used"] = used
             sa, ia, ra, ea, sk, ik, rk, ek = lines(used)
-    steps = np.abs(np.diff(slabs["phase"][used])) if used.sum() > 1 else np.zeros(0)
+    # the unwrapping ran over every slab, so its trust is judged on neighbouring slabs before clipping
+    steps = np.abs(np.diff(slabs["phase"]))
     k_hat, alpha_hat = sk, -sa
     c_hat = omega_hat / k_hat if omega_hat is not None and k_hat != 0 else math.nan
     c_err = abs(c_hat) * ek / abs(k_hat) if math.isfinite(c_hat) else math.nan
