@@ -1,0 +1,821 @@
+"""Exact linear response of a packing of Hookean grains with normal dashpots (2D and 3D).
+
+At drive amplitudes small against the contact overlaps the contact network is fixed (as in
+the thesis, §3.2.2) and a packing is a linear system,
+
+    M ü + C u̇ + K u = f(t),
+
+with u the (N·D) grain displacements from the static packing, M the masses, K the Hessian of
+the Hookean contact energy (pre-stress term included) and C the normal-dashpot matrix.  Its
+steady state at angular frequency ω, u = Re(û e^{−iωt}), is one sparse complex solve,
+
+    (K − iωC − ω²M) û = f̂,
+
+exact at any γ̂ and ω̂.  This module builds K, C, M from a packing file
+(:func:`analysis.results.load_packing`) or from arrays, solves the wall-driven steady state
+(optionally with an absorbing layer in front of the fixed right wall), fits α̂ and k̂ from the
+per-grain complex amplitudes in slabs along x (:func:`fit_slabs`, the same function the LAMMPS
+wave runs' lock-in amplitudes can be fed to), checks the energy balance, and computes the
+normal modes, the density of states and the frequency ω* at which it departs from Debye.
+It imports no LAMMPS: numpy and scipy only.
+
+Units and conventions
+---------------------
+κ = m_small = d_small = 1: ω̂ = ω√(m/κ), γ̂ = γ/√(κm), lengths in d_small, α̂ and k̂ per d_small
+(for a chain of spacing a the per-grain q̂ of :mod:`analysis.theory` is a·(k̂ + iα̂)).  The
+complex amplitude û is the lock-in amplitude of :func:`analysis.signals.lockin` (u = Re û cos ωt
++ Im û sin ωt); a wave travelling to +x is û ∝ exp(i(k̂ + iα̂)x), so k̂ = +d arg û/dx.
+
+Contact law (``pair granular`` hooke κ γ, damping velocity, no tangential force; see
+``lammps_inputs/packing_check.lmp``): for a contact i–j with unit normal n from i to j, centre
+distance r and overlap δ = (d_i + d_j)/2 − r, the force on j is F = (κδ − γ v_n) n with
+v_n = n·(v_j − v_i).  Linearised about the static packing (force magnitude f = κδ):
+
+    K-block  B = κ n nᵀ − (f/r)(I − n nᵀ),      C-block  γ n nᵀ,
+
+entering K as [[B, −B], [−B, B]] on the (i, j) pair.  K is the Hessian of the energy
+U = Σ κδ²/2, so the restoring force is −K u and K is positive semi-definite at a stable
+minimum (the compressive pre-stress f > 0 softens the transverse directions; rattlers and the
+D rigid translations of a periodic packing give zero or negative directions).
+
+Time-discrete variant (LAMMPS velocity Verlet): the positions obey the central second
+difference u_{n+1} − 2u_n + u_{n−1} = Δt² M⁻¹ F_n, and the dashpot (and the absorbing layer's
+viscous force, applied in ``post_force``) sees the half-step velocity v_{n−1/2} =
+(u_n − u_{n−1})/Δt.  With u_n = û e^{−iωnΔt} this is exactly
+
+    (K + ŝ C − Ω̂² M) û = f̂,    Ω̂ = (2/Δt̂) sin(ω̂Δt̂/2),   ŝ = (1 − e^{iω̂Δt̂})/Δt̂,
+
+i.e. ω² → Ω̂² and −iω → ŝ, the mapping of :func:`analysis.theory.q_hat_lattice_verlet`.
+
+Performance (measured, one core of the development machine): the driven solve of a 2000-grain
+2D channel (P̂ = 10⁻², L_x ≈ 200, 3932 free dofs) takes 0.021 s including the assembly of the
+complex matrix (SuperLU, grains ordered by x); assembling K and C from the packing takes 0.02 s.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from scipy.optimize import least_squares
+from scipy.spatial import cKDTree
+
+from analysis.extract import line_fit
+from analysis.packing import CONTACT_OVERLAP_FRACTION, ContactNetwork
+
+__all__ = ["find_contacts", "stiffness_matrix", "dashpot_matrix", "anchored_rattlers", "LinearSystem",
+           "chain_system", "time_discrete_factors", "AbsorbingLayer", "DrivenResponse", "driven_response",
+           "EnergyBalance", "energy_balance", "SlabFit", "fit_slabs", "StandingWaveFit", "standing_wave_fit",
+           "NormalModes", "normal_modes", "DensityOfStates", "density_of_states", "debye_departure_frequency"]
+
+#: Shift σ (in κ/m_small) of the shift-invert eigen-solver: just below the zero modes, so that
+#: K − σM is non-singular and the lowest modes (zero modes included) converge first.
+EIGEN_SHIFT = -1.0e-6
+#: Eigenvalues |ω̂²| below this fraction of the largest diagonal element of M^{-1/2} K M^{-1/2}
+#: count as zero modes (round-off of a rigid translation is ~1e-15 of it).
+ZERO_MODE_TOLERANCE = 1.0e-10
+
+
+# ------------------------------------------------------------------------------------------
+# Contacts and operators
+# ------------------------------------------------------------------------------------------
+
+
+def find_contacts(positions: np.ndarray, diameters: np.ndarray, box_lengths: np.ndarray,
+                  periodic: np.ndarray, kappa: float = 1.0,
+                  overlap_fraction: float = CONTACT_OVERLAP_FRACTION) -> ContactNetwork:
+    """All overlapping pairs, with the minimum image in the periodic directions only.
+
+    Parameters
+    ----------
+    positions : (N, D) array
+        Grain centres, in d_small.
+    diameters : (N,) array
+        Grain diameters d_i, in d_small.
+    box_lengths : (D,) array
+        Box edges L_a; a periodic edge must exceed twice the largest diameter.
+    periodic : (D,) bool array
+        Which directions are periodic (a wave run: x not, y and z periodic).
+    kappa : float
+        Contact stiffness κ; the contact force magnitude is f = κδ.
+    overlap_fraction : float
+        A pair is a contact if δ exceeds this fraction of the mean positive overlap (as in
+        :func:`analysis.packing.contact_network`: round-off overlaps of rattlers are not contacts).
+
+    Returns
+    -------
+    ContactNetwork
+        ``pairs`` (i < j), ``overlap`` δ, ``normal`` n (from i to j), ``branch`` r_j − r_i
+        (minimum image) and ``force`` κδ.
+    """
+    pos = np.asarray(positions, dtype=float)
+    d = np.asarray(diameters, dtype=float)
+    lengths = np.asarray(box_lengths, dtype=float)
+    periodic = np.asarray(periodic, dtype=bool)
+    dim = pos.shape[1]
+    if np.any(lengths[periodic] <= 2.0 * d.max()):
+        raise ValueError(f"periodic box lengths {lengths[periodic].tolist()} must exceed twice the largest "
+                         f"diameter {d.max():g}")
+    # Candidate pairs from a fully periodic tree: a periodic distance is never longer than the
+    # open one, so this finds a superset; the exact branch vectors are computed below.
+    span = np.maximum(lengths, np.ptp(pos, axis=0) + 2.0 * d.max() + 1.0)
+    span = np.where(periodic, lengths, span)
+    wrapped = np.mod(pos - pos.min(axis=0), span)
+    tree = cKDTree(wrapped, boxsize=span)
+    pairs = tree.query_pairs(r=float(d.max()), output_type="ndarray")
+    if len(pairs) == 0:
+        empty = np.zeros((0, dim))
+        return ContactNetwork(np.zeros((0, 2), int), np.zeros(0), empty, empty, np.zeros(0))
+    i, j = pairs[:, 0], pairs[:, 1]
+    branch = pos[j] - pos[i]
+    branch[:, periodic] -= lengths[periodic] * np.round(branch[:, periodic] / lengths[periodic])
+    dist = np.linalg.norm(branch, axis=1)
+    overlap = 0.5 * (d[i] + d[j]) - dist
+    positive = overlap > 0
+    keep = overlap > overlap_fraction * overlap[positive].mean() if positive.any() else positive
+    order = np.lexsort((j[keep], i[keep]))
+    pairs, branch, dist, overlap = pairs[keep][order], branch[keep][order], dist[keep][order], overlap[keep][order]
+    return ContactNetwork(pairs=pairs, overlap=overlap, normal=branch / dist[:, None], branch=branch,
+                          force=kappa * overlap)
+
+
+def _pair_blocks_to_sparse(n_grains: int, pairs: np.ndarray, blocks: np.ndarray) -> sp.csr_matrix:
+    """Assemble Σ_c [[B, −B], [−B, B]] on the dofs (i·D + a) of each pair into a CSR matrix."""
+    n_c, dim, _ = blocks.shape
+    a, b = np.meshgrid(np.arange(dim), np.arange(dim), indexing="ij")
+    i = pairs[:, 0][:, None, None] * dim
+    j = pairs[:, 1][:, None, None] * dim
+    rows = np.concatenate([(i + a).ravel(), (j + a).ravel(), (i + a).ravel(), (j + a).ravel()])
+    cols = np.concatenate([(i + b).ravel(), (j + b).ravel(), (j + b).ravel(), (i + b).ravel()])
+    vals = np.concatenate([blocks.ravel(), blocks.ravel(), -blocks.ravel(), -blocks.ravel()])
+    n = n_grains * dim
+    return sp.coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsr()
+
+
+def stiffness_matrix(n_grains: int, network: ContactNetwork, kappa: float = 1.0) -> sp.csr_matrix:
+    """Hessian K of the Hookean contact energy U = Σ_c κδ_c²/2 (units κ).
+
+    Per contact the block is B = κ n nᵀ − (f/r)(I − n nᵀ) with f = κδ the compressive force
+    and r the centre distance; the restoring force on the displacements u is −K u.
+
+    Parameters
+    ----------
+    n_grains : int
+        N; K is (N·D) × (N·D) with dof index i·D + a.
+    network : ContactNetwork
+        Contacts (``normal``, ``branch``, ``force``).
+    kappa : float
+        Normal stiffness κ.
+    """
+    dim = network.normal.shape[1]
+    n = network.normal
+    nn = n[:, :, None] * n[:, None, :]
+    tension = (network.force / np.linalg.norm(network.branch, axis=1))[:, None, None]
+    blocks = kappa * nn - tension * (np.eye(dim)[None] - nn)
+    return _pair_blocks_to_sparse(n_grains, network.pairs, blocks)
+
+
+def dashpot_matrix(n_grains: int, network: ContactNetwork, gamma: float = 1.0) -> sp.csr_matrix:
+    """Normal-dashpot matrix C (units γ): block γ n nᵀ per contact; the dashpot force is −C u̇."""
+    n = network.normal
+    return _pair_blocks_to_sparse(n_grains, network.pairs, gamma * n[:, :, None] * n[:, None, :])
+
+
+def anchored_rattlers(n_grains: int, pairs: np.ndarray, dimension: int,
+                      anchored: np.ndarray | None = None) -> np.ndarray:
+    """Rattlers: grains with fewer than D + 1 contacts, removed iteratively (as
+    :func:`analysis.packing.rattler_mask`), except that ``anchored`` grains (rigid walls) are
+    never removed and keep holding the grains that touch them."""
+    anchored = np.zeros(n_grains, bool) if anchored is None else np.asarray(anchored, bool)
+    rattler = np.zeros(n_grains, bool)
+    active = np.ones(len(pairs), bool)
+    while True:
+        counts = np.bincount(pairs[active].ravel(), minlength=n_grains)
+        new = (~rattler) & (~anchored) & (counts < dimension + 1)
+        if not new.any():
+            return rattler
+        rattler |= new
+        active &= ~(rattler[pairs[:, 0]] | rattler[pairs[:, 1]])
+
+
+@dataclass(frozen=True)
+class LinearSystem:
+    """The linearised packing: geometry, contacts and the operators K, C (per unit γ) and M.
+
+    Attributes
+    ----------
+    positions : (N, D) array
+        Static grain centres (the "initial x" of the extraction is ``positions[:, 0]``), d_small.
+    masses : (N,) array
+        Grain masses, m_small.
+    walls : (N,) int array
+        −1 left wall (driven along x), +1 right wall (fixed), 0 bulk.
+    periodic : (D,) bool array
+        Periodic directions used for the contacts.
+    box_lengths : (D,) array
+    network : ContactNetwork
+        The contacts the operators were built from.
+    stiffness : (N·D, N·D) CSR
+        K, units κ.
+    dashpot : (N·D, N·D) CSR
+        C/γ (the dashpot matrix for γ̂ = 1).
+    rattler : (N,) bool array
+        Rattlers (fewer than D + 1 contacts, iteratively; walls anchored when x is not periodic):
+        kept in the dynamics if they have contacts, excluded from fits and normal modes.
+    kappa : float
+    """
+
+    positions: np.ndarray
+    masses: np.ndarray
+    walls: np.ndarray
+    periodic: np.ndarray
+    box_lengths: np.ndarray
+    network: ContactNetwork
+    stiffness: sp.csr_matrix
+    dashpot: sp.csr_matrix
+    rattler: np.ndarray
+    kappa: float = 1.0
+
+    @property
+    def dimension(self) -> int:
+        return int(self.positions.shape[1])
+
+    @property
+    def n_grains(self) -> int:
+        return int(self.positions.shape[0])
+
+    @property
+    def isolated(self) -> np.ndarray:
+        """Grains without any contact (removed from the solves: their response is exactly 0)."""
+        return np.bincount(self.network.pairs.ravel(), minlength=self.n_grains) == 0
+
+    @property
+    def mass_dofs(self) -> np.ndarray:
+        """Diagonal of M, (N·D,)."""
+        return np.repeat(self.masses, self.dimension)
+
+    @classmethod
+    def from_arrays(cls, positions, diameters, masses, walls, box_lengths, periodic,
+                    kappa: float = 1.0) -> "LinearSystem":
+        """Build the contacts and operators from arrays (see :func:`find_contacts`)."""
+        pos = np.asarray(positions, dtype=float)
+        periodic = np.asarray(periodic, dtype=bool)
+        walls = np.asarray(walls, dtype=int)
+        net = find_contacts(pos, diameters, box_lengths, periodic, kappa=kappa)
+        anchored = (walls != 0) if not periodic[0] else None
+        return cls(positions=pos, masses=np.asarray(masses, dtype=float), walls=walls, periodic=periodic,
+                   box_lengths=np.asarray(box_lengths, dtype=float), network=net,
+                   stiffness=stiffness_matrix(len(pos), net, kappa), dashpot=dashpot_matrix(len(pos), net),
+                   rattler=anchored_rattlers(len(pos), net.pairs, pos.shape[1], anchored), kappa=kappa)
+
+    @classmethod
+    def from_packing(cls, packing, periodic=None, kappa: float | None = None) -> "LinearSystem":
+        """From a loaded packing (:class:`analysis.results.PackingResult`).
+
+        Parameters
+        ----------
+        packing : PackingResult
+        periodic : sequence of bool, optional
+            Default: the wave-run geometry, x open (walls at the x faces), y (and z) periodic.
+            Pass all True for the fully periodic packing (normal modes).
+        kappa : float, optional
+            Default: the packing's κ.
+        """
+        g = packing.grains
+        dim = packing.dimension
+        if periodic is None:
+            periodic = [False] + [True] * (dim - 1)
+        kappa = float(packing.parameters.get("kappa", 1.0)) if kappa is None else kappa
+        return cls.from_arrays(g["positions"], g["diameters"], g["masses"], g["walls"], packing.box_lengths,
+                               periodic, kappa=kappa)
+
+
+def chain_system(n_grains: int, overlap: float = 0.1, dimension: int = 1, mass: float = 1.0,
+                 kappa: float = 1.0) -> LinearSystem:
+    """The thesis chain as a packing: N equal grains (d = 1) on the x axis at spacing a = 1 − δ0.
+
+    Grain 0 is the driven (left) wall, grain N−1 the fixed (right) wall.  In 2D or 3D the chain
+    lies at y = z = 0 in a box periodic in y (and z) with edge 3 d (no contacts between images).
+    """
+    a = 1.0 - overlap
+    pos = np.zeros((n_grains, dimension))
+    pos[:, 0] = a * np.arange(n_grains)
+    walls = np.zeros(n_grains, int)
+    walls[0], walls[-1] = -1, 1
+    lengths = np.array([a * n_grains + 2.0] + [3.0] * (dimension - 1))
+    return LinearSystem.from_arrays(pos, np.ones(n_grains), np.full(n_grains, mass), walls, lengths,
+                                    [False] + [True] * (dimension - 1), kappa=kappa)
+
+
+# ------------------------------------------------------------------------------------------
+# Driven steady state
+# ------------------------------------------------------------------------------------------
+
+
+def time_discrete_factors(omega_hat: float, dt_hat: float | None) -> tuple[float, complex]:
+    """(Ω̂², ŝ) replacing (ω̂², −iω̂) for velocity Verlet with the dashpot on v_{n−1/2}.
+
+    Ω̂ = (2/Δt̂) sin(ω̂Δt̂/2) from the central second difference of the positions and
+    ŝ = (1 − e^{iω̂Δt̂})/Δt̂ from the backward-difference velocity (u_n − u_{n−1})/Δt̂
+    (:func:`analysis.theory.q_hat_lattice_verlet`).  ``dt_hat=None`` gives the continuous-time
+    (ω̂², −iω̂).
+    """
+    w = float(omega_hat)
+    if dt_hat is None:
+        return w * w, -1j * w
+    dt = float(dt_hat)
+    if not dt > 0:
+        raise ValueError("dt_hat must be positive")
+    big_omega = 2.0 / dt * math.sin(w * dt / 2.0)
+    return big_omega**2, (1.0 - np.exp(1j * w * dt)) / dt
+
+
+@dataclass(frozen=True)
+class AbsorbingLayer:
+    """Graded viscous damping to ground on the bulk grains in front of the right wall.
+
+    A bulk grain at x feels the extra force −η_i u̇_i (all components) with
+    η_i = m_i ν(x), ν(x) = ν_max ((x − x_start)/(x_end − x_start))^p for x_start < x, capped at
+    ν_max beyond x_end.  Making η proportional to the mass gives every grain the same damping
+    rate ν, so the layer does not add an impedance contrast between small and large grains.
+
+    Attributes
+    ----------
+    start_x, end_x : float
+        Where the ramp starts and where it reaches ν_max, in d_small.
+    rate_max : float
+        ν_max, in √(κ/m_small) (a rate: η/m).
+    exponent : float
+        p (2: quadratic ramp).
+    """
+
+    start_x: float
+    end_x: float
+    rate_max: float
+    exponent: float = 2.0
+
+    @classmethod
+    def before_right_wall(cls, system: LinearSystem, length: float, rate_max: float,
+                          exponent: float = 2.0) -> "AbsorbingLayer":
+        """A layer of ``length`` (d_small) ending at the innermost right-wall grain."""
+        x = system.positions[:, 0]
+        end = float(x[system.walls == 1].min())
+        return cls(start_x=end - length, end_x=end, rate_max=rate_max, exponent=exponent)
+
+    def rate(self, x: np.ndarray) -> np.ndarray:
+        """ν(x), in √(κ/m)."""
+        s = np.clip((np.asarray(x, float) - self.start_x) / (self.end_x - self.start_x), 0.0, 1.0)
+        return self.rate_max * s**self.exponent
+
+
+@dataclass
+class DrivenResponse:
+    """Steady state of the wall-driven packing.
+
+    Attributes
+    ----------
+    omega_hat, gamma_hat : float
+    dt_hat : float or None
+        Timestep of the time-discrete (velocity Verlet) variant; None: continuous time.
+    displacement : (N, D) complex array
+        û per grain and component (walls: the prescribed motion; isolated grains: 0, exact).
+        The left wall moves with unit amplitude along x.
+    eta : (N,) array
+        Absorbing-layer viscous coefficient η_i of each grain (0 outside the layer), κ-units
+        √(κm)·ν.
+    solved : (N,) bool array
+        Grains whose dofs were unknowns of the solve (bulk grains with contacts).
+    residual : float
+        ‖A û_f − f̂‖ / ‖f̂‖ of the sparse solve.
+    solve_seconds : float
+        Wall time of building the complex matrix and solving it.
+    n_unknowns : int
+    """
+
+    omega_hat: float
+    gamma_hat: float
+    dt_hat: float | None
+    displacement: np.ndarray
+    eta: np.ndarray
+    solved: np.ndarray
+    residual: float
+    solve_seconds: float
+    n_unknowns: int
+
+    @property
+    def x_amplitude(self) -> np.ndarray:
+        """Complex x amplitude of every grain, (N,)."""
+        return self.displacement[:, 0]
+
+
+def driven_response(system: LinearSystem, omega_hat: float, gamma_hat: float,
+                    layer: AbsorbingLayer | None = None, dt_hat: float | None = None) -> DrivenResponse:
+    """Solve (K − iω̂ C_tot − ω̂² M) û = f̂ for the bulk grains with the walls prescribed.
+
+    The left wall (walls = −1) moves rigidly with û = (1, 0, 0) (unit x amplitude, rigid in
+    y and z), the right wall (walls = +1) is fixed; their dofs are eliminated, f̂ = −A_fw û_w.
+    C_tot = γ̂ C + diag(η) with η from ``layer`` on the bulk grains.  Grains without contacts
+    are left out (û = 0 is their exact response).  With ``dt_hat`` the time-discrete operator
+    K + ŝ C_tot − Ω̂² M is solved instead (:func:`time_discrete_factors`).
+
+    The unknowns are ordered by x (grain-major), which makes the matrix of a long channel
+    banded; SuperLU's column ordering then keeps the fill-in, and the cost, linear in length.
+
+    Parameters
+    ----------
+    system : LinearSystem
+    omega_hat, gamma_hat : float
+        ω̂ and γ̂.
+    layer : AbsorbingLayer, optional
+    dt_hat : float, optional
+        Δt̂ of the velocity-Verlet run to reproduce exactly.
+    """
+    start = time.perf_counter()
+    dim, n = system.dimension, system.n_grains
+    x = system.positions[:, 0]
+    eta = np.zeros(n)
+    if layer is not None:
+        bulk = system.walls == 0
+        eta[bulk] = system.masses[bulk] * layer.rate(x[bulk])
+    omega2, s = time_discrete_factors(omega_hat, dt_hat)
+    damping = gamma_hat * system.dashpot + sp.diags(np.repeat(eta, dim))
+    matrix = (system.stiffness.astype(complex) + s * damping - omega2 * sp.diags(system.mass_dofs)).tocsr()
+
+    solved = (system.walls == 0) & ~system.isolated
+    free_grains = np.flatnonzero(solved)
+    free_grains = free_grains[np.argsort(x[free_grains], kind="stable")]
+    wall_grains = np.flatnonzero(system.walls != 0)
+    free = (free_grains[:, None] * dim + np.arange(dim)).ravel()
+    fixed = (wall_grains[:, None] * dim + np.arange(dim)).ravel()
+    u = np.zeros(n * dim, complex)
+    left = np.flatnonzero(system.walls == -1)
+    u[left * dim] = 1.0
+    rhs = -(matrix[free][:, fixed] @ u[fixed])
+    a_ff = matrix[free][:, free].tocsc()
+    u_free = spla.spsolve(a_ff, rhs)
+    u[free] = u_free
+    norm = np.linalg.norm(rhs)
+    residual = float(np.linalg.norm(a_ff @ u_free - rhs) / norm) if norm > 0 else 0.0
+    return DrivenResponse(omega_hat=float(omega_hat), gamma_hat=float(gamma_hat), dt_hat=dt_hat,
+                          displacement=u.reshape(n, dim), eta=eta, solved=solved, residual=residual,
+                          solve_seconds=time.perf_counter() - start, n_unknowns=int(len(free)))
+
+
+@dataclass(frozen=True)
+class EnergyBalance:
+    """Time-averaged power budget of a continuous-time steady state (units κ d² √(κ/m)).
+
+    Attributes
+    ----------
+    power_in : float
+        ⟨F_ext · v⟩ of the agent that moves the left wall.
+    dashpot_loss : float
+        Σ_c (ω̂²/2) γ̂ |n·(û_j − û_i)|² over every contact (wall contacts included).
+    layer_loss : float
+        Σ_i (ω̂²/2) η_i |û_i|², the power that leaves through the absorbing layer.
+    relative_residual : float
+        (power_in − dashpot_loss − layer_loss) / power_in.
+    """
+
+    power_in: float
+    dashpot_loss: float
+    layer_loss: float
+    relative_residual: float
+
+
+def energy_balance(system: LinearSystem, response: DrivenResponse) -> EnergyBalance:
+    """Power injected by the wall against the dashpot and layer losses, computed independently.
+
+    The wall's power is computed from the network force on the wall dofs,
+    F̂_ext = [(K − iω̂ C_tot) û]_wall (the inertia of a rigidly driven wall averages to zero),
+    P_in = ½ Re(F̂_ext · conj(−iω̂ û_wall)); the losses are contact-by-contact and grain-by-grain
+    sums.  They agree when the bulk equations hold, so the residual measures the solve.
+    """
+    if response.dt_hat is not None:
+        raise ValueError("the energy balance is that of the continuous-time solve (dt_hat=None)")
+    w, g, dim = response.omega_hat, response.gamma_hat, system.dimension
+    u = response.displacement.ravel()
+    damping = g * system.dashpot + sp.diags(np.repeat(response.eta, dim))
+    force_ext = system.stiffness @ u - 1j * w * (damping @ u)
+    driven = np.flatnonzero(np.repeat(system.walls == -1, dim))
+    power_in = 0.5 * float(np.real(np.sum(force_ext[driven] * np.conj(-1j * w * u[driven]))))
+    net = system.network
+    rel = response.displacement[net.pairs[:, 1]] - response.displacement[net.pairs[:, 0]]
+    normal_rel = np.einsum("ca,ca->c", rel, net.normal)
+    dashpot_loss = 0.5 * w**2 * g * float(np.sum(np.abs(normal_rel) ** 2))
+    layer_loss = 0.5 * w**2 * float(np.sum(response.eta * np.sum(np.abs(response.displacement) ** 2, axis=1)))
+    return EnergyBalance(power_in=power_in, dashpot_loss=dashpot_loss, layer_loss=layer_loss,
+                         relative_residual=(power_in - dashpot_loss - layer_loss) / power_in)
+
+
+# ------------------------------------------------------------------------------------------
+# Extraction: slabs along x
+# ------------------------------------------------------------------------------------------
+
+
+@dataclass
+class SlabFit:
+    """α̂, k̂ and ĉ from line fits of slab-averaged complex amplitudes along x.
+
+    Attributes
+    ----------
+    k_hat, alpha_hat : float
+        Wavenumber k̂ = d arg U/dx and attenuation α̂ = −d ln|U|/dx, per d_small.
+    c_hat : float
+        Phase speed ĉ = ω̂/k̂, in d_small √(κ/m_small).
+    k_stderr, alpha_stderr, c_stderr : float
+        Standard errors of the slopes (ordinary least squares; c from k by propagation).
+    k_residual, alpha_residual : float
+        rms residuals of the phase (rad) and log-amplitude fits.
+    n_slabs, n_grains : int
+        Slabs and grains in the fit.
+    x_first, x_last : float
+        Centres of the first and last slab fitted.
+    slab_x, slab_amplitude, slab_count : arrays
+        Per slab: mean x of its grains, coherent mean amplitude U_s, number of grains.
+    status : str
+        ``"ok"`` or why there is no fit.
+    """
+
+    k_hat: float = math.nan
+    alpha_hat: float = math.nan
+    c_hat: float = math.nan
+    k_stderr: float = math.nan
+    alpha_stderr: float = math.nan
+    c_stderr: float = math.nan
+    k_residual: float = math.nan
+    alpha_residual: float = math.nan
+    n_slabs: int = 0
+    n_grains: int = 0
+    x_first: float = math.nan
+    x_last: float = math.nan
+    slab_x: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    slab_amplitude: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
+    slab_count: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
+    status: str = "not run"
+
+
+#: Fewest slabs for a line fit with a standard error.
+MIN_FIT_SLABS = 3
+
+
+def fit_slabs(x: np.ndarray, amplitude: np.ndarray, mask: np.ndarray, omega_hat: float,
+              slab_width: float = 1.0, x_range: tuple[float, float] | None = None) -> SlabFit:
+    """Fit ln|U| and the unwrapped arg U against x over slabs (the 2D/3D extraction of the thesis, §4.3).
+
+    The grains selected by ``mask`` (and finite, inside ``x_range``) are binned in slabs of
+    ``slab_width`` along x starting at the window's lower edge; each slab's amplitude is the
+    coherent mean of its grains' complex amplitudes, its position their mean x.  Averaging over
+    the cross-section keeps the coherent (mean-field) wave and averages out the scattered,
+    non-affine part; the slab must stay well below half a wavelength for the phase to unwrap.
+
+    Parameters
+    ----------
+    x : (N,) array
+        Initial x of each grain, d_small.
+    amplitude : (N,) complex array
+        Complex x amplitude (lock-in or linear solve), u = Re(û e^{−iω̂t}).
+    mask : (N,) bool array
+        Grains to use (exclude rattlers and walls).
+    omega_hat : float
+        Drive ω̂, for ĉ = ω̂/k̂.
+    slab_width : float
+        Slab width, d_small.
+    x_range : (float, float), optional
+        Fit window [x_min, x_max); default all masked grains.
+    """
+    x = np.asarray(x, dtype=float)
+    z = np.asarray(amplitude, dtype=complex)
+    use = np.asarray(mask, bool) & np.isfinite(z) & np.isfinite(x) & (np.abs(z) > 0)
+    if x_range is not None:
+        use &= (x >= x_range[0]) & (x < x_range[1])
+    if not use.any():
+        return SlabFit(status="no grains in the window")
+    x_use, z_use = x[use], z[use]
+    edge = x_range[0] if x_range is not None else x_use.min()
+    index = np.floor((x_use - edge) / slab_width).astype(int)
+    count = np.bincount(index)
+    present = count > 0
+    slab_x = (np.bincount(index, weights=x_use)[present] / count[present])
+    slab_u = ((np.bincount(index, weights=z_use.real) + 1j * np.bincount(index, weights=z_use.imag))[present]
+              / count[present])
+    count = count[present]
+    out = SlabFit(n_slabs=len(slab_x), n_grains=int(use.sum()), slab_x=slab_x, slab_amplitude=slab_u,
+                  slab_count=count)
+    if len(slab_x) < MIN_FIT_SLABS:
+        out.status = f"only {len(slab_x)} slabs (need {MIN_FIT_SLABS})"
+        return out
+    phase = np.unwrap(np.angle(slab_u))
+    slope_a, _, res_a, err_a = line_fit(slab_x, np.log(np.abs(slab_u)))
+    slope_k, _, res_k, err_k = line_fit(slab_x, phase)
+    out.k_hat, out.alpha_hat, out.k_stderr, out.alpha_stderr = slope_k, -slope_a, err_k, err_a
+    out.k_residual, out.alpha_residual = res_k, res_a
+    out.c_hat = omega_hat / slope_k
+    out.c_stderr = abs(out.c_hat) * err_k / abs(slope_k)
+    out.x_first, out.x_last = float(slab_x[0]), float(slab_x[-1])
+    out.status = "ok"
+    return out
+
+
+@dataclass(frozen=True)
+class StandingWaveFit:
+    """U(x) = A e^{iqx} + B e^{−iqx} fitted to slab amplitudes (q = k̂ + iα̂ per d_small).
+
+    Attributes
+    ----------
+    q : complex
+        Fitted complex wavenumber.
+    incident, reflected : complex
+        A and B.
+    reflection : float
+        |B e^{−iq x_ref}| / |A e^{iq x_ref}|: the reflected over the incident amplitude at
+        ``x_ref`` (the absorbing layer's entrance).
+    relative_residual : float
+        rms misfit over rms |U|.
+    """
+
+    q: complex
+    incident: complex
+    reflected: complex
+    reflection: float
+    relative_residual: float
+
+
+def standing_wave_fit(x: np.ndarray, amplitude: np.ndarray, q_guess: complex, x_ref: float) -> StandingWaveFit:
+    """Least-squares fit of an incident plus a reflected wave with a common complex q.
+
+    A and B enter linearly and are eliminated (variable projection); q is found by
+    ``scipy.optimize.least_squares`` from ``q_guess`` (e.g. the :func:`fit_slabs` k̂ + iα̂).
+    Positions are taken relative to ``x_ref`` to keep the exponentials bounded.
+    """
+    xr = np.asarray(x, float) - x_ref
+    z = np.asarray(amplitude, complex)
+
+    def design(q):
+        return np.column_stack([np.exp(1j * q * xr), np.exp(-1j * q * xr)])
+
+    def residual(p):
+        a = design(p[0] + 1j * p[1])
+        coef, *_ = np.linalg.lstsq(a, z, rcond=None)
+        r = a @ coef - z
+        return np.concatenate([r.real, r.imag])
+
+    sol = least_squares(residual, [q_guess.real, q_guess.imag], xtol=1e-15, ftol=1e-15, gtol=1e-15)
+    q = sol.x[0] + 1j * sol.x[1]
+    coef, *_ = np.linalg.lstsq(design(q), z, rcond=None)
+    rms = float(np.sqrt(np.mean(sol.fun**2) * 2) / np.sqrt(np.mean(np.abs(z) ** 2)))
+    return StandingWaveFit(q=complex(q), incident=complex(coef[0]), reflected=complex(coef[1]),
+                           reflection=float(abs(coef[1]) / abs(coef[0])), relative_residual=rms)
+
+
+# ------------------------------------------------------------------------------------------
+# Normal modes, density of states, ω*
+# ------------------------------------------------------------------------------------------
+
+
+@dataclass
+class NormalModes:
+    """Eigenpairs K φ = ω̂² M φ of the (rattler-free) packing.
+
+    Attributes
+    ----------
+    eigenvalues : (n,) array
+        ω̂², ascending (may be slightly negative for zero modes, or negative for an unstable direction).
+    vectors : (n_dof, n) array
+        M-orthonormal displacement eigenvectors φ on the dofs of ``grains``.
+    grains : (n_kept,) int array
+        The grains whose dofs were kept (rattlers removed, walls removed if clamped).
+    n_zero : int
+        Modes with |ω̂²| below the zero-mode tolerance.
+    n_negative : int
+        Modes below −tolerance (a mechanically unstable direction).
+    zero_tolerance : float
+        The tolerance on ω̂² used.
+    """
+
+    eigenvalues: np.ndarray
+    vectors: np.ndarray
+    grains: np.ndarray
+    n_zero: int
+    n_negative: int
+    zero_tolerance: float
+
+    @property
+    def omega_hat(self) -> np.ndarray:
+        """ω̂ of the non-zero, stable modes, ascending."""
+        lam = self.eigenvalues[self.eigenvalues > self.zero_tolerance]
+        return np.sqrt(lam)
+
+
+def normal_modes(system: LinearSystem, n_modes: int | None = None, clamp_walls: bool = False,
+                 exclude_rattlers: bool = True, shift: float = EIGEN_SHIFT) -> NormalModes:
+    """Lowest eigenpairs of (K, M).
+
+    Parameters
+    ----------
+    system : LinearSystem
+        Usually built with all directions periodic (the packing as it was jammed).
+    n_modes : int, optional
+        Number of lowest modes, by ``scipy.sparse.linalg.eigsh`` in shift-invert mode about
+        ``shift``.  None: all modes (dense ``scipy.linalg.eigh``, for small packings).
+    clamp_walls : bool
+        Remove the wall grains' dofs (fixed walls) instead of keeping them as grains.
+    exclude_rattlers : bool
+        Remove rattlers and their contacts (the backbone's modes; rattlers only add zero or
+        spurious modes).
+    shift : float
+        σ of the shift-invert, in κ/m_small: just below zero.
+    """
+    dim = system.dimension
+    keep = ~system.isolated
+    if exclude_rattlers:
+        keep &= ~system.rattler
+    if clamp_walls:
+        keep &= system.walls == 0
+    grains = np.flatnonzero(keep)
+    dofs = (grains[:, None] * dim + np.arange(dim)).ravel()
+    k = system.stiffness
+    if exclude_rattlers and system.rattler.any():
+        # drop the rattlers' contacts from the backbone's Hessian (their pre-stress included)
+        net = system.network
+        backbone = ~(system.rattler[net.pairs[:, 0]] | system.rattler[net.pairs[:, 1]])
+        sub = ContactNetwork(net.pairs[backbone], net.overlap[backbone], net.normal[backbone],
+                             net.branch[backbone], net.force[backbone])
+        k = stiffness_matrix(system.n_grains, sub, system.kappa)
+    scale = 1.0 / np.sqrt(system.mass_dofs[dofs])
+    kt = (sp.diags(scale) @ k[dofs][:, dofs] @ sp.diags(scale)).tocsc()
+    tol = ZERO_MODE_TOLERANCE * float(np.abs(kt.diagonal()).max())
+    if n_modes is None or n_modes >= len(dofs) - 1:
+        lam, vec = scipy.linalg.eigh(kt.toarray())
+    else:
+        lam, vec = spla.eigsh(kt, k=n_modes, sigma=shift, which="LM")
+        order = np.argsort(lam)
+        lam, vec = lam[order], vec[:, order]
+    return NormalModes(eigenvalues=lam, vectors=scale[:, None] * vec, grains=grains,
+                       n_zero=int(np.sum(np.abs(lam) <= tol)), n_negative=int(np.sum(lam < -tol)),
+                       zero_tolerance=tol)
+
+
+@dataclass(frozen=True)
+class DensityOfStates:
+    """Histogram density of states D(ω̂), normalised to ∫ D dω̂ = 1 over the non-zero modes.
+
+    Attributes
+    ----------
+    bin_edges, bin_centres, density : arrays
+        Bins in ω̂ and D(ω̂) in 1/ω̂.
+    n_modes : int
+        Non-zero modes counted.
+    """
+
+    bin_edges: np.ndarray
+    bin_centres: np.ndarray
+    density: np.ndarray
+    n_modes: int
+
+
+def density_of_states(omega_hat: np.ndarray, bins: int | np.ndarray = 40) -> DensityOfStates:
+    """D(ω̂) from the non-zero mode frequencies (``NormalModes.omega_hat``)."""
+    w = np.asarray(omega_hat, float)
+    density, edges = np.histogram(w, bins=bins, density=True)
+    return DensityOfStates(bin_edges=edges, bin_centres=0.5 * (edges[1:] + edges[:-1]), density=density,
+                           n_modes=len(w))
+
+
+def debye_departure_frequency(omega_hat: np.ndarray, dimension: int, excess: float = 1.0,
+                              n_debye_modes: int = 8, debye_prefactor: float | None = None) -> float:
+    """ω̂* at which the mode count leaves Debye scaling.
+
+    Debye: D(ω) ∝ ω^(D−1), so the cumulative count of modes below ω is N_D(ω) = B ω^D.  B is
+    ``debye_prefactor`` if given (from the sound speeds: B = V (1/c_L^D + (D−1)/c_T^D) × Ω_D/(D (2π)^D)
+    with Ω_D the unit sphere's surface), else the least-squares fit of n = B ω_n^D over the
+    ``n_debye_modes`` lowest modes.  ω̂* is the lowest mode frequency at which the actual count
+    N(ω) exceeds (1 + ``excess``) N_D(ω): excess = 1 is an excess of as many modes as Debye
+    predicts, the "boson peak" of jammed packings (Silbert, Liu & Nagel, PRL 95, 098301 (2005)).
+    The cumulative count is used rather than the histogram because it needs no bins.
+
+    Parameters
+    ----------
+    omega_hat : array
+        Non-zero mode frequencies.
+    dimension : int
+        D (Debye exponent).
+
+    Returns
+    -------
+    float
+        ω̂*, NaN if the count never departs by that much.
+    """
+    w = np.sort(np.asarray(omega_hat, float))
+    count = np.arange(1, len(w) + 1, dtype=float)
+    if debye_prefactor is None:
+        low = w[:n_debye_modes] ** dimension
+        debye_prefactor = float(np.dot(low, count[:n_debye_modes]) / np.dot(low, low))
+    ratio = count / (debye_prefactor * w**dimension)
+    above = np.flatnonzero(ratio >= 1.0 + excess)
+    return float(w[above[0]]) if len(above) else math.nan
