@@ -69,9 +69,10 @@ from analysis.extract import line_fit
 from analysis.packing import CONTACT_OVERLAP_FRACTION, ContactNetwork
 
 __all__ = ["find_contacts", "stiffness_matrix", "dashpot_matrix", "anchored_rattlers", "LinearSystem",
-           "chain_system", "time_discrete_factors", "AbsorbingLayer", "DrivenResponse", "driven_response",
-           "EnergyBalance", "energy_balance", "SlabFit", "fit_slabs", "StandingWaveFit", "standing_wave_fit",
-           "NormalModes", "normal_modes", "DensityOfStates", "density_of_states", "debye_departure_frequency"]
+           "chain_system", "time_discrete_factors", "AbsorbingLayer", "layer_reflection_estimate",
+           "DrivenResponse", "driven_response", "EnergyBalance", "energy_balance", "power_beyond", "SlabFit",
+           "fit_slabs", "StandingWaveFit", "standing_wave_fit", "NormalModes", "normal_modes",
+           "DensityOfStates", "density_of_states", "debye_departure_frequency"]
 
 #: Shift σ (in κ/m_small) of the shift-invert eigen-solver: just below the zero modes, so that
 #: K − σM is non-singular and the lowest modes (zero modes included) converge first.
@@ -359,18 +360,54 @@ class AbsorbingLayer:
     rate_max: float
     exponent: float = 2.0
 
+    def __post_init__(self):
+        values = (self.start_x, self.end_x, self.rate_max, self.exponent)
+        if not all(math.isfinite(v) for v in values) or not self.end_x > self.start_x or self.rate_max < 0:
+            raise ValueError(f"absorbing layer needs finite start_x < end_x and rate_max >= 0, got {self}")
+
     @classmethod
     def before_right_wall(cls, system: LinearSystem, length: float, rate_max: float,
                           exponent: float = 2.0) -> "AbsorbingLayer":
         """A layer of ``length`` (d_small) ending at the innermost right-wall grain."""
         x = system.positions[:, 0]
         end = float(x[system.walls == 1].min())
-        return cls(start_x=end - length, end_x=end, rate_max=rate_max, exponent=exponent)
+        return cls(start_x=end - length, end_x=end, rate_max=float(rate_max), exponent=exponent)
+
+    @classmethod
+    def designed(cls, system: LinearSystem, omega_hat: float, k_hat: float,
+                 n_wavelengths: float = 3.0) -> "AbsorbingLayer":
+        """A quadratic layer of ``n_wavelengths`` wavelengths 2π/k̂ with the ν_max that minimises
+        :func:`layer_reflection_estimate` (the optimum ν_max/ω̂ = ln(8β(k̂L)²)/β, β = k̂L/3).
+
+        Use the k̂ of the slowest wave to be absorbed that matters (the longitudinal k̂ of the
+        fitted wave); a larger k̂ (shorter wavelength) sees a smoother, longer layer.
+        """
+        length = n_wavelengths * 2.0 * math.pi / k_hat
+        kl = k_hat * length
+        beta = kl / 3.0
+        return cls.before_right_wall(system, length, omega_hat * math.log(8.0 * beta * kl**2) / beta)
 
     def rate(self, x: np.ndarray) -> np.ndarray:
         """ν(x), in √(κ/m)."""
         s = np.clip((np.asarray(x, float) - self.start_x) / (self.end_x - self.start_x), 0.0, 1.0)
         return self.rate_max * s**self.exponent
+
+
+def layer_reflection_estimate(kl: float, rate_over_omega: float) -> tuple[float, float]:
+    """The two reflections of a quadratic absorbing layer in a weakly damped medium (amplitudes).
+
+    A viscous rate ν adds iν/ω̂ to the local k²/k₀², so the wave decays with α(x) ≈ k ν(x)/(2ω̂):
+
+    * the part that crosses the layer, is reflected by the fixed wall and crosses it again:
+      exp(−2∫α dx) = exp(−k̂L ν_max/(3ω̂)) for the quadratic ramp;
+    * the part reflected by the gradient of the layer: a ramp ν_max (x/L)² has a jump of its second
+      derivative at the entrance, which reflects (WKB, first order in the jump)
+      |Δ(k²)''| / (16 k⁴) = (ν_max/ω̂) / (8 (k̂L)²).
+
+    Returns the two amplitudes (wall, gradient); their phases differ, so the total lies between
+    their difference and their sum.  Valid for k̂L ≫ 1 and ν_max ≲ a few ω̂ (WKB).
+    """
+    return math.exp(-kl * rate_over_omega / 3.0), rate_over_omega / (8.0 * kl**2)
 
 
 @dataclass
@@ -458,6 +495,9 @@ def driven_response(system: LinearSystem, omega_hat: float, gamma_hat: float,
     rhs = -(matrix[free][:, fixed] @ u[fixed])
     a_ff = matrix[free][:, free].tocsc()
     u_free = spla.spsolve(a_ff, rhs)
+    if not np.all(np.isfinite(u_free)):
+        raise np.linalg.LinAlgError(f"the driven solve at ω̂ = {omega_hat:g}, γ̂ = {gamma_hat:g} is singular "
+                                    "(an undamped resonance, or a bulk grain held by nothing)")
     u[free] = u_free
     norm = np.linalg.norm(rhs)
     residual = float(np.linalg.norm(a_ff @ u_free - rhs) / norm) if norm > 0 else 0.0
@@ -511,6 +551,27 @@ def energy_balance(system: LinearSystem, response: DrivenResponse) -> EnergyBala
     layer_loss = 0.5 * w**2 * float(np.sum(response.eta * np.sum(np.abs(response.displacement) ** 2, axis=1)))
     return EnergyBalance(power_in=power_in, dashpot_loss=dashpot_loss, layer_loss=layer_loss,
                          relative_residual=(power_in - dashpot_loss - layer_loss) / power_in)
+
+
+def power_beyond(system: LinearSystem, response: DrivenResponse, x_cut: float) -> float:
+    """Time-averaged power dissipated to the right of ``x_cut`` (dashpots and layer).
+
+    In the steady state this is the power that crosses the plane x = x_cut towards the right
+    wall (a contact straddling the plane is counted half on each side, an O(1/width) ambiguity
+    of one contact layer).  power_beyond(x_end − w)/power_beyond(x_start) is the fraction of the
+    power entering an absorbing layer that reaches the wall: the amplitude of the wave that
+    crosses the layer twice is about that fraction (it is exp(−2∫α dx) for a uniform wave).
+    """
+    if response.dt_hat is not None:
+        raise ValueError("power_beyond needs the continuous-time solve (dt_hat=None)")
+    w, g = response.omega_hat, response.gamma_hat
+    x = system.positions[:, 0]
+    net = system.network
+    rel = response.displacement[net.pairs[:, 1]] - response.displacement[net.pairs[:, 0]]
+    contact_loss = 0.5 * w**2 * g * np.abs(np.einsum("ca,ca->c", rel, net.normal)) ** 2
+    share = 0.5 * ((x[net.pairs[:, 0]] > x_cut).astype(float) + (x[net.pairs[:, 1]] > x_cut))
+    grain_loss = 0.5 * w**2 * response.eta * np.sum(np.abs(response.displacement) ** 2, axis=1)
+    return float(np.sum(contact_loss * share) + np.sum(grain_loss[x > x_cut]))
 
 
 # ------------------------------------------------------------------------------------------
@@ -653,6 +714,8 @@ def standing_wave_fit(x: np.ndarray, amplitude: np.ndarray, q_guess: complex, x_
     ``scipy.optimize.least_squares`` from ``q_guess`` (e.g. the :func:`fit_slabs` k̂ + iα̂).
     Positions are taken relative to ``x_ref`` to keep the exponentials bounded.
     """
+    if not np.isfinite(q_guess):
+        raise ValueError(f"q_guess must be finite, got {q_guess}")
     xr = np.asarray(x, float) - x_ref
     z = np.asarray(amplitude, complex)
 
