@@ -212,6 +212,8 @@ class LinearSystem:
     ----------
     positions : (N, D) array
         Static grain centres (the "initial x" of the extraction is ``positions[:, 0]``), d_small.
+    diameters : (N,) array
+        Grain diameters, d_small.
     masses : (N,) array
         Grain masses, m_small.
     walls : (N,) int array
@@ -232,6 +234,7 @@ class LinearSystem:
     """
 
     positions: np.ndarray
+    diameters: np.ndarray
     masses: np.ndarray
     walls: np.ndarray
     periodic: np.ndarray
@@ -269,7 +272,8 @@ class LinearSystem:
         walls = np.asarray(walls, dtype=int)
         net = find_contacts(pos, diameters, box_lengths, periodic, kappa=kappa)
         anchored = (walls != 0) if not periodic[0] else None
-        return cls(positions=pos, masses=np.asarray(masses, dtype=float), walls=walls, periodic=periodic,
+        return cls(positions=pos, diameters=np.asarray(diameters, dtype=float),
+                   masses=np.asarray(masses, dtype=float), walls=walls, periodic=periodic,
                    box_lengths=np.asarray(box_lengths, dtype=float), network=net,
                    stiffness=stiffness_matrix(len(pos), net, kappa), dashpot=dashpot_matrix(len(pos), net),
                    rattler=anchored_rattlers(len(pos), net.pairs, pos.shape[1], anchored), kappa=kappa)
