@@ -70,9 +70,11 @@ from analysis.packing import CONTACT_OVERLAP_FRACTION, ContactNetwork
 
 __all__ = ["find_contacts", "stiffness_matrix", "dashpot_matrix", "anchored_rattlers", "LinearSystem",
            "chain_system", "time_discrete_factors", "AbsorbingLayer", "layer_reflection_estimate",
-           "DrivenResponse", "driven_response", "EnergyBalance", "energy_balance", "power_beyond", "SlabFit",
+           "DrivenResponse", "driven_response", "EnergyBalance", "energy_balance", "power_beyond", "LayerReflection",
+           "layer_reflection", "SlabFit",
            "fit_slabs", "StandingWaveFit", "standing_wave_fit", "NormalModes", "normal_modes",
-           "DensityOfStates", "density_of_states", "debye_departure_frequency"]
+           "DensityOfStates", "density_of_states", "plane_wave_speeds", "debye_prefactor",
+           "debye_departure_frequency"]
 
 #: Shift σ (in κ/m_small) of the shift-invert eigen-solver: just below the zero modes, so that
 #: K − σM is non-singular and the lowest modes (zero modes included) converge first.
@@ -578,6 +580,45 @@ def power_beyond(system: LinearSystem, response: DrivenResponse, x_cut: float) -
     return float(np.sum(contact_loss * share) + np.sum(grain_loss[x > x_cut]))
 
 
+@dataclass(frozen=True)
+class LayerReflection:
+    """How much an absorbing layer reflects, measured against a smoother reference layer.
+
+    Attributes
+    ----------
+    reflection : float
+        ‖u_layer − u_reference‖ / ‖u_reference‖ over the x amplitudes of the non-rattler bulk
+        grains in the half wavelength in front of the layer: the field the layer sends back,
+        relative to the field arriving (on the chain this is 1.4–1.5 times the amplitude
+        reflection coefficient |R| of a standing-wave fit; it needs no wave model, so it also
+        works where several coherent waves and the scattered field coexist, as in 2D).
+    reference : AbsorbingLayer
+        The same extent with a cubic ramp (its gradient reflection is a factor ~k̂L smaller)
+        and 1.5 × ν_max (so that less crosses it twice).
+    n_grains : int
+        Grains in the comparison window.
+    """
+
+    reflection: float
+    reference: AbsorbingLayer
+    n_grains: int
+
+
+def layer_reflection(system: LinearSystem, omega_hat: float, gamma_hat: float, layer: AbsorbingLayer,
+                     k_hat: float) -> LayerReflection:
+    """Reflection of ``layer`` at ω̂, γ̂ from the difference to a smoother reference layer
+    (:class:`LayerReflection`); ``k_hat`` sets the window (half a wavelength π/k̂)."""
+    reference = AbsorbingLayer(layer.start_x, layer.end_x, 1.5 * layer.rate_max, exponent=3.0)
+    u = driven_response(system, omega_hat, gamma_hat, layer).x_amplitude
+    u_ref = driven_response(system, omega_hat, gamma_hat, reference).x_amplitude
+    x = system.positions[:, 0]
+    window = ((system.walls == 0) & ~system.rattler & (x < layer.start_x)
+              & (x >= layer.start_x - math.pi / k_hat))
+    return LayerReflection(reflection=float(np.linalg.norm(u[window] - u_ref[window])
+                                            / np.linalg.norm(u_ref[window])),
+                           reference=reference, n_grains=int(window.sum()))
+
+
 # ------------------------------------------------------------------------------------------
 # Extraction: slabs along x
 # ------------------------------------------------------------------------------------------
@@ -852,6 +893,46 @@ def density_of_states(omega_hat: np.ndarray, bins: int | np.ndarray = 40) -> Den
     density, edges = np.histogram(w, bins=bins, density=True)
     return DensityOfStates(bin_edges=edges, bin_centres=0.5 * (edges[1:] + edges[:-1]), density=density,
                            n_modes=len(w))
+
+
+def plane_wave_speeds(system: LinearSystem, modes: NormalModes, axis: int = 0) -> tuple[float, float]:
+    """Longitudinal and transverse sound speeds from the modes' projections on the longest plane wave.
+
+    The plane wave e^{iq·r} ê with the smallest wavevector of the periodic box along ``axis``,
+    q = 2π/L_axis, is projected (mass-weighted) on every mode, and its frequency ω̂_q is the
+    frequency of the mode that carries the largest projection; ĉ = ω̂_q / q for ê along the axis
+    (longitudinal) and the mean over the D − 1 perpendicular axes (transverse).  (The weighted
+    mean of ω̂² would be the affine Rayleigh quotient ⟨e|K|e⟩/⟨e|M|e⟩, which overestimates the
+    speeds of a disordered packing by its non-affine relaxation, by a factor 2 for c_T near
+    jamming.)  In a crystal the plane wave is itself a mode and the result is exact.
+
+    Returns
+    -------
+    (c_longitudinal, c_transverse) : float
+        In d_small √(κ/m_small).
+    """
+    dim = system.dimension
+    grains = modes.grains
+    q = 2.0 * math.pi / system.box_lengths[axis]
+    phase = np.exp(1j * q * system.positions[grains, axis])
+    mass = system.mass_dofs.reshape(-1, dim)[grains].ravel()
+    stable = modes.eigenvalues > modes.zero_tolerance
+    speeds = []
+    for polar in range(dim):
+        wave = np.zeros((len(grains), dim), complex)
+        wave[:, polar] = phase
+        weight = np.abs(modes.vectors[:, stable].T @ (mass * wave.ravel())) ** 2
+        speeds.append(math.sqrt(float(modes.eigenvalues[stable][np.argmax(weight)])) / q)
+    transverse = [c for i, c in enumerate(speeds) if i != axis]
+    return speeds[axis], float(np.mean(transverse))
+
+
+def debye_prefactor(volume: float, dimension: int, c_longitudinal: float, c_transverse: float) -> float:
+    """B of the Debye count N_D(ω̂) = B ω̂^D of an isotropic elastic body of volume V (area in 2D):
+    B = V Ω_D / (D (2π)^D) (1/c_L^D + (D − 1)/c_T^D), Ω_D = 2π (2D), 4π (3D) the unit sphere."""
+    surface = {1: 2.0, 2: 2.0 * math.pi, 3: 4.0 * math.pi}[dimension]
+    return (volume * surface / (dimension * (2.0 * math.pi) ** dimension)
+            * (c_longitudinal**-dimension + (dimension - 1) * c_transverse**-dimension))
 
 
 def debye_departure_frequency(omega_hat: np.ndarray, dimension: int, excess: float = 1.0,

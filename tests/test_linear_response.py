@@ -17,8 +17,9 @@ import pytest
 from scipy.optimize import brentq
 
 from analysis.linear_response import (AbsorbingLayer, LinearSystem, chain_system, debye_departure_frequency,
-                                      density_of_states, driven_response, energy_balance, find_contacts, fit_slabs,
-                                      layer_reflection_estimate, normal_modes, power_beyond, standing_wave_fit,
+                                      debye_prefactor, density_of_states, driven_response, energy_balance,
+                                      find_contacts, fit_slabs, layer_reflection, layer_reflection_estimate,
+                                      normal_modes, plane_wave_speeds, power_beyond, standing_wave_fit,
                                       time_discrete_factors)
 from analysis.theory import q_hat_lattice, q_hat_lattice_verlet
 
@@ -180,6 +181,29 @@ def test_stiffness_reproduces_the_bloch_spectrum(crystal):
     assert worst < 1e-12 * lam_max, worst / lam_max
 
 
+def test_plane_wave_speeds_of_the_triangular_crystal():
+    """In a crystal the longest plane wave along x is a mode: its speeds are ω̂_{L,T}(q)/q of the
+    Bloch dynamical matrix at q = 2π/L_x (to round-off), and the Debye prefactor follows from them
+    (2D: B = A(1/c_L² + 1/c_T²)/(4π))."""
+    pos, box, neighbours, _, mass = triangular_crystal(columns=8, row_pairs=4)
+    n = len(pos)
+    system = LinearSystem.from_arrays(pos, np.ones(n), np.full(n, mass), np.zeros(n, int), box, [True, True])
+    modes = normal_modes(system)
+    assert modes.n_zero == 2 and modes.n_negative == 0
+    r = np.linalg.norm(neighbours[0])
+    bhat = neighbours / r
+    nn = bhat[:, :, None] * bhat[:, None, :]
+    blocks = nn - (1.0 - r) / r * (np.eye(2) - nn)
+    q = 2 * math.pi / box[0]
+    dyn = np.einsum("b,bij->ij", 1 - np.cos(neighbours @ np.array([q, 0.0])), blocks) / mass
+    c_exact = np.sqrt(np.diag(dyn)) / q  # along a lattice row x and y are the polarisations
+    assert abs(dyn[0, 1]) < 1e-15
+    c_l, c_t = plane_wave_speeds(system, modes, axis=0)
+    np.testing.assert_allclose([c_l, c_t], c_exact, rtol=1e-10)
+    area = float(np.prod(box))
+    assert debye_prefactor(area, 2, c_l, c_t) == pytest.approx(area * (c_l**-2 + c_t**-2) / (4 * math.pi))
+
+
 # ------------------------------------------------------------------------------------------
 # Energy balance
 # ------------------------------------------------------------------------------------------
@@ -256,19 +280,42 @@ def test_absorbing_layer_reflection_on_the_undamped_chain(n_wavelengths):
     assert standing_wave_fit(x[front], bare[front], 1.02 * k, layer.start_x).reflection == pytest.approx(1, rel=1e-9)
 
 
-def test_power_reaching_the_wall_through_the_layer(chain_2d):
-    """On the damped-free chain the power that reaches the last grains before the wall, relative
-    to the power entering the layer, is the one-way transmission exp(−k̂Lν_max/(6ω̂)): its square
-    is the 'through' estimate of layer_reflection_estimate.  Agreement within a factor 1.5 (the
-    estimate is first order in ν/ω̂)."""
+@pytest.mark.parametrize("n_wavelengths", [3.0, 4.0])
+def test_layer_reflection_against_a_smoother_reference(n_wavelengths):
+    """The model-free measure used in 2D (difference to a cubic, 1.5× stronger reference layer in
+    the half wavelength in front of the layer) reads 1–2 × the standing-wave |R| on the undamped
+    chain (a reflected wave of amplitude R on a unit incident one changes the rms field by
+    ≈ √2 R; measured 1.4–1.5 for 3–4 wavelengths)."""
     omega = 0.5
     k = chain_q(omega, 0.0, None).real / SPACING
-    layer = AbsorbingLayer.designed(chain_2d, omega, k, 2.0)
-    response = driven_response(chain_2d, omega, 0.0, layer)
-    entering = power_beyond(chain_2d, response, layer.start_x)
-    reaching = power_beyond(chain_2d, response, layer.end_x - 2 * SPACING)
-    through, _ = layer_reflection_estimate(k * (layer.end_x - layer.start_x), layer.rate_max / omega)
-    assert reaching / entering == pytest.approx(math.sqrt(through), rel=0.5)
+    n_layer = int(n_wavelengths * 2 * math.pi / k / SPACING) + 1
+    chain = chain_system(150 + n_layer + 2, OVERLAP)
+    layer = AbsorbingLayer.designed(chain, omega, k, n_wavelengths)
+    x = chain.positions[:, 0]
+    front = (x > 10) & (x < layer.start_x)
+    u = driven_response(chain, omega, 0.0, layer).x_amplitude
+    standing = standing_wave_fit(x[front], u[front], 1.02 * k, layer.start_x).reflection
+    measured = layer_reflection(chain, omega, 0.0, layer, k)
+    assert measured.n_grains >= 6
+    assert standing <= measured.reflection <= 2 * standing, (measured.reflection, standing)
+
+
+def test_power_beyond_a_plane_decays_as_the_travelling_wave():
+    """In a damped chain without reflection (e^{−2α̂L} < 1e-16) every term of the power beyond a
+    cut midway between grains j and j+1 scales as e^{−2α̂j}: the ratio of two cuts is exact to
+    round-off (1e-10), and the cut left of everything holds all the input power."""
+    omega, gamma = 0.8, 0.5
+    q = chain_q(omega, gamma, None)
+    n = int(20 / q.imag) + 10
+    chain = chain_system(n, OVERLAP)
+    response = driven_response(chain, omega, gamma)
+    x = chain.positions[:, 0]
+    first, second = 5, 5 + int(3 / q.imag)
+    ratio = (power_beyond(chain, response, x[second] + SPACING / 2)
+             / power_beyond(chain, response, x[first] + SPACING / 2))
+    assert ratio == pytest.approx(math.exp(-2 * q.imag * (second - first)), rel=1e-10)
+    total = energy_balance(chain, response).power_in
+    assert power_beyond(chain, response, -1.0) == pytest.approx(total, rel=1e-12)
 
 
 def test_absorbing_layer_is_validated(chain_2d):
@@ -499,3 +546,32 @@ def test_stiffness_and_dashpot_match_lammps_forces(packings, dimension):
         lmp.close()
     assert worst_k < 1e-8, worst_k
     assert worst_c < 1e-12, worst_c
+
+
+@pytest.mark.lammps
+@pytest.mark.parametrize("key", [(2, 1e-2), (2, 1e-1), (3, 1e-2)], ids=["2d-p0.01", "2d-p0.1", "3d-p0.01"])
+def test_packing_is_stable_and_its_modes_converge(packings, key):
+    """The fully periodic backbone (rattlers removed) of a jammed packing is a stable minimum:
+    no eigenvalue of M^{-1/2}KM^{-1/2} below −1e-10 of its largest diagonal element, and exactly D
+    zero modes (the rigid translations).  The 12 lowest eigenvalues from eigsh in shift-invert
+    mode equal the dense ones to 1e-12 (both are round-off accurate, ~1e-15 measured)."""
+    packing, _ = packings[key]
+    dim = key[0]
+    system = LinearSystem.from_packing(packing, periodic=[True] * dim)
+    dense = normal_modes(system)
+    assert dense.n_negative == 0 and dense.n_zero == dim
+    lowest = normal_modes(system, n_modes=12)
+    np.testing.assert_allclose(lowest.eigenvalues, dense.eigenvalues[:12], rtol=0, atol=1e-12)
+    dos = density_of_states(dense.omega_hat, bins=30)
+    assert dos.n_modes == len(dense.grains) * dim - dim
+
+
+@pytest.mark.lammps
+@pytest.mark.parametrize("omega,gamma", [(0.5, 1.0), (1.0, 0.1), (0.2, 0.0)])
+def test_energy_balance_on_a_packing(packings, omega, gamma):
+    """The energy balance on a real 2D packing with walls and a layer, to the same 1e-12."""
+    packing, _ = packings[(2, 1e-2)]
+    system = LinearSystem.from_packing(packing)
+    layer = AbsorbingLayer.designed(system, omega, k_hat=omega / 0.8, n_wavelengths=1.0)
+    balance = energy_balance(system, driven_response(system, omega, gamma, layer))
+    assert abs(balance.relative_residual) < 1e-12, balance
