@@ -47,9 +47,11 @@ viscous force, applied in ``post_force``) sees the half-step velocity v_{n−1/2
 
 i.e. ω² → Ω̂² and −iω → ŝ, the mapping of :func:`analysis.theory.q_hat_lattice_verlet`.
 
-Performance (measured, one core of the development machine): the driven solve of a 2000-grain
-2D channel (P̂ = 10⁻², L_x ≈ 200, 3932 free dofs) takes 0.021 s including the assembly of the
-complex matrix (SuperLU, grains ordered by x); assembling K and C from the packing takes 0.02 s.
+Performance (measured on the development machine, one core, scipy 1.17 SuperLU): a 2000-grain 2D
+channel (P̂ = 10⁻², 197 × 13.6 d, 3846 unknowns) takes 0.015–0.023 s per driven solve (building the
+complex matrix included; the Verlet variant the same) and 0.01–0.03 s to assemble K and C.  Replicated
+along x (``LinearSystem.from_packing(..., copies=n)``) the cost is linear in length, 7–14 µs per
+grain: 16 000 grains 0.18 s, 128 000 grains 1.6 s (``scripts/benchmark_linear_response.py``).
 """
 
 from __future__ import annotations
@@ -281,7 +283,7 @@ class LinearSystem:
                    rattler=anchored_rattlers(len(pos), net.pairs, pos.shape[1], anchored), kappa=kappa)
 
     @classmethod
-    def from_packing(cls, packing, periodic=None, kappa: float | None = None) -> "LinearSystem":
+    def from_packing(cls, packing, periodic=None, kappa: float | None = None, copies: int = 1) -> "LinearSystem":
         """From a loaded packing (:class:`analysis.results.PackingResult`).
 
         Parameters
@@ -292,14 +294,35 @@ class LinearSystem:
             Pass all True for the fully periodic packing (normal modes).
         kappa : float, optional
             Default: the packing's κ.
+        copies : int
+            Replicate the packing ``copies`` times along x (a long channel for low frequencies).
+            The packing was jammed periodic in x, so the copies fit together force-balanced: the
+            contacts across the periodic x face become contacts between neighbouring copies.
+            Only the first copy's left wall and the last copy's right wall stay walls; x must
+            then be open.
         """
         g = packing.grains
         dim = packing.dimension
         if periodic is None:
             periodic = [False] + [True] * (dim - 1)
         kappa = float(packing.parameters.get("kappa", 1.0)) if kappa is None else kappa
-        return cls.from_arrays(g["positions"], g["diameters"], g["masses"], g["walls"], packing.box_lengths,
-                               periodic, kappa=kappa)
+        positions, lengths, walls = g["positions"], np.asarray(packing.box_lengths, float), g["walls"]
+        if copies > 1:
+            if periodic[0]:
+                raise ValueError("copies along x need an open x direction (periodic[0] = False)")
+            shift = np.zeros(dim)
+            shift[0] = lengths[0]
+            # wrap x into the box first, so that the copies tile it without gaps or overlaps
+            base = positions.copy()
+            base[:, 0] = packing.box_lo[0] + np.mod(base[:, 0] - packing.box_lo[0], lengths[0])
+            positions = np.concatenate([base + c * shift for c in range(copies)])
+            walls = np.concatenate([np.where(walls == -1, -1, 0)]
+                                   + [np.zeros_like(walls)] * (copies - 2)
+                                   + [np.where(walls == 1, 1, 0)])
+            lengths = lengths * np.where(np.arange(dim) == 0, copies, 1)
+        rep = max(copies, 1)
+        return cls.from_arrays(positions, np.tile(g["diameters"], rep), np.tile(g["masses"], rep), walls,
+                               lengths, periodic, kappa=kappa)
 
 
 def chain_system(n_grains: int, overlap: float = 0.1, dimension: int = 1, mass: float = 1.0,
@@ -614,6 +637,8 @@ def layer_reflection(system: LinearSystem, omega_hat: float, gamma_hat: float, l
     x = system.positions[:, 0]
     window = ((system.walls == 0) & ~system.rattler & (x < layer.start_x)
               & (x >= layer.start_x - math.pi / k_hat))
+    if not window.any():
+        raise ValueError(f"no bulk grain within half a wavelength π/k̂ = {math.pi / k_hat:.3g} in front of the layer")
     return LayerReflection(reflection=float(np.linalg.norm(u[window] - u_ref[window])
                                             / np.linalg.norm(u_ref[window])),
                            reference=reference, n_grains=int(window.sum()))

@@ -575,3 +575,28 @@ def test_energy_balance_on_a_packing(packings, omega, gamma):
     layer = AbsorbingLayer.designed(system, omega, k_hat=omega / 0.8, n_wavelengths=1.0)
     balance = energy_balance(system, driven_response(system, omega, gamma, layer))
     assert abs(balance.relative_residual) < 1e-12, balance
+
+
+@pytest.mark.lammps
+def test_replicated_packing_is_a_force_balanced_long_channel(packings):
+    """Three copies of a packing along x: the contacts across the periodic x face reappear
+    between the copies (contacts = 3 × open + 2 × the face contacts), the bulk stays force
+    balanced to the packing's own 1e-6 criterion, only the outer walls remain, and the driven
+    solve of the long channel still balances its energy."""
+    packing, _ = packings[(2, 1e-2)]
+    single = LinearSystem.from_packing(packing)
+    periodic = LinearSystem.from_packing(packing, periodic=[True, True])
+    long = LinearSystem.from_packing(packing, copies=3)
+    across = periodic.network.n_contacts - single.network.n_contacts
+    assert across > 0
+    assert long.network.n_contacts == 3 * single.network.n_contacts + 2 * across
+    from analysis.packing import net_forces
+
+    bulk = (long.walls == 0) & ~long.rattler
+    residual = np.abs(net_forces(long.n_grains, long.network)[bulk]).max() / long.network.force.mean()
+    assert residual < 1e-6
+    assert (long.walls == -1).sum() == (single.walls == -1).sum()
+    assert (long.walls == 1).sum() == (single.walls == 1).sum()
+    assert long.positions[long.walls == 1, 0].min() > 2 * packing.box_lengths[0]
+    response = driven_response(long, 0.5, 1.0)
+    assert abs(energy_balance(long, response).relative_residual) < 1e-12
