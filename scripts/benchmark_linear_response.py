@@ -6,7 +6,8 @@
 Without ``--packing`` a 2000-grain 2D packing (width factor 10, seed 1) is built with the
 project's protocol in a temporary folder (a few seconds of LAMMPS).  Prints, per (ω̂, γ̂): the
 assembly and solve wall times (best of 5), the slab-fitted k̂, α̂, ĉ with standard errors, the
-energy-balance residual and the reflection of a designed 3-wavelength layer against a smoother
+energy-balance residual and the reflection of a designed layer (3 wavelengths, at most 40 % of
+the channel) against a smoother
 reference (:func:`analysis.linear_response.layer_reflection`).
 """
 
@@ -54,7 +55,9 @@ def main() -> None:
     for omega, gamma in POINTS:
         k_guess = omega / 0.9
         for _ in range(2):  # the layer is designed for the fitted k̂
-            layer = AbsorbingLayer.designed(system, omega, k_guess, n_wavelengths=3.0)
+            # 3 wavelengths, but at most 40 % of the channel (low frequencies in short channels)
+            n_wavelengths = min(3.0, 0.4 * np.ptp(x) * k_guess / (2 * np.pi))
+            layer = AbsorbingLayer.designed(system, omega, k_guess, n_wavelengths=n_wavelengths)
             response = driven_response(system, omega, gamma, layer)
             fit = fit_slabs(x, response.x_amplitude, mask, omega, 1.0, (x.min() + 5.0, layer.start_x))
             k_guess = fit.k_hat
@@ -66,7 +69,7 @@ def main() -> None:
               f"{response.n_unknowns} unknowns; k̂={fit.k_hat:.4f}±{fit.k_stderr:.1e} "
               f"α̂={fit.alpha_hat:.4f}±{fit.alpha_stderr:.1e} ĉ={fit.c_hat:.4f}±{fit.c_stderr:.1e} "
               f"({fit.n_slabs} slabs); energy residual {balance.relative_residual:.1e}; layer "
-              f"L={layer.end_x - layer.start_x:.1f} ν_max={layer.rate_max:.3f}: reflection "
+              f"L={layer.end_x - layer.start_x:.1f} ({n_wavelengths:.1f} λ) ν_max={layer.rate_max:.3f}: reflection "
               f"{reflection.reflection:.1e} ({reflection.n_grains} grains), layer absorbs "
               f"{balance.layer_loss / balance.power_in:.1%} of the input")
     print(f"numpy {np.__version__}")

@@ -66,11 +66,11 @@ def test_chain_solve_is_the_exact_lattice_solution(chain_2d, omega, gamma, dt):
     """The 2D solve of the chain equals the exact finite-chain solution built from
     q_hat_lattice (continuous time) or q_hat_lattice_verlet (Δt̂ = 0.05), grain by grain.
 
-    Tolerance 1e-10 relative per grain (the issue asks 1e-9).  Round-off: SuperLU's
-    substitution over N = 200 grains accumulates ~N ε ≈ 5e-14, amplified by 1/|sin q̂L| ≲ 20 for
-    the undamped standing waves; the largest error measured over these points is 1.1e-12.  Grains
-    whose exact amplitude is below 1e-250 (deep evanescent tails) are left out: there the
-    absolute error is at the level of the underflow, not of the solve."""
+    Tolerance 1e-10 relative per grain (the issue asks 1e-9).  Round-off of a backward-stable
+    solve is ε × cond(A); at low ω̂ the condition number is that of K, 4/(π/N)² ≈ 1.6e4 for
+    N = 200, i.e. ~4e-12; the largest error measured over these points is 4.2e-12 (continuous)
+    and 1.4e-11 (Verlet).  Grains whose exact amplitude is below 1e-250 (deep evanescent tails)
+    are left out: there the absolute error is at the level of the underflow, not of the solve."""
     response = driven_response(chain_2d, omega, gamma, dt_hat=dt)
     exact = exact_chain_field(chain_q(omega, gamma, dt), N_CHAIN)
     u = response.x_amplitude
