@@ -23,16 +23,19 @@ import numpy as np
 from analysis.linear_response import (AbsorbingLayer, LinearSystem, driven_response, energy_balance, fit_slabs,
                                       layer_reflection)
 from analysis.results import load_packing
+from grainsound.packing_jobs import run_packing_job
+from grainsound.specs import PackingRun
+
+ROOT = Path(__file__).resolve().parent.parent
+TEMPLATES = {"packing": ROOT / "lammps_inputs" / "packing.lmp", "check": ROOT / "lammps_inputs" / "packing_check.lmp"}
 
 POINTS = [(0.1, 0.1), (0.2, 0.1), (0.2, 1.0), (0.5, 1.0), (0.5, 0.1), (1.0, 0.1)]
 
 
 def build(n_grains: int, pressure: float, folder: Path) -> Path:
-    from grainsound.packing import PackingRun, run_packing_job
-
     run = PackingRun(name="bench", dimension=2, n_grains=n_grains, pressure_target=pressure, seed=1)
     run_packing_job(run.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
-                    progress=lambda message: None)
+                    TEMPLATES, progress=lambda message: None)
     return folder / "packing.h5"
 
 

@@ -430,13 +430,15 @@ def test_chain_density_of_states_and_debye_departure():
 
 def _build_packing(folder: Path, dimension: int, pressure: float):
     from analysis.results import load_packing
-    from grainsound.packing import PackingRun, run_packing_job
+    from grainsound.packing_jobs import run_packing_job
+    from grainsound.specs import PackingRun
+    from tests.conftest import PACKING_TEMPLATES
 
     run = PackingRun(name="test", dimension=dimension, n_grains=256, pressure_target=pressure, seed=1,
                      width_factor=10.0 if dimension == 2 else 4.0)
     folder.mkdir(parents=True, exist_ok=True)
     run_packing_job(run.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
-                    progress=lambda message: None)
+                    PACKING_TEMPLATES, progress=lambda message: None)
     return load_packing(folder / "packing.h5"), folder / "packing.data"
 
 
