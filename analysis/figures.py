@@ -111,11 +111,12 @@ def plot_snapshots(signals, title: str = ""):
 
     Parameters
     ----------
-    signals : list of (label, ChainSignal, amplitude)
+    signals : list of (label, x0, u, amplitude)
+        Rest positions and displacements (``RunResult.snapshot()``), and the drive amplitude.
     """
     fig, ax = plt.subplots(figsize=(9, 4), constrained_layout=True)
-    for label, sig, amplitude in signals:
-        ax.plot(sig.x0, sig.displacement[-1] / amplitude, lw=0.9, label=label)
+    for label, x0, u, amplitude in signals:
+        ax.plot(x0, np.asarray(u) / amplitude, lw=0.9, label=label)
     ax.set(xlabel="rest position $x$ (grain diameters)", ylabel=r"displacement $u/A$")
     ax.legend(fontsize=7, ncol=3)
     ax.set_title(title or "displacement snapshot at the end of each run")

@@ -53,7 +53,7 @@ SCHEMA = "grainsound.run/1"
 
 #: Columns of summary.csv, in order.  "theory" is the exact lattice value for a chain.
 SUMMARY_COLUMNS = [
-    "run_id", "system", "dimension", "mode", "omega_hat", "gamma_hat", "omega_gamma", "pressure", "seed",
+    "run_id", "system", "engine", "dimension", "mode", "omega_hat", "gamma_hat", "omega_gamma", "pressure", "seed",
     "n_grains", "k_hat", "alpha_hat", "c_hat", "k_hat_theory", "alpha_hat_theory", "c_hat_theory",
     "k_hat_continuum", "alpha_hat_continuum", "k_rel_err", "alpha_rel_err", "n_fit", "j_first", "j_last",
     "k_residual", "alpha_residual", "k_stderr", "alpha_stderr", "group_speed_hat", "alpha_hat_spectral",
@@ -187,6 +187,21 @@ class RunResult:
                                omega_hat=self.parameters["omega_hat"], gamma_hat=self.parameters["gamma_hat"],
                                mode=self.parameters["mode"], duration=float(sig.attrs["duration"]))
 
+    def snapshot(self) -> tuple[np.ndarray, np.ndarray]:
+        """(rest position x₀, displacement u) at one instant: the last recorded frame, or for the
+        linear engine the steady state Re(û) at t̂ = 0 (both in d)."""
+        if self.engine == "linear":
+            with h5py.File(self.path, "r") as h5:
+                z = h5["response/amplitude"][()]
+                return h5["response/x0"][()], self.parameters["amplitude"] * z.real
+        sig = self.signal()
+        return sig.x0, sig.displacement[-1]
+
+    @property
+    def engine(self) -> str:
+        """``lammps`` (a simulated signal) or ``linear`` (the frequency-domain solve)."""
+        return self.parameters.get("engine", "lammps")
+
     def profile(self) -> dict:
         """Per-grain fit profile arrays (amplitude, phase, used, ...)."""
         with h5py.File(self.path, "r") as h5:
@@ -226,17 +241,54 @@ def load_run(path: str | Path) -> RunResult:
     path = Path(path)
     with _refuse_unreadable(path, "result"):
         with h5py.File(path, "r") as h5:
-            if h5.attrs.get("schema") != SCHEMA or not bool(h5.attrs.get("complete", False)):
-                raise IncompleteResult(f"{path}: not a complete {SCHEMA} file")
+            schema = h5.attrs.get("schema")
+            if schema not in (SCHEMA, LINEAR_SCHEMA) or not bool(h5.attrs.get("complete", False)):
+                raise IncompleteResult(f"{path}: not a complete {SCHEMA} or {LINEAR_SCHEMA} file")
             parameters = json.loads(h5["parameters"].attrs["json"])
-            deck = h5["deck"][()]
+            deck = h5["deck"][()] if "deck" in h5 else ""
             deck = deck.decode() if isinstance(deck, bytes) else deck
             result = RunResult(path=path, parameters=parameters, plan=_attrs(h5["plan"]),
                                fit=_attrs(h5["fit"]), theory=_attrs(h5["theory"]), run=_attrs(h5["run"]),
                                provenance=_attrs(h5["provenance"]), deck=deck,
                                health=_attrs(h5["health"]) if "health" in h5 else {})
-            _ = h5["signal/displacement"].shape  # touch the data to detect truncation
+            # touch the data to detect truncation
+            _ = h5["signal/displacement" if schema == SCHEMA else "response/amplitude"].shape
     return result
+
+
+# Linear engine (``engine: linear``): the frequency-domain solve of the same chain.  A linear run
+# file has the run file's groups except /signal and /deck, plus::
+#
+#     /response    x0 (rest positions, d), amplitude (complex û per grain, per unit drive amplitude)
+#
+# /plan holds dt_hat = NaN (continuous time) and integrator_error = 0; /run the solve's wall time
+# and residual; /health the solve's energy balance.  load_run reads both schemas into RunResult.
+LINEAR_SCHEMA = "grainsound.linear/1"
+
+
+def write_linear_run(path: str | Path, *, x0, amplitude, fit: WaveFit, parameters: dict, plan: dict,
+                     theory: dict, run_info: dict, prov: dict, health: dict) -> Path:
+    """Write a linear-engine chain result atomically (``complete`` set last)."""
+    path = Path(path)
+    with _atomic_result(path, LINEAR_SCHEMA) as h5:
+        h5.attrs["run_id"] = parameters["run_id"]
+        h5.attrs["system"] = "chain"
+        h5.attrs["mode"] = parameters["mode"]
+        h5.create_group("parameters").attrs["json"] = json.dumps(parameters, sort_keys=True)
+        _set_attrs(h5.create_group("plan"), plan)
+        _set_attrs(h5.create_group("provenance"), prov)
+        resp = h5.create_group("response")
+        resp.create_dataset("x0", data=np.asarray(x0, dtype=np.float64))
+        resp.create_dataset("amplitude", data=np.asarray(amplitude, dtype=np.complex128))
+        grp = h5.create_group("fit")
+        _set_attrs(grp, fit.scalars())
+        prof = grp.create_group("profile")
+        for key, value in fit.profile.items():
+            prof.create_dataset(key, data=np.asarray(value))
+        _set_attrs(h5.create_group("theory"), theory)
+        _set_attrs(h5.create_group("health"), health)
+        _set_attrs(h5.create_group("run"), run_info)
+    return path
 
 
 def summary_row(result: RunResult) -> dict:
@@ -247,7 +299,8 @@ def summary_row(result: RunResult) -> dict:
         return measured / exact - 1.0 if exact and math.isfinite(measured) else math.nan
 
     row = {
-        "run_id": p["run_id"], "system": "chain", "dimension": 1, "mode": p["mode"],
+        "run_id": p["run_id"], "system": "chain", "engine": p.get("engine", "lammps"), "dimension": 1,
+        "mode": p["mode"],
         "omega_hat": p["omega_hat"], "gamma_hat": p["gamma_hat"], "omega_gamma": p["omega_hat"] * p["gamma_hat"],
         "pressure": math.nan, "seed": 0, "n_grains": p["n_grains"],
         "k_hat": f["k_hat"], "alpha_hat": f["alpha_hat"], "c_hat": f["c_hat"],

@@ -2,6 +2,7 @@
 # Every key is described (with its range and default) in workflow/schemas/config.schema.yaml.
 name: demo                 # results go under results/demo/
 system: chain              # the 1D grain chain of thesis ch. 2-4
+engine: lammps             # lammps (time domain) or linear (exact frequency-domain solve, continuous drive)
 n_grains: 400              # chain length N; the run lasts N-1 time units
 overlap: 0.1               # spacing a = (1 - overlap) d = 0.9 d as in the thesis
 drive:
@@ -17,5 +18,7 @@ timestep:
 sweep:
   omega_hat: [0.2, 0.5, 1.0]
   gamma_hat: [0.1, 1.0, 10.0]
-resources:
-  mpi_ranks: 1             # >1 runs `mpirun -np N lmp` (helps for long chains only)
+resources:                 # how jobs run, not what they compute: changing these reruns nothing
+  mpi_ranks: 1             # >1 runs `mpiexec -n N lmp`; the job reserves N cores (helps for long chains only)
+  runtime_minutes: 120     # wall-time request per LAMMPS job (cluster profiles)
+  mem_mb: 2000             # memory request per LAMMPS job

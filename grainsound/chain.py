@@ -59,7 +59,7 @@ def expand(config: dict) -> list[ChainRun]:
             lockin_periods=int(drive["lockin_periods"]), pulse_cycles=float(drive["pulse_cycles"]),
             pulse_peak_factor=float(drive["pulse_peak_factor"]),
             samples_per_period=int(drive["samples_per_period"]),
-            tolerance=float(config["timestep"]["tolerance"]),
+            tolerance=float(config["timestep"]["tolerance"]), engine=config["engine"],
         )
         if run.run_id in seen:
             raise ConfigError(f"sweep: ω̂={omega_hat}, γ̂={gamma_hat} appears twice (run {run.run_id})")
@@ -93,6 +93,11 @@ def check(run: ChainRun) -> None:
             f"drive.amplitude = {run.amplitude} would compress the first contact by {strain:.3g} d, more "
             f"than 10 % of the overlap {run.overlap} d, so contacts would open or turn nonlinear at "
             f"ω̂={w}, γ̂={g}. Allowed: amplitude < {limit:.3g} for this run.")
+    if run.engine == "linear":
+        if run.mode != "continuous":
+            raise ConfigError(f"drive.mode = {run.mode!r} with engine = 'linear': the linear solve is one "
+                              "frequency's steady state. Allowed: drive.mode = 'continuous' with engine linear")
+        return  # no time-domain schedule to fit into the chain
     plan_chain_run(run)  # raises ConfigError if the chain is too short for the drive and the fit
 
 
@@ -108,7 +113,8 @@ def targets(config: dict) -> list[str]:
 
 def result_files(config: dict) -> list[str]:
     """The per-run HDF5 results of the sweep (the files the corruption guard checks)."""
-    return [paths.RESULT.format(name=config["name"], run_id=run.run_id) for run in expand(config)]
+    pattern = paths.LINEAR_RESULT if config.get("engine") == "linear" else paths.RESULT
+    return [pattern.format(name=config["name"], run_id=run.run_id) for run in expand(config)]
 
 
 @dataclass(frozen=True)

@@ -10,16 +10,19 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from analysis.extract import WaveFit, fit_chain
 from analysis.figures import plot_dispersion, plot_profiles, plot_snapshots, save_figure
 from analysis.health import assess, signal_is_finite
+from analysis.linear_response import AbsorbingLayer, chain_system, driven_response, energy_balance, fit_slabs
 from analysis.results import (SUMMARY_COLUMNS, TIMING_COLUMNS, atomic_write_csv, load_run, provenance,
-                              summary_row, timing_row, write_run)
+                              summary_row, timing_row, write_linear_run, write_run)
 from analysis.signals import ChainSignal
 from analysis.theory import q_hat_continuum, q_hat_lattice, q_hat_lattice_verlet
 from grainsound.chain import deck_variables, plan_chain_run
@@ -27,13 +30,22 @@ from grainsound.decks import render_deck
 from grainsound.runner import atomic_write_text, run_deck, write_run_json
 from grainsound.specs import ChainRun, spec_from_dict
 
-__all__ = ["render_run", "execute_run", "extract_run", "aggregate", "make_figures", "RUN_OUTPUTS",
-           "run_point", "run_points"]
+__all__ = ["render_run", "execute_run", "extract_run", "solve_linear_run", "aggregate", "make_figures",
+           "RUN_OUTPUTS", "run_point", "run_points", "LINEAR_FLOOR", "LAYER_WAVELENGTHS"]
 
 log = logging.getLogger("grainsound")
 
 #: Files a chain deck writes, moved into the run folder only when the deck completes.
 RUN_OUTPUTS = ["initial.dump", "signal.dump", "drive.txt", "final.dump", "energy.txt"]
+#: Linear engine: grains whose |û| is below this fraction of the drive are left out of the fit.  The
+#: solve is exact to ~1e-15 relative; 1e-9 keeps six orders of magnitude above that round-off.
+LINEAR_FLOOR = 1.0e-9
+#: Linear engine: the absorbing layer appended behind the configured chain spans this many
+#: wavelengths 2π/Re q̂ (continuum q̂); its reflection (analysis.linear_response.layer_reflection_estimate)
+#: then biases the fitted k̂ by ≤ 1.3e-9 and α̂ by ≤ 1.5e-8 on the validation matrix (tests/test_linear_engine.py).
+LAYER_WAVELENGTHS = 40.0
+#: Energy balance of the solve: flagged above this relative residual (the solve reaches ~1e-15).
+LINEAR_ENERGY_TOLERANCE = 1.0e-9
 
 
 def render_run(run_params: dict, template: Path, deck_out: Path, params_out: Path) -> None:
@@ -94,6 +106,67 @@ def extract_run(params: Path, run_json: Path, deck: Path, result: Path) -> None:
              health.energy_residual, health.energy_ok, health.finite_ok, health.contacts_opened, health.valid)
 
 
+def solve_linear_run(run_params: dict, result: Path) -> None:
+    """``engine: linear``: the steady state of the run's chain from one sparse solve, fitted like a run.
+
+    The chain is the deck's (N grains at spacing a = 1 − δ0, grain 0 driven, κ = m = 1) followed
+    by an absorbing layer of :data:`LAYER_WAVELENGTHS` wavelengths before the fixed end, so the
+    steady state is the outgoing wave the LAMMPS run records before any reflection returns.  The
+    fit is the slab fit of ``analysis.linear_response`` with one grain per slab (x in spacings), so
+    k̂ and α̂ are per spacing as in ``summary.csv``; grains 2 … N−1 whose |û| exceeds
+    :data:`LINEAR_FLOOR` of the drive are used (grain 1 is the first contact, left out as in the
+    LAMMPS fit).
+    """
+    run = spec_from_dict(ChainRun, run_params)
+    spacing = 1.0 - run.overlap
+    # The layer is sized by the long-wavelength (continuum) wavenumber per spacing, Re q̂_c: only
+    # its reflection depends on this design choice, never the physics of the fitted chain.
+    k_design = complex(q_hat_continuum(run.omega_hat, run.gamma_hat)).real
+    n_layer = int(math.ceil(LAYER_WAVELENGTHS * 2 * math.pi / k_design)) + 1
+    system = chain_system(run.n_grains + n_layer + 1, overlap=run.overlap)
+    layer_start = (run.n_grains - 1) * spacing
+    layer = AbsorbingLayer.designed(system, run.omega_hat, k_design / spacing, LAYER_WAVELENGTHS)
+    layer = AbsorbingLayer(layer_start, layer_start + n_layer * spacing, layer.rate_max, layer.exponent)
+    response = driven_response(system, run.omega_hat, run.gamma_hat, layer)
+    balance = energy_balance(system, response)
+    z = response.x_amplitude[: run.n_grains]
+    j = np.arange(run.n_grains)
+    used = (j >= 2) & (j <= run.n_grains - 1) & (np.abs(z) > LINEAR_FLOOR)
+    slabs = fit_slabs(j.astype(float), z, used, run.omega_hat, slab_width=1.0)
+    finite = bool(np.all(np.isfinite(z)))
+    profile = {"amplitude": np.abs(z), "phase": np.unwrap(np.angle(z)), "used": used}
+    if slabs.status == "ok" and finite:
+        fit = WaveFit(k_hat=slabs.k_hat, alpha_hat=slabs.alpha_hat, c_hat=run.omega_hat / slabs.k_hat,
+                      n_fit=int(used.sum()), j_first=int(j[used][0]), j_last=int(j[used][-1]),
+                      k_residual=slabs.k_residual, alpha_residual=slabs.alpha_residual,
+                      k_stderr=slabs.k_stderr, alpha_stderr=slabs.alpha_stderr, method="linear", status="ok",
+                      profile=profile)
+    else:
+        fit = WaveFit(method="linear", status=f"no fit: {slabs.status}" if finite else "invalid: non-finite solve",
+                      profile=profile)
+    energy_ok = abs(balance.relative_residual) < LINEAR_ENERGY_TOLERANCE
+    health = {"energy_residual": balance.relative_residual, "energy_ok": energy_ok, "finite_ok": finite,
+              "contacts_opened": 0,  # the linear model's contact network is fixed by construction
+              "valid": energy_ok and finite, "power_in": balance.power_in, "dashpot_loss": balance.dashpot_loss,
+              "layer_loss": balance.layer_loss}
+    w, g = run.omega_hat, run.gamma_hat
+    lat, cont = complex(q_hat_lattice(w, g)), complex(q_hat_continuum(w, g))
+    theory = {"k_hat_lattice": lat.real, "alpha_hat_lattice": lat.imag, "k_hat_continuum": cont.real,
+              "alpha_hat_continuum": cont.imag}
+    plan = {"dt_hat": math.nan, "integrator_error": 0.0, "n_grains_solved": system.n_grains,
+            "layer_start_x": layer.start_x, "layer_end_x": layer.end_x, "layer_rate_max": layer.rate_max,
+            "floor": LINEAR_FLOOR}
+    info = {"wall_seconds": response.solve_seconds, "n_steps": 0, "loop_seconds": math.nan,
+            "atom_steps_per_second": math.nan, "solve_residual": response.residual,
+            "n_unknowns": response.n_unknowns}
+    write_linear_run(result, x0=system.positions[: run.n_grains, 0], amplitude=z, fit=fit,
+                     parameters=run.as_dict(), plan=plan, theory=theory, run_info=info, prov=provenance(),
+                     health=health)
+    log.info("linear %s: k̂=%.10g (lattice %.10g), α̂=%.10g (lattice %.10g), %d grains, energy residual %.2e, "
+             "%.3f s", run.run_id, fit.k_hat, lat.real, fit.alpha_hat, lat.imag, fit.n_fit,
+             balance.relative_residual, response.solve_seconds)
+
+
 def aggregate(results: list[Path], summary: Path, timings: Path | None = None) -> pd.DataFrame:
     """Collect run results into ``summary.csv`` (one row per run, stable order, deterministic).
 
@@ -123,7 +196,7 @@ def make_figures(summary: Path, results: list[Path], out_dir: Path, name: str) -
     def label(r):
         return f"ω̂={r.parameters['omega_hat']:g}, γ̂={r.parameters['gamma_hat']:g}"
 
-    save_figure(plot_snapshots([(label(r), r.signal(), r.parameters["amplitude"]) for r in loaded],
+    save_figure(plot_snapshots([(label(r), *r.snapshot(), r.parameters["amplitude"]) for r in loaded],
                                title=f"{name}: displacement at the end of each run"), out_dir / "snapshot", prov)
     save_figure(plot_profiles([(label(r), r.profile(), r.fit) for r in loaded],
                               title=f"{name}: amplitude profiles (dots: fit window)"), out_dir / "profile", prov)

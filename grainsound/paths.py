@@ -7,6 +7,8 @@ PARAMS = RUN_DIR + "/params.json"
 LAMMPS_LOG = RUN_DIR + "/log.lammps"
 RUN_JSON = RUN_DIR + "/run.json"
 RESULT = RUN_DIR + "/result.h5"
+#: engine: linear — the frequency-domain solve of the same run
+LINEAR_RESULT = RUN_DIR + "/linear.h5"
 SUMMARY = RESULTS + "/summary.csv"
 TIMINGS = RESULTS + "/timings.csv"
 FIGURES = RESULTS + "/figures"

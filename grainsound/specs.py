@@ -47,6 +47,9 @@ class ChainRun:
         Recorded frames per drive period.
     tolerance : float
         Integrator error bound on q̂ (``grainsound.timestep``).
+    engine : str
+        ``lammps`` (the time-domain simulation) or ``linear`` (the frequency-domain solve of the
+        same chain, ``analysis.linear_response``).
     """
 
     name: str
@@ -62,6 +65,7 @@ class ChainRun:
     pulse_peak_factor: float
     samples_per_period: int
     tolerance: float
+    engine: str = "lammps"
 
     @property
     def run_id(self) -> str:

@@ -180,15 +180,20 @@ def test_non_editable_install_runs_the_workflow(tmp_path):
     site = next((venv / "lib").glob("python3*/site-packages"))
     deps = next(p for p in map(Path, sys.path) if p.name == "site-packages" and (p / "snakemake").is_dir())
     (site / "test-deps.pth").write_text(str(deps) + "\n")
+    source = tmp_path / "source"  # a copy, so the build leaves no build/ folder in the checkout
+    source.mkdir()
+    for part in ("pyproject.toml", "README.md", "grainsound", "analysis"):
+        (shutil.copytree if (PROJECT / part).is_dir() else shutil.copy)(PROJECT / part, source / part)
     proc = subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation",
-                           "--target", str(site), str(PROJECT)], capture_output=True, text=True, timeout=600)
+                           "--target", str(site), str(source)], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     python = str(venv / "bin" / "python")
     where = subprocess.run([python, "-c", "import grainsound, analysis; print(grainsound.__file__); "
                             "print(analysis.__file__)"], capture_output=True, text=True, cwd=tmp_path, check=True)
     for line in where.stdout.split():
         assert Path(line).is_relative_to(site), where.stdout  # not the source checkout
-    work = _copy_workflow(tmp_path / "work") if (tmp_path / "work").mkdir() is None else None
+    (tmp_path / "work").mkdir()
+    work = _copy_workflow(tmp_path / "work")
     (work / "tiny.yaml").write_text(TINY.replace("gamma_hat: [1.0, 10.0]", "gamma_hat: [10.0]"))
     env = {**os.environ, "PATH": f"{venv / 'bin'}{os.pathsep}{os.environ['PATH']}"}
     env.pop("PYTHONPATH", None)

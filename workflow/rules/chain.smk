@@ -76,6 +76,22 @@ rule extract_chain:
         "../../scripts/extract_run.py"
 
 
+# engine: linear — the same runs from the frequency-domain solve (no deck, no LAMMPS)
+rule solve_chain_linear:
+    output:
+        result=paths.LINEAR_RESULT,
+    params:
+        run=CHAIN_RUNS.params,
+    log:
+        paths.LOGS.replace("{rule}", "solve_linear"),
+    benchmark:
+        paths.BENCHMARKS.replace("{rule}", "solve_linear")
+    conda:
+        "../envs/grainsound.yaml"
+    script:
+        "../../scripts/solve_chain_linear.py"
+
+
 rule aggregate_sweep:
     input:
         results=chain_system.result_files(config),

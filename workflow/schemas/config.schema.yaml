@@ -21,6 +21,15 @@ properties:
       2D/3D packings at target pressures (the `packing` block, sweep.pressure × sweep.seed).
     enum: [chain, fit, packing]
     default: chain
+  engine:
+    type: string
+    description: >
+      How a run is computed. `lammps`: the time-domain LAMMPS simulation. `linear`: the exact
+      frequency-domain steady state of the same contact network, (K - iωC - ω²M)û = f̂
+      (analysis/linear_response.py, docs/linear_response.md): continuous drive only, no time
+      step, any γ̂ and ω̂. Both give the same summary.csv columns, with `engine` a column.
+    enum: [lammps, linear]
+    default: lammps
   dimension:
     type: integer
     description: >
