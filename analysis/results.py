@@ -179,7 +179,10 @@ class RunResult:
     health: dict
 
     def signal(self) -> ChainSignal:
-        """The stored displacement signal (float64)."""
+        """The stored displacement signal (float64); a linear-engine run has none (see :meth:`snapshot`)."""
+        if self.engine == "linear":
+            raise ValueError(f"{self.path}: a linear-engine run has no time signal; use snapshot() or the "
+                             "complex amplitudes in /response")
         with h5py.File(self.path, "r") as h5:
             sig = h5["signal"]
             return ChainSignal(time=sig["time"][()], displacement=sig["displacement"][()],
