@@ -26,9 +26,11 @@ properties:
   engine:
     type: string
     description: >
-      How a waves run is computed (system waves). `lammps`: time-domain MD of the driven packing
-      (lammps_inputs/waves.lmp). A frequency-domain linear engine is to come.
-    enum: [lammps]
+      How a run is computed. `lammps`: the time-domain LAMMPS simulation. `linear`: the exact
+      frequency-domain steady state of the same contact network, (K - iωC - ω²M)û = f̂
+      (analysis/linear_response.py, docs/linear_response.md): continuous drive only, no time
+      step, any γ̂ and ω̂. Both give the same summary.csv columns, with `engine` a column.
+    enum: [lammps, linear]
     default: lammps
   dimension:
     type: integer
