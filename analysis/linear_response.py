@@ -480,7 +480,8 @@ class DrivenResponse:
 
 
 def driven_response(system: LinearSystem, omega_hat: float, gamma_hat: float,
-                    layer: AbsorbingLayer | None = None, dt_hat: float | None = None) -> DrivenResponse:
+                    layer: AbsorbingLayer | None = None, dt_hat: float | None = None,
+                    eta: np.ndarray | None = None) -> DrivenResponse:
     """Solve (K − iω̂ C_tot − ω̂² M) û = f̂ for the bulk grains with the walls prescribed.
 
     The left wall (walls = −1) moves rigidly with û = (1, 0, 0) (unit x amplitude, rigid in
@@ -500,11 +501,21 @@ def driven_response(system: LinearSystem, omega_hat: float, gamma_hat: float,
     layer : AbsorbingLayer, optional
     dt_hat : float, optional
         Δt̂ of the velocity-Verlet run to reproduce exactly.
+    eta : (N,) array, optional
+        Extra viscous coefficient η_i per grain instead of ``layer`` (force −η_i u̇_i on every
+        component), e.g. the piecewise-constant ``fix viscous`` slabs of a LAMMPS deck's absorber.
     """
     start = time.perf_counter()
     dim, n = system.dimension, system.n_grains
     x = system.positions[:, 0]
-    eta = np.zeros(n)
+    if eta is not None and layer is not None:
+        raise ValueError("give either an absorbing layer or per-grain eta, not both")
+    if eta is not None:
+        eta = np.asarray(eta, dtype=float).copy()
+        if eta.shape != (n,) or not np.all(np.isfinite(eta)) or (eta < 0).any():
+            raise ValueError(f"eta must be {n} finite non-negative values")
+    else:
+        eta = np.zeros(n)
     if layer is not None:
         bulk = system.walls == 0
         eta[bulk] = system.masses[bulk] * layer.rate(x[bulk])

@@ -344,3 +344,24 @@ def deck_variables(run: WavesRun, plan: WavesPlan) -> dict:
         "sample_every": plan.timestep.sample_every,
         "thermo_every": plan.thermo_every,
     }
+
+
+def absorber_damping(run: WavesRun, x0: np.ndarray, walls: np.ndarray) -> np.ndarray:
+    """The ``fix viscous`` coefficient γ_i of every grain in ``lammps_inputs/waves.lmp``'s absorber.
+
+    The same layer as the deck's: bulk grains with initial x in slab s = 1 … n of
+    [x_R − L, x_R] (x_R the right wall's innermost grain centre, L = ``absorber_length``) get
+    γ_s = ``absorber_strength`` ((s − ½)/n)²; every other grain 0.  The linear engine applies it as
+    the per-grain ``eta`` of :func:`analysis.linear_response.driven_response`.
+    """
+    x0 = np.asarray(x0, dtype=float)
+    walls = np.asarray(walls)
+    eta = np.zeros(len(x0))
+    if run.absorber_length <= 0 or run.absorber_strength <= 0:
+        return eta
+    x_right = float(x0[walls == 1].min())
+    start, width = x_right - run.absorber_length, run.absorber_length / run.absorber_slabs
+    slab = np.floor((x0 - start) / width).astype(int)  # 0-based slab index
+    inside = (walls == 0) & (x0 >= start) & (slab < run.absorber_slabs)
+    eta[inside] = run.absorber_strength * ((slab[inside] + 0.5) / run.absorber_slabs) ** 2
+    return eta
