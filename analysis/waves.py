@@ -28,7 +28,7 @@ import numpy as np
 from analysis.extract import line_fit
 from analysis.signals import lockin
 
-__all__ = ["SlabFit", "slab_medians", "fit_slabs", "WavesFit", "fit_waves", "MIN_SLABS", "MAX_UNSTEADINESS",
+__all__ = ["SlabFit", "slab_medians", "fit_slabs", "WavesFit", "fit_waves", "fit_field", "MIN_SLABS", "MAX_UNSTEADINESS",
            "MIN_SNR", "MAX_PHASE_STEP"]
 
 #: Fewest slabs in a fit window.
@@ -242,6 +242,25 @@ def fit_waves(time: np.ndarray, displacement: np.ndarray, x0: np.ndarray, bulk: 
         by the end of the record (the run's plan; ∞ with an absorber).
     """
     z, unsteady, snr = _lockins(np.asarray(time, float), np.asarray(displacement, float), omega_hat)
+    return fit_field(z, x0, bulk, rattler, omega_hat, x_left=x_left, x_right=x_right, d_max=d_max,
+                     slab_width=slab_width, wall_skip=wall_skip, absorber_length=absorber_length,
+                     reflection_free_length=reflection_free_length, unsteady=unsteady, snr=snr)
+
+
+def fit_field(z: np.ndarray, x0: np.ndarray, bulk: np.ndarray, rattler: np.ndarray, omega_hat: float, *,
+              x_left: float, x_right: float, d_max: float, slab_width: float = 1.0, wall_skip: float = 2.0,
+              absorber_length: float = 0.0, reflection_free_length: float = math.inf,
+              unsteady: np.ndarray | None = None, snr: np.ndarray | None = None) -> WavesFit:
+    """Window, slab fit and reliability of a complex x-amplitude field Z (any engine).
+
+    :func:`fit_waves` passes the lock-in's unsteadiness and SNR per grain; a steady-state solve
+    passes none (unsteadiness 0) and an SNR against its round-off.  Everything else, the window
+    from the walls and the absorber, the slabs, the fit and the reliability criteria, is the same
+    for both engines, so their α̂ and k̂ are comparable by construction.
+    """
+    z = np.asarray(z, complex)
+    unsteady = np.zeros(len(z)) if unsteady is None else np.asarray(unsteady, float)
+    snr = np.full(len(z), np.inf) if snr is None else np.asarray(snr, float)
     x0 = np.asarray(x0, float)
     base = np.asarray(bulk, bool) & ~np.asarray(rattler, bool) & np.isfinite(z)
     x_min = x_left + wall_skip * d_max

@@ -42,6 +42,8 @@ WAVES_INITIAL = WAVES_DIR + "/initial.dump"
 WAVES_FINAL = WAVES_DIR + "/final.dump"
 WAVES_CONTACTS = WAVES_DIR + "/contacts.txt"
 WAVES_RESULT = WAVES_DIR + "/result.h5"
+#: engine: linear — the frequency-domain solve of the same run
+WAVES_LINEAR_RESULT = WAVES_DIR + "/linear.h5"
 
 
 def figure(stem: str, ext: str = "png") -> str:

@@ -33,12 +33,13 @@ from grainsound.specs import ConfigError, PackingRun, WavesRun
 from grainsound.timestep import STABILITY_SAFETY, TimestepPlan, integrator_error, plan_timestep, stability_limit
 
 __all__ = ["SYSTEM", "ENGINES", "complete_config", "expand", "check_config", "check_against_packing", "targets", "result_files",
+           "run_results", "absorber_damping",
            "PackingBounds", "packing_bounds", "WavesPlan", "plan_waves_run", "deck_variables",
            "AMPLITUDE_OVERLAP_FRACTION", "MIN_FIT_LENGTH", "WALL_SKIP"]
 
 SYSTEM = "waves"
-#: Engines a waves run may use (``linear``, the frequency-domain solve, is to come).
-ENGINES = ("lammps",)
+#: Engines a waves run may use: LAMMPS (waves.lmp) or the frequency-domain solve of the same packing.
+ENGINES = ("lammps", "linear")
 #: Largest relative displacement of neighbouring grains (bounded by 2A) as a fraction of the
 #: packing's mean contact overlap (as for the chain: contacts stay closed and linear).
 AMPLITUDE_OVERLAP_FRACTION = 0.1
@@ -116,10 +117,14 @@ def targets(config: dict) -> list[str]:
 def result_files(config: dict) -> list[str]:
     """The per-run HDF5 results of the sweep and the packings they use (corruption guard)."""
     name = config["name"]
-    runs = expand(config)
-    packings = sorted({run.packing_id for run in runs})
-    return ([paths.WAVES_RESULT.format(name=name, waves_id=run.run_id) for run in runs]
-            + [paths.PACKING_H5.format(name=name, packing_id=pid) for pid in packings])
+    packings = sorted({run.packing_id for run in expand(config)})
+    return run_results(config) + [paths.PACKING_H5.format(name=name, packing_id=pid) for pid in packings]
+
+
+def run_results(config: dict) -> list[str]:
+    """The per-run result files of the sweep, of its engine (what summary.csv is built from)."""
+    pattern = paths.WAVES_LINEAR_RESULT if config.get("engine") == "linear" else paths.WAVES_RESULT
+    return [pattern.format(name=config["name"], waves_id=run.run_id) for run in expand(config)]
 
 
 # ----------------------------------------------------------------------------------------------

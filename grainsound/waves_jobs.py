@@ -8,6 +8,7 @@ live in :mod:`grainsound.paths`.
 from __future__ import annotations
 
 import json
+from dataclasses import asdict
 import logging
 import os
 from pathlib import Path
@@ -15,17 +16,20 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from analysis.linear_response import LinearSystem, driven_response, energy_balance
 from analysis.results import (WAVES_COLUMNS, WAVES_TIMING_COLUMNS, atomic_write_csv, load_packing,
                               load_waves_run, provenance, waves_row, waves_timing_row, write_waves_run)
 from analysis.signals import read_dump_positions
 from analysis.theory import q_hat_lattice, q_hat_lattice_verlet
-from analysis.waves import fit_waves
+from analysis.waves import fit_field, fit_waves
 from grainsound.decks import render_deck
 from grainsound.runner import atomic_write_text, run_deck, write_run_json
 from grainsound.specs import WavesRun, spec_from_dict
-from grainsound.waves import WALL_SKIP, deck_variables, packing_bounds, plan_waves_run
+from grainsound.waves import (WALL_SKIP, absorber_damping, check_against_packing, deck_variables,
+                             packing_bounds, plan_waves_run)
 
-__all__ = ["RUN_OUTPUTS", "render_run", "execute_run", "extract_run", "aggregate", "run_point"]
+__all__ = ["RUN_OUTPUTS", "render_run", "execute_run", "extract_run", "solve_linear_run", "aggregate",
+           "run_point", "LINEAR_ROUNDOFF", "LINEAR_ENERGY_TOLERANCE"]
 
 log = logging.getLogger("grainsound")
 
@@ -33,6 +37,11 @@ log = logging.getLogger("grainsound")
 RUN_OUTPUTS = ["initial.dump", "signal.dump", "final.dump", "contacts.txt"]
 #: The fixed name under which the packing's data file is handed to the deck.
 DATA_NAME = "packing.data"
+#: Linear engine: the solve's relative round-off (SuperLU, residual ~1e-15), as the "noise" of its
+#: SNR; with the extraction's MIN_SNR = 1e3, grains above ~1e-10 of the largest amplitude are used.
+LINEAR_ROUNDOFF = 1.0e-13
+#: Linear engine: the energy balance of the solve is flagged above this relative residual.
+LINEAR_ENERGY_TOLERANCE = 1.0e-9
 
 
 def render_run(run_params: dict, template: Path, packing_h5: Path, deck_out: Path, params_out: Path) -> None:
@@ -129,6 +138,62 @@ def extract_run(params: Path, run_json: Path, deck: Path, packing_h5: Path, resu
              "contacts changed %d (backbone %d)", run["run_id"], f.k_hat, f.k_hat_err, f.alpha_hat, f.alpha_hat_err,
              f.fit_x_min, f.fit_x_max, f.n_slabs, f.n_fit, fit.reliable, fit.reason, health["contacts_changed"],
              changed_backbone)
+
+
+def solve_linear_run(run_params: dict, packing_h5: Path, result: Path) -> None:
+    """``engine: linear``: the continuous-time steady state of the run's packing, fitted like a run.
+
+    The packing's linearised equations (``analysis.linear_response``: Hookean contacts with their
+    pre-stress, normal dashpots γ̂, masses, the deck's absorber as per-grain viscous damping
+    (:func:`grainsound.waves.absorber_damping`), left wall driven rigidly along x, right wall
+    fixed) are solved at ω̂; the field goes through the same window, slabs, fit and reliability
+    criteria as a LAMMPS run (:func:`analysis.waves.fit_field`), with no unsteadiness (it is the
+    steady state) and an SNR against round-off.  The result file has the waves schema with an
+    empty time signal, so ``summary.csv`` has the same columns.
+    """
+    run = spec_from_dict(WavesRun, run_params)
+    packing = load_packing(packing_h5)
+    bounds = packing_bounds(packing)
+    check_against_packing(run, bounds)  # the amplitude against the mean overlap, as for LAMMPS
+    g = packing.grains
+    walls, rattler = np.asarray(g["walls"]), np.asarray(g["rattler"], bool)
+    x0 = np.asarray(g["positions"], float)[:, 0]
+    system = LinearSystem.from_packing(packing)
+    eta = absorber_damping(run, x0, walls)
+    response = driven_response(system, run.omega_hat, run.gamma_hat, eta=eta)
+    balance = energy_balance(system, response)
+    z = run.amplitude * 1j * response.x_amplitude  # the deck's drive A sin ω̂t̂ has lock-in amplitude iA
+    finite_ok = bool(np.isfinite(z).all())
+    snr = np.abs(z) / (LINEAR_ROUNDOFF * np.abs(z).max())
+    fit = fit_field(z, x0, walls == 0, rattler, run.omega_hat, x_left=bounds.x_left, x_right=bounds.x_right,
+                    d_max=bounds.d_max, slab_width=run.slab_width, wall_skip=WALL_SKIP,
+                    absorber_length=run.absorber_length, snr=snr)
+    energy_ok = abs(balance.relative_residual) < LINEAR_ENERGY_TOLERANCE
+    health = {"finite_ok": finite_ok, "contacts_changed": 0, "contacts_changed_backbone": 0,
+              "contacts_ok": True,  # the linear model's contact network is fixed by construction
+              "energy_residual": balance.relative_residual, "energy_ok": energy_ok,
+              "valid": bool(finite_ok and energy_ok),
+              "reason": "ok" if finite_ok and energy_ok else
+              f"solve energy residual {balance.relative_residual:.3g}" if finite_ok else "non-finite solve"}
+    results_root = Path(result).resolve().parents[2]
+    stats = packing.stats
+    packing_info = {"packing_id": run.packing_id, "n_grains": len(x0),
+                    "packing_h5": os.path.relpath(Path(packing_h5).resolve(), results_root),
+                    "pressure": stats["pressure"], "phi": stats["phi"], "z": stats["z"],
+                    "z_no_rattlers": stats["z_no_rattlers"], "rattler_fraction": stats["rattler_fraction"]}
+    plan = {"dt_hat": float("nan"), "integrator_error": 0.0, "duration": float("nan"),
+            **{f"packing_{k}": v for k, v in asdict(bounds).items()}}
+    info = {"wall_seconds": response.solve_seconds, "n_steps": 0, "loop_seconds": float("nan"),
+            "atom_steps_per_second": float("nan"), "solve_residual": response.residual,
+            "n_unknowns": response.n_unknowns}
+    grains = {**fit.grains, "walls": walls, "rattler": rattler}
+    write_waves_run(result, parameters=run.as_dict(), plan=plan, deck_text="", packing=packing_info,
+                    time=np.zeros(0), displacement=np.zeros((0, len(x0))), grains=grains, fit=fit.scalars(),
+                    slabs=dict(fit.fit.slabs), theory={}, health=health, run_info=info, prov=provenance())
+    f = fit.fit
+    log.info("linear %s: k̂=%.6g±%.2g α̂=%.6g±%.2g over x∈[%.4g, %.4g) (%d slabs), reliable=%s (%s); energy "
+             "residual %.2e; %.3f s", run.run_id, f.k_hat, f.k_hat_err, f.alpha_hat, f.alpha_hat_err, f.fit_x_min,
+             f.fit_x_max, f.n_slabs, fit.reliable, fit.reason, balance.relative_residual, response.solve_seconds)
 
 
 def aggregate(results: list[Path], summary: Path, timings: Path | None = None) -> pd.DataFrame:

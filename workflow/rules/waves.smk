@@ -90,9 +90,27 @@ rule extract_waves:
         "../../scripts/extract_waves.py"
 
 
+# engine: linear — the same runs from the frequency-domain solve of the packing (no deck, no LAMMPS)
+rule solve_waves_linear:
+    input:
+        packing_h5=WAVES_RUNS.path_of(paths.PACKING_H5),
+    output:
+        result=paths.WAVES_LINEAR_RESULT,
+    params:
+        run=WAVES_RUNS.params,
+    log:
+        paths.rule_log("solve_waves_linear", "waves_id"),
+    benchmark:
+        paths.rule_benchmark("solve_waves_linear", "waves_id")
+    conda:
+        "../envs/grainsound.yaml"
+    script:
+        "../../scripts/solve_waves_linear.py"
+
+
 rule aggregate_waves:
     input:
-        results=[paths.WAVES_RESULT.format(name=NAME, waves_id=run.run_id) for run in waves_system.expand(config)],
+        results=waves_system.run_results(config),
     output:
         summary=paths.SUMMARY,
         timings=paths.TIMINGS,
