@@ -84,7 +84,8 @@ def test_config_checks_name_the_key():
     with pytest.raises(ConfigError, match="absorber_strength"):
         validate_config({**base, "waves": {"absorber_length": 5.0, "absorber_strength": 0.0}})
     with pytest.raises(ConfigError, match="engine"):
-        validate_config({**base, "engine": "linear"})  # the schema allows only lammps for now
+        validate_config({**base, "engine": "spectral"})  # lammps or linear only
+    assert validate_config({**base, "engine": "linear"})["engine"] == "linear"
 
 
 def test_lattice_bounds_are_those_of_the_chain(tmp_path):

@@ -84,3 +84,27 @@ def test_slab_fits_agree_within_half_a_percent(compared, omega_hat, gamma_hat):
     assert lmp.alpha_hat == pytest.approx(lin.alpha_hat, rel=5e-3)
     # and the pipeline's own fit of the LAMMPS run is that same fit (normalisation aside)
     assert f["k_hat"] == pytest.approx(lmp.k_hat, rel=1e-9)
+
+
+def test_linear_engine_through_the_pipeline_has_the_lammps_columns(tmp_path):
+    """engine: linear for waves through Snakemake: same summary.csv columns, no LAMMPS run, every
+    point fitted over the steady field with its uncertainty and a reliability flag."""
+    import subprocess
+
+    import pandas as pd
+
+    from analysis.results import WAVES_COLUMNS
+    from tests.conftest import PROJECT, SNAKEMAKE
+
+    config = tmp_path / "lin.yaml"
+    config.write_text((PROJECT / "config" / "waves_demo.yaml").read_text().replace("engine: lammps", "engine: linear")
+                      .replace("pressure: [0.1, 0.01]", "pressure: [0.1]"))
+    proc = subprocess.run(SNAKEMAKE + ["--cores", "2", "--snakefile", str(PROJECT / "Snakefile"), "--directory",
+                                       str(tmp_path), "--configfile", str(config)],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    summary = pd.read_csv(tmp_path / "results/waves_demo/summary.csv")
+    assert list(summary.columns) == WAVES_COLUMNS
+    assert (summary["engine"] == "linear").all() and summary["reliable"].all()
+    assert (summary["k_hat_err"] > 0).all() and (summary["alpha_hat_err"] > 0).all()
+    assert not list((tmp_path / "results/waves_demo/waves").glob("*/log.lammps"))
