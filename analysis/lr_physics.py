@@ -88,7 +88,9 @@ def ensemble_fit(profiles: list[tuple[np.ndarray, np.ndarray, np.ndarray]], omeg
     present = count > 0
     xs = x_sum[present] / count[present]
     us = u_sum[present] / count[present]
-    fit = fit_slabs(xs, us, np.ones(len(xs), bool), omega_hat, slab_width=slab_width)
+    # one point per slab: re-binning the slab means at their own spacing could merge two of them
+    width = 0.5 * float(np.min(np.diff(xs))) if len(xs) > 1 else slab_width
+    fit = fit_slabs(xs, us, np.ones(len(xs), bool), omega_hat, slab_width=width)
     fit.slab_count = count[present]
     return fit
 
