@@ -39,6 +39,7 @@ def main() -> None:
     parser.add_argument("--figure", type=Path, default=ROOT / "docs" / "figures" / "lr_boson_peak.png")
     args = parser.parse_args()
     rows, spectra = [], {}
+    args.out.mkdir(parents=True, exist_ok=True)
     for pressure in args.pressures:
         for seed in args.seeds:
             packing = load_packing(args.packings / f"d2_n2000_p{pressure:g}_s{seed}" / "packing.h5")
@@ -47,13 +48,19 @@ def main() -> None:
             modes = normal_modes(system)
             seconds = time.perf_counter() - start
             w = modes.omega_hat
-            peak = boson_peak_frequency(w, 2)
-            z, dz = excess_coordination(system)
+            np.save(args.out / f"modes_p{pressure:g}_s{seed}.npy", w)
             c_l, c_t = plane_wave_speeds(system, modes, axis=0)
+            # Below 2π c_T / L_y the channel (L_y ≈ 13.6 d) has no transverse standing mode across
+            # its width: it is quasi-1D there, D(ω) → const and D/ω ∝ 1/ω grows as ω → 0, a
+            # geometric artefact that the maximum must not pick up.  Bin from that frequency.
+            omega_min = 2 * math.pi * c_t / float(system.box_lengths[1])
+            peak = boson_peak_frequency(w, 2, omega_min=omega_min)
+            z, dz = excess_coordination(system)
             area = float(np.prod(system.box_lengths))
             old = debye_departure_frequency(w, 2, debye_prefactor=debye_prefactor(area, 2, c_l, c_t))
             rows.append(dict(pressure=pressure, seed=seed, n_modes=len(w), omega_star=peak.omega_star, z=z,
-                             delta_z=dz, c_l=c_l, c_t=c_t, old_debye_departure=old, eig_seconds=seconds,
+                             delta_z=dz, c_l=c_l, c_t=c_t, omega_min=omega_min,
+                             at_lower_edge=bool(peak.omega_star < 1.3 * omega_min), old_debye_departure=old, eig_seconds=seconds,
                              omega_max=float(w.max())))
             spectra[(pressure, seed)] = peak
             print(f"P̂={pressure:g} s{seed}: ω̂*={peak.omega_star:.3f} Z={z:.3f} ΔZ={dz:.3f} c_L={c_l:.3f} "
