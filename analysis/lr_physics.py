@@ -267,27 +267,24 @@ class LammpsCost:
     seconds: float
 
 
-def lammps_cost_estimate(omega_hat: float, gamma_hat: float, n_grains: int, channel_length: float,
-                         c_hat: float, atom_steps_per_second: float, ramp_periods: int = 3,
-                         lockin_periods: int = 4, settle_periods: int = 2,
-                         tolerance: float = 1e-3) -> LammpsCost:
+def lammps_cost_estimate(omega_hat: float, dt_hat: float, n_grains: int, channel_length: float,
+                         c_hat: float, atom_steps_per_second: float, limited_by: str = "",
+                         ramp_periods: int = 3, lockin_periods: int = 4, settle_periods: int = 2) -> LammpsCost:
     """Explicit-integrator cost of one continuous-drive point, as the chain runs are scheduled.
 
-    The chain schedule (:func:`grainsound.chain.plan_chain_run`) lasts ramp + 2 settling + lock-in
+    The chain schedule (``grainsound.chain.plan_chain_run``) lasts ramp + 2 settling + lock-in
     periods and at least the time the front needs to reach the far end; here the run lasts
     ``channel_length / c_hat`` plus those periods (with an absorbing layer the far end must be
-    reached before the field in front of it is steady), at the timestep of
-    :func:`grainsound.timestep.plan_timestep` (stable and accurate to ``tolerance``).
-    It is an estimate: the throughput is that of the chain deck, not of a 2D wave deck.
+    reached before the field in front of it is steady), at the timestep ``dt_hat`` the caller takes
+    from ``grainsound.timestep.plan_timestep`` (stable and accurate to its tolerance; analysis does
+    not import the simulation side).  It is an estimate: the throughput is that of the chain
+    deck, not of a 2D wave deck.
     """
-    from grainsound.timestep import plan_timestep
-
-    plan = plan_timestep(omega_hat, gamma_hat, tolerance)
     period = 2 * math.pi / omega_hat
     duration = channel_length / c_hat + (ramp_periods + settle_periods + lockin_periods) * period
-    n_steps = int(math.ceil(duration / plan.dt_hat))
+    n_steps = int(math.ceil(duration / dt_hat))
     atom_steps = float(n_grains) * n_steps
-    return LammpsCost(dt_hat=plan.dt_hat, limited_by=plan.limited_by, duration=duration, n_steps=n_steps,
+    return LammpsCost(dt_hat=dt_hat, limited_by=limited_by, duration=duration, n_steps=n_steps,
                       atom_steps=atom_steps, seconds=atom_steps / atom_steps_per_second)
 
 

@@ -28,6 +28,7 @@ import numpy as np
 
 from analysis.linear_response import AbsorbingLayer, LinearSystem, driven_response
 from analysis.lr_physics import copies_for_length, lammps_cost_estimate
+from grainsound.timestep import plan_timestep
 from analysis.results import load_packing
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -56,8 +57,9 @@ def curve(args) -> None:
         driven_response(system, omega, args.gamma, layer)
         seconds = time.perf_counter() - start
         c_hat = omega / float(r["k_hat"]) if float(r["k_hat"]) > 0 else C_GUESS
-        cost = lammps_cost_estimate(omega, args.gamma, system.n_grains, float(np.ptp(system.positions[:, 0])),
-                                    c_hat, args.atom_steps_per_second)
+        step = plan_timestep(omega, args.gamma, 1e-3)
+        cost = lammps_cost_estimate(omega, step.dt_hat, system.n_grains, float(np.ptp(system.positions[:, 0])),
+                                    c_hat, args.atom_steps_per_second, limited_by=step.limited_by)
         total_lr += seconds
         total_lammps += cost.seconds
         print(f"| {omega:.3g} | {n} | {system.n_grains} | {seconds:.3f} | {cost.dt_hat:.3g} ({cost.limited_by}) | "

@@ -138,7 +138,10 @@ def test_lammps_cost_estimate_counts_steps():
     # ω̂ = 1, γ̂ = 0.01: plan_timestep gives 128 steps per period (docs/timestep.md table);
     # a channel with L/ĉ = 9 periods plus 3 + 2 + 4 periods lasts 18 periods = 2304 steps.
     period = 2 * math.pi
-    cost = lammps_cost_estimate(1.0, 0.01, 1000, 9 * period * 0.5, 0.5, 1e7)
+    from grainsound.timestep import plan_timestep
+
+    step = plan_timestep(1.0, 0.01, 1e-3)
+    cost = lammps_cost_estimate(1.0, step.dt_hat, 1000, 9 * period * 0.5, 0.5, 1e7, limited_by=step.limited_by)
     assert cost.n_steps == pytest.approx(18 * 128, abs=1)
     assert cost.atom_steps == pytest.approx(1000 * cost.n_steps)
     assert cost.seconds == pytest.approx(cost.atom_steps / 1e7)
