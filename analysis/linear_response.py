@@ -14,8 +14,8 @@ steady state at angular frequency ω, u = Re(û e^{−iωt}), is one sparse comp
 exact at any γ̂ and ω̂.  This module builds K, C, M from a packing file
 (:func:`analysis.results.load_packing`) or from arrays, solves the wall-driven steady state
 (optionally with an absorbing layer in front of the fixed right wall), fits α̂ and k̂ from the
-per-grain complex amplitudes in slabs along x (:func:`fit_slabs`, the same function the LAMMPS
-wave runs' lock-in amplitudes can be fed to), checks the energy balance, and computes the
+per-grain complex amplitudes in slabs along x (:func:`analysis.waves.fit_slabs`, the one
+extraction that the LAMMPS wave runs' lock-in amplitudes go through too), checks the energy balance, and computes the
 normal modes, the density of states and the frequency ω* at which it departs from Debye.
 It imports no LAMMPS: numpy and scipy only.
 
@@ -58,7 +58,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
@@ -67,14 +67,12 @@ import scipy.sparse.linalg as spla
 from scipy.optimize import least_squares
 from scipy.spatial import cKDTree
 
-from analysis.extract import line_fit
 from analysis.packing import CONTACT_OVERLAP_FRACTION, ContactNetwork
 
 __all__ = ["find_contacts", "stiffness_matrix", "dashpot_matrix", "anchored_rattlers", "LinearSystem",
            "chain_system", "time_discrete_factors", "AbsorbingLayer", "layer_reflection_estimate",
            "DrivenResponse", "driven_response", "EnergyBalance", "energy_balance", "power_beyond", "LayerReflection",
-           "layer_reflection", "SlabFit",
-           "fit_slabs", "StandingWaveFit", "standing_wave_fit", "NormalModes", "normal_modes",
+           "layer_reflection", "StandingWaveFit", "standing_wave_fit", "NormalModes", "normal_modes",
            "DensityOfStates", "density_of_states", "plane_wave_speeds", "debye_prefactor",
            "debye_departure_frequency"]
 
@@ -660,110 +658,6 @@ def layer_reflection(system: LinearSystem, omega_hat: float, gamma_hat: float, l
 # ------------------------------------------------------------------------------------------
 
 
-@dataclass
-class SlabFit:
-    """α̂, k̂ and ĉ from line fits of slab-averaged complex amplitudes along x.
-
-    Attributes
-    ----------
-    k_hat, alpha_hat : float
-        Wavenumber k̂ = d arg U/dx and attenuation α̂ = −d ln|U|/dx, per d_small.
-    c_hat : float
-        Phase speed ĉ = ω̂/k̂, in d_small √(κ/m_small).
-    k_stderr, alpha_stderr, c_stderr : float
-        Standard errors of the slopes (ordinary least squares; c from k by propagation).
-    k_residual, alpha_residual : float
-        rms residuals of the phase (rad) and log-amplitude fits.
-    n_slabs, n_grains : int
-        Slabs and grains in the fit.
-    x_first, x_last : float
-        Centres of the first and last slab fitted.
-    slab_x, slab_amplitude, slab_count : arrays
-        Per slab: mean x of its grains, coherent mean amplitude U_s, number of grains.
-    status : str
-        ``"ok"`` or why there is no fit.
-    """
-
-    k_hat: float = math.nan
-    alpha_hat: float = math.nan
-    c_hat: float = math.nan
-    k_stderr: float = math.nan
-    alpha_stderr: float = math.nan
-    c_stderr: float = math.nan
-    k_residual: float = math.nan
-    alpha_residual: float = math.nan
-    n_slabs: int = 0
-    n_grains: int = 0
-    x_first: float = math.nan
-    x_last: float = math.nan
-    slab_x: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    slab_amplitude: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
-    slab_count: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
-    status: str = "not run"
-
-
-#: Fewest slabs for a line fit with a standard error.
-MIN_FIT_SLABS = 3
-
-
-def fit_slabs(x: np.ndarray, amplitude: np.ndarray, mask: np.ndarray, omega_hat: float,
-              slab_width: float = 1.0, x_range: tuple[float, float] | None = None) -> SlabFit:
-    """Fit ln|U| and the unwrapped arg U against x over slabs (the 2D/3D extraction of the thesis, §4.3).
-
-    The grains selected by ``mask`` (and finite, inside ``x_range``) are binned in slabs of
-    ``slab_width`` along x starting at the window's lower edge; each slab's amplitude is the
-    coherent mean of its grains' complex amplitudes, its position their mean x.  Averaging over
-    the cross-section keeps the coherent (mean-field) wave and averages out the scattered,
-    non-affine part; the slab must stay well below half a wavelength for the phase to unwrap.
-
-    Parameters
-    ----------
-    x : (N,) array
-        Initial x of each grain, d_small.
-    amplitude : (N,) complex array
-        Complex x amplitude (lock-in or linear solve), u = Re(û e^{−iω̂t}).
-    mask : (N,) bool array
-        Grains to use (exclude rattlers and walls).
-    omega_hat : float
-        Drive ω̂, for ĉ = ω̂/k̂.
-    slab_width : float
-        Slab width, d_small.
-    x_range : (float, float), optional
-        Fit window [x_min, x_max); default all masked grains.
-    """
-    x = np.asarray(x, dtype=float)
-    z = np.asarray(amplitude, dtype=complex)
-    use = np.asarray(mask, bool) & np.isfinite(z) & np.isfinite(x) & (np.abs(z) > 0)
-    if x_range is not None:
-        use &= (x >= x_range[0]) & (x < x_range[1])
-    if not use.any():
-        return SlabFit(status="no grains in the window")
-    x_use, z_use = x[use], z[use]
-    edge = x_range[0] if x_range is not None else x_use.min()
-    index = np.floor((x_use - edge) / slab_width).astype(int)
-    count = np.bincount(index)
-    present = count > 0
-    slab_x = (np.bincount(index, weights=x_use)[present] / count[present])
-    slab_u = ((np.bincount(index, weights=z_use.real) + 1j * np.bincount(index, weights=z_use.imag))[present]
-              / count[present])
-    count = count[present]
-    out = SlabFit(n_slabs=len(slab_x), n_grains=int(use.sum()), slab_x=slab_x, slab_amplitude=slab_u,
-                  slab_count=count)
-    if len(slab_x) < MIN_FIT_SLABS:
-        out.status = f"only {len(slab_x)} slabs (need {MIN_FIT_SLABS})"
-        return out
-    phase = np.unwrap(np.angle(slab_u))
-    slope_a, _, res_a, err_a = line_fit(slab_x, np.log(np.abs(slab_u)))
-    slope_k, _, res_k, err_k = line_fit(slab_x, phase)
-    out.k_hat, out.alpha_hat, out.k_stderr, out.alpha_stderr = slope_k, -slope_a, err_k, err_a
-    out.k_residual, out.alpha_residual = res_k, res_a
-    out.c_hat = omega_hat / slope_k
-    out.c_stderr = abs(out.c_hat) * err_k / abs(slope_k)
-    out.x_first, out.x_last = float(slab_x[0]), float(slab_x[-1])
-    out.status = "ok"
-    return out
-
-
 @dataclass(frozen=True)
 class StandingWaveFit:
     """U(x) = A e^{iqx} + B e^{−iqx} fitted to slab amplitudes (q = k̂ + iα̂ per d_small).
@@ -792,7 +686,7 @@ def standing_wave_fit(x: np.ndarray, amplitude: np.ndarray, q_guess: complex, x_
     """Least-squares fit of an incident plus a reflected wave with a common complex q.
 
     A and B enter linearly and are eliminated (variable projection); q is found by
-    ``scipy.optimize.least_squares`` from ``q_guess`` (e.g. the :func:`fit_slabs` k̂ + iα̂).
+    ``scipy.optimize.least_squares`` from ``q_guess`` (e.g. the :func:`analysis.waves.fit_slabs` k̂ + iα̂).
     Positions are taken relative to ``x_ref`` to keep the exponentials bounded.
     """
     if not np.isfinite(q_guess):

@@ -5,7 +5,7 @@ Pieces reused by ``scripts/lr_attenuation_split.py``, ``scripts/lr_table21.py``,
 
 * :func:`slab_profile` and :func:`ensemble_fit`: the coherent field as the mean of the complex x
   amplitude over the cross-section (slabs) *and* over independent packings (seeds), then the line
-  fit of :func:`analysis.linear_response.fit_slabs`;
+  fit of :func:`analysis.waves.fit_slabs` (``average='coherent'``);
 * :func:`power_law_fit`: a weighted log-log fit α̂ = A ω̂^n with the standard error of n;
 * :func:`boson_peak_frequency`: ω* as the maximum of the reduced density of states
   D(ω)/ω^(D−1), and :func:`excess_coordination` (ΔZ = Z − 2D of the rattler-free backbone);
@@ -22,7 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from analysis.linear_response import LinearSystem, SlabFit, fit_slabs
+from analysis.linear_response import LinearSystem
+from analysis.waves import SlabFit, fit_slabs
 from analysis.physical import PhysicalChain, PhysicalCurves, dem_to_physical
 
 __all__ = ["TABLE_2_1", "slab_profile", "ensemble_fit", "jackknife_ensemble_fit", "PowerLaw", "power_law_fit", "BosonPeak",
@@ -77,7 +78,7 @@ def ensemble_fit(profiles: list[tuple[np.ndarray, np.ndarray, np.ndarray]], omeg
 
     The complex amplitudes of all packings are averaged slab by slab (cross-section and
     ensemble mean: the coherent field ⟨û⟩(x)); ln|⟨û⟩| and arg⟨û⟩ are then line-fitted by
-    :func:`analysis.linear_response.fit_slabs` with one point per slab.  The standard errors are
+    :func:`analysis.waves.fit_slabs` (coherent, no clipping) with one point per slab.  The standard errors are
     those of the line fit to the residual scatter of the slab means (with few seeds the
     remaining incoherent field is correlated along x over ~1/α̂, so they are lower bounds; the
     scripts also report the scatter of the per-seed fits).
@@ -90,8 +91,9 @@ def ensemble_fit(profiles: list[tuple[np.ndarray, np.ndarray, np.ndarray]], omeg
     us = u_sum[present] / count[present]
     # one point per slab: re-binning the slab means at their own spacing could merge two of them
     width = 0.5 * float(np.min(np.diff(xs))) if len(xs) > 1 else slab_width
-    fit = fit_slabs(xs, us, np.ones(len(xs), bool), omega_hat, slab_width=width)
-    fit.slab_count = count[present]
+    fit = fit_slabs(xs, us, np.ones(len(xs), bool), slab_width=width, x_min=float(xs[0]) - 0.5 * width,
+                    x_max=float(xs[-1]) + 0.5 * width, omega_hat=omega_hat, clip=0.0, average="coherent")
+    fit.slabs["count"] = count[present]
     return fit
 
 

@@ -94,8 +94,17 @@ class SlabFit:
 
 
 def slab_medians(x: np.ndarray, amplitude_complex: np.ndarray, mask: np.ndarray, slab_width: float,
-                 x_min: float, x_max: float) -> dict:
-    """Per slab [x_min + n w, x_min + (n+1) w) with at least one masked grain: robust ln|Z| and phase."""
+                 x_min: float, x_max: float, average: str = "median") -> dict:
+    """Per slab [x_min + n w, x_min + (n+1) w) with at least one masked grain: its ln|Z| and phase.
+
+    ``average="median"`` (robust; the LAMMPS runs' default): the median of ln|Z| and the phase of the
+    mean unit phasor plus the median deviation from it, at the median x.  ``average="coherent"``:
+    the cross-section mean Z̄ of the complex amplitudes (the coherent wave; the incoherent,
+    scattered part averages out), ln|Z̄| and arg Z̄ at the mean x.  Either way the phases are
+    unwrapped along x, and ``amplitude`` = exp(ln|Z| + i phase) per slab.
+    """
+    if average not in ("median", "coherent"):
+        raise ValueError(f"average must be 'median' or 'coherent', got {average!r}")
     x = np.asarray(x, float)
     z = np.asarray(amplitude_complex, complex)
     ok = np.asarray(mask, bool) & np.isfinite(z) & (np.abs(z) > 0) & (x >= x_min) & (x < x_max)
@@ -107,21 +116,36 @@ def slab_medians(x: np.ndarray, amplitude_complex: np.ndarray, mask: np.ndarray,
         if not members.any():
             continue
         zb = z[members]
-        ref = np.angle(np.sum(zb / np.abs(zb)))
-        dev = np.angle(zb * np.exp(-1j * ref))
-        xs.append(np.median(x[members]))
-        la.append(np.median(np.log(np.abs(zb))))
-        ph.append(ref + np.median(dev))
+        if average == "coherent":
+            mean = zb.mean()
+            if mean == 0:
+                continue
+            xs.append(float(np.mean(x[members])))
+            la.append(math.log(abs(mean)))
+            ph.append(float(np.angle(mean)))
+        else:
+            ref = np.angle(np.sum(zb / np.abs(zb)))
+            dev = np.angle(zb * np.exp(-1j * ref))
+            xs.append(np.median(x[members]))
+            la.append(np.median(np.log(np.abs(zb))))
+            ph.append(ref + np.median(dev))
         cnt.append(int(members.sum()))
         lo.append(x_min + b * slab_width)
     phase = np.unwrap(np.asarray(ph, float)) if ph else np.zeros(0)
-    return {"x": np.asarray(xs, float), "log_amplitude": np.asarray(la, float), "phase": phase,
-            "count": np.asarray(cnt, int), "x_lo": np.asarray(lo, float)}
+    log_amplitude = np.asarray(la, float)
+    return {"x": np.asarray(xs, float), "log_amplitude": log_amplitude, "phase": phase,
+            "count": np.asarray(cnt, int), "x_lo": np.asarray(lo, float),
+            "amplitude": np.exp(log_amplitude + 1j * phase)}
 
 
 def fit_slabs(x, amplitude_complex, mask, slab_width: float = 1.0, x_min: float | None = None,
-              x_max: float | None = None, omega_hat: float | None = None, clip: float = 5.0) -> SlabFit:
-    """Robust slab fit of ln|Z| and unwrapped arg Z against x (see the module docstring).
+              x_max: float | None = None, omega_hat: float | None = None, clip: float = 5.0,
+              average: str = "median") -> SlabFit:
+    """Slab fit of ln|Z| and unwrapped arg Z against x: the one extraction of every engine.
+
+    The LAMMPS wave runs, the linear solve (``analysis.linear_response``), the chain's linear
+    engine and the ensemble fits of ``analysis.lr_physics`` all fit with this function, so their
+    α̂ and k̂ are comparable by construction (see the module docstring).
 
     Parameters
     ----------
@@ -138,7 +162,10 @@ def fit_slabs(x, amplitude_complex, mask, slab_width: float = 1.0, x_min: float 
     omega_hat : float, optional
         For ĉ = ω̂/k̂.
     clip : float
-        Slabs off both lines by more than ``clip`` robust σ (1.4826 MAD) are dropped once (≥ 8 slabs).
+        Slabs off both lines by more than ``clip`` robust σ (1.4826 MAD) are dropped once (≥ 8 slabs);
+        0 keeps every slab.
+    average : str
+        ``median`` (robust) or ``coherent`` (cross-section mean): see :func:`slab_medians`.
     """
     x = np.asarray(x, float)
     mask = np.asarray(mask, bool)
@@ -146,7 +173,7 @@ def fit_slabs(x, amplitude_complex, mask, slab_width: float = 1.0, x_min: float 
         return SlabFit(status="no grains in the mask")
     x_min = float(x[mask].min()) if x_min is None else float(x_min)
     x_max = float(x[mask].max()) + 1e-12 if x_max is None else float(x_max)
-    slabs = slab_medians(x, amplitude_complex, mask, slab_width, x_min, x_max)
+    slabs = slab_medians(x, amplitude_complex, mask, slab_width, x_min, x_max, average)
     n = len(slabs["x"])
     used = np.ones(n, bool)
     slabs["used"] = used

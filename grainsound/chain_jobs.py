@@ -20,10 +20,11 @@ import pandas as pd
 from analysis.extract import WaveFit, fit_chain
 from analysis.figures import plot_dispersion, plot_profiles, plot_snapshots, save_figure
 from analysis.health import assess, signal_is_finite
-from analysis.linear_response import AbsorbingLayer, chain_system, driven_response, energy_balance, fit_slabs
+from analysis.linear_response import AbsorbingLayer, chain_system, driven_response, energy_balance
 from analysis.results import (SUMMARY_COLUMNS, TIMING_COLUMNS, atomic_write_csv, load_run, provenance,
                               summary_row, timing_row, write_linear_run, write_run)
 from analysis.signals import ChainSignal
+from analysis.waves import fit_slabs
 from analysis.theory import q_hat_continuum, q_hat_lattice, q_hat_lattice_verlet
 from grainsound.chain import deck_variables, plan_chain_run
 from grainsound.decks import render_deck
@@ -132,14 +133,15 @@ def solve_linear_run(run_params: dict, result: Path) -> None:
     z = response.x_amplitude[: run.n_grains]
     j = np.arange(run.n_grains)
     used = (j >= 2) & (j <= run.n_grains - 1) & (np.abs(z) > LINEAR_FLOOR)
-    slabs = fit_slabs(j.astype(float), z, used, run.omega_hat, slab_width=1.0)
+    slabs = fit_slabs(j.astype(float), z, used, slab_width=1.0, x_min=-0.5, x_max=run.n_grains - 0.5,
+                      omega_hat=run.omega_hat, average="coherent")
     finite = bool(np.all(np.isfinite(z)))
     profile = {"amplitude": np.abs(z), "phase": np.unwrap(np.angle(z)), "used": used}
     if slabs.status == "ok" and finite:
         fit = WaveFit(k_hat=slabs.k_hat, alpha_hat=slabs.alpha_hat, c_hat=run.omega_hat / slabs.k_hat,
                       n_fit=int(used.sum()), j_first=int(j[used][0]), j_last=int(j[used][-1]),
                       k_residual=slabs.k_residual, alpha_residual=slabs.alpha_residual,
-                      k_stderr=slabs.k_stderr, alpha_stderr=slabs.alpha_stderr, method="linear", status="ok",
+                      k_stderr=slabs.k_hat_err, alpha_stderr=slabs.alpha_hat_err, method="linear", status="ok",
                       profile=profile)
     else:
         fit = WaveFit(method="linear", status=f"no fit: {slabs.status}" if finite else "invalid: non-finite solve",

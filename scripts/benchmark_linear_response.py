@@ -20,7 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.linear_response import (AbsorbingLayer, LinearSystem, driven_response, energy_balance, fit_slabs,
+from analysis.waves import fit_slabs
+from analysis.linear_response import (AbsorbingLayer, LinearSystem, driven_response, energy_balance,
                                       layer_reflection)
 from analysis.results import load_packing
 from grainsound.packing_jobs import run_packing_job
@@ -62,15 +63,16 @@ def main() -> None:
             n_wavelengths = min(3.0, 0.4 * np.ptp(x) * k_guess / (2 * np.pi))
             layer = AbsorbingLayer.designed(system, omega, k_guess, n_wavelengths=n_wavelengths)
             response = driven_response(system, omega, gamma, layer)
-            fit = fit_slabs(x, response.x_amplitude, mask, omega, 1.0, (x.min() + 5.0, layer.start_x))
+            fit = fit_slabs(x, response.x_amplitude, mask, slab_width=1.0, x_min=x.min() + 5.0,
+                            x_max=layer.start_x, omega_hat=omega, clip=0.0, average="coherent")
             k_guess = fit.k_hat
         times = [driven_response(system, omega, gamma, layer).solve_seconds for _ in range(5)]
         times_verlet = [driven_response(system, omega, gamma, layer, dt_hat=0.05).solve_seconds for _ in range(5)]
         balance = energy_balance(system, response)
         reflection = layer_reflection(system, omega, gamma, layer, fit.k_hat)
         print(f"ω̂={omega:g} γ̂={gamma:g}: solve {min(times) * 1e3:.1f} ms (Verlet {min(times_verlet) * 1e3:.1f} ms), "
-              f"{response.n_unknowns} unknowns; k̂={fit.k_hat:.4f}±{fit.k_stderr:.1e} "
-              f"α̂={fit.alpha_hat:.4f}±{fit.alpha_stderr:.1e} ĉ={fit.c_hat:.4f}±{fit.c_stderr:.1e} "
+              f"{response.n_unknowns} unknowns; k̂={fit.k_hat:.4f}±{fit.k_hat_err:.1e} "
+              f"α̂={fit.alpha_hat:.4f}±{fit.alpha_hat_err:.1e} ĉ={fit.c_hat:.4f}±{fit.c_hat_err:.1e} "
               f"({fit.n_slabs} slabs); energy residual {balance.relative_residual:.1e}; layer "
               f"L={layer.end_x - layer.start_x:.1f} ({n_wavelengths:.1f} λ) ν_max={layer.rate_max:.3f}: reflection "
               f"{reflection.reflection:.1e} ({reflection.n_grains} grains), layer absorbs "

@@ -73,7 +73,7 @@ def main() -> None:
                 fit, a_err, k_err = jackknife_ensemble_fit(profiles[gamma], omega, args.slab)
                 rows.append(dict(pressure=pressure, omega_hat=omega, gamma_hat=gamma, k_hat=fit.k_hat,
                                  k_jack=k_err, alpha_hat=fit.alpha_hat, alpha_jack=a_err,
-                                 alpha_fit_stderr=fit.alpha_stderr, log_residual=fit.alpha_residual,
+                                 alpha_fit_stderr=fit.alpha_hat_err, log_residual=fit.alpha_residual,
                                  wavelengths_in_window=window * fit.k_hat / (2 * math.pi),
                                  n_seeds=len(packings)))
         print(f"P̂={pressure:g}: done at {time.perf_counter() - start_all:.1f} s", flush=True)

@@ -6,7 +6,7 @@ For each case (γ̂ = γ/√(κm) ≈ 39 and ≈ 552), pressure and f/f* the dri
 ω̂γ̂ = f/f*).  The channel is the packing replicated along x (``copies=``) until it holds the fit
 window, min(λ, 3 decay lengths), and an absorbing layer of min(2λ, 5 decay lengths), with λ and the
 decay length from the 1D continuum estimate q = (ω̂/ĉ)/√(1 − iω̂γ̂), ĉ = 0.65.  The slab fit
-(:func:`analysis.linear_response.fit_slabs`, slabs of λ/200) gives k̂, α̂ per d_small; these are
+(:func:`analysis.waves.fit_slabs`, coherent, slabs of λ/200) gives k̂, α̂ per d_small; these are
 mapped to SI with :func:`analysis.lr_physics.physical_case` (c, c/c_w, dB/m).  The wall time of every
 assembly and solve is recorded.  Writes results/lrphys/table21.csv and docs/figures/lr_table21.png.
 """
@@ -21,7 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.linear_response import AbsorbingLayer, LinearSystem, driven_response, fit_slabs
+from analysis.linear_response import AbsorbingLayer, LinearSystem, driven_response
+from analysis.waves import fit_slabs
 from analysis.lr_physics import TABLE_2_1, copies_for_length, physical_case
 from analysis.physical import PhysicalChain
 from analysis.results import load_packing
@@ -62,14 +63,15 @@ def main() -> None:
                 layer = AbsorbingLayer.designed(system, omega, q.real, layer_length / wavelength)
                 response = driven_response(system, omega, gamma, layer)
                 mask = (system.walls == 0) & ~system.rattler
-                fit = fit_slabs(x, response.x_amplitude, mask, omega, slab_width=wavelength / 200,
-                                x_range=(3.0, min(3.0 + window, layer.start_x - x[system.walls == -1].max())))
+                fit = fit_slabs(x, response.x_amplitude, mask, slab_width=wavelength / 200, x_min=3.0,
+                                x_max=min(3.0 + window, layer.start_x - x[system.walls == -1].max()),
+                                omega_hat=omega, clip=0.0, average="coherent")
                 _, si = physical_case(case, [omega], [fit.k_hat], [fit.alpha_hat])
                 rows.append(dict(case=case, gamma_hat=gamma, pressure=pressure, f_over_fstar=ratio,
                                  f_khz=float(si.frequency_hz[0]) / 1e3, omega_hat=omega, copies=n,
                                  n_grains=system.n_grains, channel_d=float(np.ptp(x)), window_d=window,
-                                 wavelength_d=2 * math.pi / fit.k_hat, k_hat=fit.k_hat, k_err=fit.k_stderr,
-                                 alpha_hat=fit.alpha_hat, alpha_err=fit.alpha_stderr,
+                                 wavelength_d=2 * math.pi / fit.k_hat, k_hat=fit.k_hat, k_err=fit.k_hat_err,
+                                 alpha_hat=fit.alpha_hat, alpha_err=fit.alpha_hat_err,
                                  alpha_over_k=fit.alpha_hat / fit.k_hat, c_hat=fit.c_hat,
                                  c_m_s=float(si.speed_m_s[0]), c_over_cw=float(si.speed_ratio[0]),
                                  db_per_m=float(si.attenuation_db_per_m[0]),

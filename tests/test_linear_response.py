@@ -16,9 +16,10 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from analysis.waves import fit_slabs
 from analysis.linear_response import (AbsorbingLayer, LinearSystem, chain_system, debye_departure_frequency,
                                       debye_prefactor, density_of_states, driven_response, energy_balance,
-                                      find_contacts, fit_slabs, layer_reflection, layer_reflection_estimate,
+                                      find_contacts, layer_reflection, layer_reflection_estimate,
                                       normal_modes, plane_wave_speeds, power_beyond, standing_wave_fit,
                                       time_discrete_factors)
 from analysis.theory import q_hat_lattice, q_hat_lattice_verlet
@@ -344,8 +345,9 @@ def test_slab_fit_of_the_chain_recovers_the_lattice_wavenumber(dt):
     u = driven_response(chain, omega, gamma, dt_hat=dt).x_amplitude
     x = chain.positions[:, 0]
     window = (2.0, x.max() - 20 / q.imag * SPACING)  # reflection there < e^{-40}
-    fit = fit_slabs(x, u, chain.walls == 0, omega, slab_width=0.5 * SPACING, x_range=window)
-    assert fit.status == "ok" and fit.n_slabs == fit.n_grains
+    fit = fit_slabs(x, u, chain.walls == 0, slab_width=0.5 * SPACING, x_min=window[0], x_max=window[1],
+                    omega_hat=omega, average="coherent")
+    assert fit.status == "ok" and fit.n_slabs == fit.n_fit
     assert fit.k_hat == pytest.approx(q.real / SPACING, rel=1e-10)
     assert fit.alpha_hat == pytest.approx(q.imag / SPACING, rel=1e-10)
     assert fit.c_hat == pytest.approx(omega * SPACING / q.real, rel=1e-10)
@@ -367,9 +369,9 @@ def test_slab_fit_standard_errors_match_the_scatter():
         mask = np.ones(800, bool)
         mask[:20] = False
         u[:20] = 1e6  # garbage on masked grains must not matter
-        fit = fit_slabs(x, u, mask, 0.4, slab_width=1.0)
+        fit = fit_slabs(x, u, mask, slab_width=1.0, omega_hat=0.4, clip=0.0, average="coherent")
         estimates.append((fit.k_hat, fit.alpha_hat))
-        errors.append((fit.k_stderr, fit.alpha_stderr))
+        errors.append((fit.k_hat_err, fit.alpha_hat_err))
     estimates, errors = np.array(estimates), np.array(errors)
     scatter = estimates.std(axis=0, ddof=1)
     np.testing.assert_allclose(np.median(errors, axis=0) / scatter, 1.0, atol=0.2)
@@ -378,7 +380,8 @@ def test_slab_fit_standard_errors_match_the_scatter():
 
 
 def test_slab_fit_reports_too_few_slabs():
-    fit = fit_slabs(np.array([0.1, 0.2]), np.array([1.0, 0.9]), np.ones(2, bool), 1.0)
+    fit = fit_slabs(np.array([0.1, 0.2]), np.array([1.0, 0.9]), np.ones(2, bool), slab_width=1.0,
+                    omega_hat=1.0, average="coherent")
     assert fit.status.startswith("only 1 slabs") and math.isnan(fit.k_hat)
 
 
