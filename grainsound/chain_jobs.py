@@ -28,7 +28,7 @@ from analysis.waves import fit_slabs
 from analysis.theory import q_hat_continuum, q_hat_lattice, q_hat_lattice_verlet
 from grainsound.chain import deck_variables, plan_chain_run
 from grainsound.decks import render_deck
-from grainsound.runner import atomic_write_text, run_deck, write_run_json
+from grainsound.runner import atomic_write_text, run_and_record
 from grainsound.specs import ChainRun, spec_from_dict
 
 __all__ = ["render_run", "execute_run", "extract_run", "solve_linear_run", "aggregate", "make_figures",
@@ -67,13 +67,7 @@ def execute_run(deck: Path, params: Path, run_json: Path, log_path: Path, mpi_ra
     (the run's identity), so changing it reruns nothing.
     """
     payload = json.loads(Path(params).read_text())
-    folder = Path(run_json).parent
-    info = run_deck(Path(deck), RUN_OUTPUTS, folder, Path(log_path), mpi_ranks=mpi_ranks)
-    version = ""
-    for line in Path(log_path).read_text(errors="replace").splitlines()[:3]:
-        if line.startswith("LAMMPS ("):
-            version = line.strip()
-    write_run_json(Path(run_json), info, {"lammps_version": version})
+    info = run_and_record(Path(deck), RUN_OUTPUTS, Path(run_json), Path(log_path), mpi_ranks=mpi_ranks)
     log.info("run %s: %.1f s wall on %d rank(s), %.3g atom-steps/s", payload["run"]["run_id"],
              info.wall_seconds, mpi_ranks, info.atom_steps_per_second)
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from grainsound.lammps_shim import lmp_argv, lmp_binary
 
-__all__ = ["RunFailed", "RunInfo", "run_deck", "COMPLETE_MARKER", "atomic_write_text"]
+__all__ = ["RunFailed", "RunInfo", "run_deck", "run_and_record", "COMPLETE_MARKER", "atomic_write_text"]
 
 COMPLETE_MARKER = "GRAINSOUND_RUN_COMPLETE"
 
@@ -149,3 +149,20 @@ def write_run_json(path: Path, info: RunInfo, extra: dict) -> None:
                "n_steps": info.n_steps, "n_atoms": info.n_atoms,
                "atom_steps_per_second": info.atom_steps_per_second, **extra}
     atomic_write_text(Path(path), json.dumps(payload, indent=2, sort_keys=True))
+
+
+def run_and_record(deck: Path, outputs: list[str], run_json: Path, log_path: Path, mpi_ranks: int = 1,
+                   inputs: dict[str, Path] | None = None) -> RunInfo:
+    """:func:`run_deck` into ``run_json``'s folder, then ``run.json`` (with the LAMMPS version), last.
+
+    The one way a system's run job executes its deck; the caller logs what it wants from the
+    returned :class:`RunInfo`.
+    """
+    info = run_deck(Path(deck), outputs, Path(run_json).parent, Path(log_path), mpi_ranks=mpi_ranks,
+                    inputs=inputs)
+    version = ""
+    for line in Path(log_path).read_text(errors="replace").splitlines()[:3]:
+        if line.startswith("LAMMPS ("):
+            version = line.strip()
+    write_run_json(Path(run_json), info, {"lammps_version": version})
+    return info

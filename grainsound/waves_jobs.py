@@ -23,7 +23,7 @@ from analysis.signals import read_dump_positions
 from analysis.theory import q_hat_lattice, q_hat_lattice_verlet
 from analysis.waves import fit_field, fit_waves
 from grainsound.decks import render_deck
-from grainsound.runner import atomic_write_text, run_deck, write_run_json
+from grainsound.runner import atomic_write_text, run_and_record
 from grainsound.specs import WavesRun, spec_from_dict
 from grainsound.waves import (WALL_SKIP, absorber_damping, check_against_packing, deck_variables,
                              packing_bounds, plan_waves_run)
@@ -68,14 +68,8 @@ def execute_run(deck: Path, params: Path, packing_data: Path, run_json: Path, lo
                 mpi_ranks: int = 1) -> None:
     """Run a rendered deck on the packing's data file; ``run.json`` is written last."""
     payload = json.loads(Path(params).read_text())
-    folder = Path(run_json).parent
-    info = run_deck(Path(deck), RUN_OUTPUTS, folder, Path(log_path), mpi_ranks=mpi_ranks,
-                    inputs={DATA_NAME: Path(packing_data)})
-    version = ""
-    for line in Path(log_path).read_text(errors="replace").splitlines()[:3]:
-        if line.startswith("LAMMPS ("):
-            version = line.strip()
-    write_run_json(Path(run_json), info, {"lammps_version": version})
+    info = run_and_record(Path(deck), RUN_OUTPUTS, Path(run_json), Path(log_path), mpi_ranks=mpi_ranks,
+                          inputs={DATA_NAME: Path(packing_data)})
     log.info("run %s: %.1f s wall on %d rank(s), %.3g atom-steps/s", payload["run"]["run_id"],
              info.wall_seconds, mpi_ranks, info.atom_steps_per_second)
 
