@@ -588,7 +588,8 @@ def energy_balance(system: LinearSystem, response: DrivenResponse) -> EnergyBala
     dashpot_loss = 0.5 * w**2 * g * float(np.sum(np.abs(normal_rel) ** 2))
     layer_loss = 0.5 * w**2 * float(np.sum(response.eta * np.sum(np.abs(response.displacement) ** 2, axis=1)))
     return EnergyBalance(power_in=power_in, dashpot_loss=dashpot_loss, layer_loss=layer_loss,
-                         relative_residual=(power_in - dashpot_loss - layer_loss) / power_in)
+                         relative_residual=((power_in - dashpot_loss - layer_loss) / power_in if power_in != 0
+                                            else math.nan))  # nothing dissipates: no balance to close
 
 
 def power_beyond(system: LinearSystem, response: DrivenResponse, x_cut: float) -> float:

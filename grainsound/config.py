@@ -38,7 +38,10 @@ SCHEMA_PATH = Path(__file__).resolve().parent.parent / "workflow" / "schemas" / 
 
 
 def load_schema(path: str | Path = SCHEMA_PATH) -> dict:
-    """Read the JSON schema (YAML syntax)."""
+    """Read the JSON schema (YAML syntax); pass the workflow's own path outside a source checkout."""
+    if not Path(path).is_file():
+        raise ConfigError(f"no config schema at {path}: outside a source checkout, pass the workflow's "
+                          "workflow/schemas/config.schema.yaml (the Snakefile does)")
     with open(path, encoding="utf-8") as handle:
         return yaml.safe_load(handle)
 

@@ -191,7 +191,8 @@ class WavesRun:
     slab_width : float
         Width (d_small) of the slabs along x in which the extraction takes medians.
     engine : str
-        ``lammps`` (the time-domain MD of this system; ``linear`` is to come).
+        ``lammps`` (the time-domain MD, ``lammps_inputs/waves.lmp``) or ``linear`` (the packing's
+        exact steady state, ``grainsound.waves_jobs.solve_linear_run``).
     """
 
     name: str

@@ -91,6 +91,14 @@ def check_config(config: dict) -> None:
         raise ConfigError(f"engine = {config['engine']!r} is not available for system waves. "
                           f"Allowed: {', '.join(ENGINES)}")
     block = config["waves"]
+    if config["engine"] == "linear" and not (block["absorber_length"] > 0 and block["absorber_strength"] > 0):
+        # Without a layer the steady state is that of a closed cavity: the right wall's reflection
+        # is in the whole field, whereas a LAMMPS run fits only the outgoing wave before it returns.
+        raise ConfigError(
+            f"engine = 'linear' with waves.absorber_length = {block['absorber_length']} and "
+            f"waves.absorber_strength = {block['absorber_strength']}: the steady state of a channel with a "
+            "reflecting far wall is a standing wave, not the outgoing wave the fit measures. Allowed: "
+            "waves.absorber_length > 0 and waves.absorber_strength > 0 with engine linear")
     for packing in packings_of(config):
         check_packing(packing)
         length = float(initial_configuration(packing)["box"][0])  # the final box is within a few %

@@ -186,6 +186,8 @@ NON_FINITE_CASES = [
     ({"system": "packing", "packing": {"phi_init": float("nan")}}, r"packing\.phi_init = nan"),
     ({"system": "packing", "sweep": {"pressure": [float("nan")]}}, r"sweep\.pressure\[0\] = nan"),
     ({"system": "fit", "fit": {"c0_m_s": float("inf")}}, r"fit\.c0_m_s = inf"),
+    ({"system": "waves", "waves": {"absorber_length": float("nan")}}, r"waves\.absorber_length = nan"),
+    ({"system": "waves", "sweep": {"pressure": [0.01], "omega_hat": [float("inf")]}}, r"sweep\.omega_hat\[0\] = inf"),
 ]
 
 
@@ -194,11 +196,12 @@ def test_non_finite_numbers_are_refused_naming_the_key_before_planning(override,
     import grainsound.chain
     import grainsound.fit
     import grainsound.packing
+    import grainsound.waves
 
     def planning_must_not_run(*args, **kwargs):
         raise AssertionError("planning code ran on a config with a non-finite number")
 
-    for module in (grainsound.chain, grainsound.packing, grainsound.fit):
+    for module in (grainsound.chain, grainsound.packing, grainsound.fit, grainsound.waves):
         monkeypatch.setattr(module, "check_config", planning_must_not_run)
     config = {"name": "t", **override}
     with pytest.raises(ConfigError, match=message + r".*finite"):
@@ -233,3 +236,43 @@ def test_packing_defaults_follow_the_dimension():
     with pytest.raises(ConfigError, match="packing.width_factor = 10.0|shorter than 4 wall"):
         validate_config({"name": "t", "system": "packing", "dimension": 3, "n_grains": 1000,
                          "packing": {"width_factor": 10.0}})
+
+
+WAVES_BASE = {"name": "w", "system": "waves", "n_grains": 200, "sweep": {"pressure": [0.01], "seed": [1]}}
+WAVES_KEYS = ["engine", "waves.absorber_length", "waves.absorber_strength", "waves.absorber_slabs",
+              "waves.slab_width", "sweep.omega_hat", "sweep.gamma_hat", "drive.amplitude"]
+
+
+def _deck_defaults(text: str) -> dict:
+    """A template's own defaults as typed values (numbers, or the allow-listed words)."""
+    out = {}
+    for name, default in template_variables(text).items():
+        try:
+            out[name] = int(default)
+        except ValueError:
+            try:
+                out[name] = float(default)
+            except ValueError:
+                out[name] = default
+    return out
+
+
+@pytest.mark.parametrize("payload", INJECTIONS)
+def test_injection_is_refused_in_every_waves_field(payload):
+    """Every waves key refuses the payload, and waves.lmp refuses it in every index variable."""
+    for key in WAVES_KEYS:
+        config = copy.deepcopy(WAVES_BASE)
+        head, _, tail = key.partition(".")
+        value = [payload] if head == "sweep" else payload
+        if tail:
+            config.setdefault(head, {})[tail] = value
+        else:
+            config[head] = value
+        with pytest.raises(ConfigError):
+            validate_config(config)
+    text = (TEMPLATES / "waves.lmp").read_text()
+    values = _deck_defaults(text)
+    render_deck(text, values, "waves.lmp")  # its own defaults render
+    for name in values:
+        with pytest.raises(DeckError, match=name):
+            render_deck(text, dict(values, **{name: payload}), "waves.lmp")

@@ -103,8 +103,7 @@ def test_script_log_and_lammps_log_are_separate(tiny):
     script_log = (tiny / "results/tiny/logs/run/continuous_w1_g1.log").read_text()
     assert "run continuous_w1_g1:" in script_log and "atom-steps/s" in script_log
     assert "LAMMPS (" not in script_log
-    for rule in ("render", "extract"):
-        assert (tiny / f"results/tiny/logs/{rule}/continuous_w1_g1.log").stat().st_size > 0 or rule == "render"
+    assert (tiny / "results/tiny/logs/render/continuous_w1_g1.log").exists()  # its own file (render logs nothing)
     assert "k̂=" in (tiny / "results/tiny/logs/extract/continuous_w1_g1.log").read_text()
 
 

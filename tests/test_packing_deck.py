@@ -82,7 +82,7 @@ def test_hand_run_lands_on_its_target_pressure(tmp_path, dimension):
     far less.  The exact species count (round(0.5 N) large) is checked too."""
     extra = {} if dimension == 2 else {"phi_init": 0.68, "width_factor": 4}
     log = _hand_run(tmp_path, DECK, dimension=dimension, n_grains=200, pressure=1e-2, seed=3, **extra)
-    assert "grainsound-deck: landed" in log
+    assert "grainsound-deck: landed" in log and "WARNING: not within" not in log
     assert "fix squeeze all deform" in log and "minimize" in log  # the compression is the deck's
     pressure, diag, diameters = _reread_pressure(tmp_path / "compressed.data", dimension)
     print(f"hand run {dimension}D: P/P_target - 1 = {pressure / 1e-2 - 1:+.2e}, diag {diag / 1e-2 - 1}")
@@ -93,6 +93,15 @@ def test_hand_run_lands_on_its_target_pressure(tmp_path, dimension):
     _hand_run(tmp_path / "again", DECK, dimension=dimension, n_grains=200, pressure=1e-2, seed=3, **extra)
     assert (tmp_path / "again" / "compressed.data").read_text().splitlines()[1:] == \
         (tmp_path / "compressed.data").read_text().splitlines()[1:]
+
+
+@pytest.mark.lammps
+def test_a_hand_run_that_does_not_land_leaves_no_compressed_data(tmp_path):
+    """Out of cycles (one cycle cannot reach P̂ = 1e-3 from the random state): the deck says so and
+    writes not_converged.data, never a compressed.data that looks like a finished packing."""
+    log = _hand_run(tmp_path, DECK, dimension=2, n_grains=200, pressure=1e-3, seed=3, max_cycles=1)
+    assert "WARNING: not within" in log and "grainsound-deck: landed" not in log
+    assert (tmp_path / "not_converged.data").exists() and not (tmp_path / "compressed.data").exists()
 
 
 @pytest.mark.lammps
@@ -138,6 +147,7 @@ def test_pipeline_refines_the_deck_and_records_where_it_landed(tmp_path):
     assert abs(deck_pressure / 1e-2 - 1) < 0.02
     log = (tmp_path / "log.lammps").read_text()
     assert "grainsound-deck: landed" in log and "read_data       initial.data" in log
+    assert "WARNING: not within" not in log
     # the rendered deck recorded in packing.h5 is the concrete one that ran (initial = data)
     with h5py.File(tmp_path / "packing.h5", "r") as h5:
         deck = h5["protocol/packing.lmp"][()].decode()

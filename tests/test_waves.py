@@ -85,7 +85,10 @@ def test_config_checks_name_the_key():
         validate_config({**base, "waves": {"absorber_length": 5.0, "absorber_strength": 0.0}})
     with pytest.raises(ConfigError, match="engine"):
         validate_config({**base, "engine": "spectral"})  # lammps or linear only
-    assert validate_config({**base, "engine": "linear"})["engine"] == "linear"
+    with pytest.raises(ConfigError, match="engine = 'linear' with waves.absorber_length = 0"):
+        validate_config({**base, "engine": "linear"})  # a closed cavity is not the outgoing wave
+    with_layer = {**base, "engine": "linear", "waves": {"absorber_length": 5.0, "absorber_strength": 1.0}}
+    assert validate_config(with_layer)["engine"] == "linear"
 
 
 def test_lattice_bounds_are_those_of_the_chain(tmp_path):
