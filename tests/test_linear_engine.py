@@ -44,14 +44,15 @@ def test_matrix_is_covered(matrix_rows):
 @pytest.mark.parametrize("omega_hat,gamma_hat", CONTINUOUS_MATRIX)
 def test_linear_engine_matches_the_exact_lattice(matrix_rows, omega_hat, gamma_hat):
     """The solve is exact to round-off (tests/test_linear_response.py: 4e-12 against the exact finite
-    chain); what the pipeline adds is the absorbing layer behind the configured chain (40 continuum
+    chain); what the pipeline adds is the absorbing layer behind the configured chain (200 continuum
     wavelengths), whose reflection is the only systematic error of the fitted slopes.  Measured on
-    this matrix: |k̂ err| ≤ 1.3e-9 and |α̂ err| ≤ 1.5e-8 (with 20 wavelengths: 9e-9 and 1e-7, so the
-    error is the layer's).  Tolerances 1e-8 and 1e-7 sit about 7x above what is reached."""
+    this matrix: |k̂ err| ≤ 1.3e-11 and |α̂ err| ≤ 1.5e-10 (with 20, 40, 100 wavelengths α̂ reached
+    1e-7, 1.5e-8, 1.1e-9: the error is the layer's).  The issue asks for 1e-9: that is the
+    tolerance for both, 7x above the α̂ reached."""
     row = matrix_rows[(omega_hat, gamma_hat)]
     assert row["engine"] == "linear" and row["fit_status"] == "ok" and row["valid"]
-    assert abs(row["k_rel_err"]) < 1e-8, row
-    assert abs(row["alpha_rel_err"]) < 1e-7, row
+    assert abs(row["k_rel_err"]) < 1e-9, row
+    assert abs(row["alpha_rel_err"]) < 1e-9, row
     assert abs(row["energy_residual"]) < 1e-12  # wall power = dashpot + layer losses (round-off)
     assert row["n_fit"] >= 20
 
@@ -71,7 +72,7 @@ def test_linear_sweep_through_snakemake_has_the_summary_columns(tmp_path):
     summary = pd.read_csv(tmp_path / "results/tiny/summary.csv")
     assert list(summary.columns) == SUMMARY_COLUMNS
     assert (summary["engine"] == "linear").all() and (summary["fit_status"] == "ok").all()
-    assert (summary["k_rel_err"].abs() < 1e-8).all()
+    assert (summary["k_rel_err"].abs() < 1e-9).all()
     for fig in ("dispersion", "snapshot", "profile"):
         assert (tmp_path / "results/tiny/figures" / f"{fig}.png").stat().st_size > 1000
     assert not list((tmp_path / "results/tiny/runs").glob("*/log.lammps"))  # no LAMMPS ran
