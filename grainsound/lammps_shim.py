@@ -134,18 +134,35 @@ def lmp_executable() -> str:
     return found
 
 
-def lmp_argv(mpi_ranks: int = 1) -> list[str]:
-    """Command line that starts the wheel's ``lmp`` (under ``mpiexec`` if ``mpi_ranks`` > 1).
+#: The ``srun --mpi`` plugin for the wheel's MPICH (its built-in PMI client speaks PMI-2); a site
+#: whose MPICH talks another interface sets ``GRAINSOUND_SRUN_MPI`` (e.g. ``pmix``).
+SRUN_MPI = "pmi2"
 
-    The wheel's ``lmp`` entry point finds the ``mpich`` library by itself; the
-    ``mpiexec`` used is the one installed next to it by the ``mpich`` wheel.
+
+def lmp_argv(mpi_ranks: int = 1, environ: dict | None = None) -> list[str]:
+    """Command line that starts the wheel's ``lmp``: serial, under ``srun`` or under ``mpiexec``.
+
+    - ``mpi_ranks`` <= 1: the binary alone (serial; unchanged wherever it runs).
+    - inside a SLURM allocation (``SLURM_JOB_ID`` set, ``srun`` on the PATH): ``srun -n <ranks>
+      --mpi=pmi2`` starts the ranks as one job step, so SLURM places, accounts for and cleans up
+      every rank (the job was submitted with ``--ntasks=<ranks>``, see ``workflow/rules/chain.smk``).
+      Without ``--mpi=pmi2`` each rank would start as its own one-rank LAMMPS.
+    - otherwise: the ``mpiexec`` (Hydra) the ``mpich`` wheel installs next to Python.
+
+    ``environ`` is the environment to decide from (default: ``os.environ``).
     """
+    import shutil
     import sys
 
+    environ = os.environ if environ is None else environ
     exe, _ = lmp_binary()
     if mpi_ranks <= 1:
         return [exe]
+    ranks = str(int(mpi_ranks))
+    srun = shutil.which("srun", path=environ.get("PATH")) if environ.get("SLURM_JOB_ID") else None
+    if srun:
+        return [srun, "-n", ranks, f"--mpi={environ.get('GRAINSOUND_SRUN_MPI') or SRUN_MPI}", exe]
     mpiexec = os.path.join(os.path.dirname(sys.executable), "mpiexec")
     if not os.path.exists(mpiexec):
         raise LammpsUnavailable("mpi_ranks > 1 needs `mpiexec` from the mpich wheel next to Python.")
-    return [mpiexec, "-n", str(int(mpi_ranks)), exe]
+    return [mpiexec, "-n", ranks, exe]

@@ -9,7 +9,9 @@ failure :class:`RunFailed` carries the LAMMPS error line and the log path.
 from __future__ import annotations
 
 import json
+import logging
 import os
+import shlex
 import shutil
 import signal
 import subprocess
@@ -109,6 +111,7 @@ def run_deck(deck: Path, outputs: list[str], destination: Path, log_path: Path,
     log_path = Path(log_path).resolve()
     log_path.parent.mkdir(parents=True, exist_ok=True)
     argv = lmp_argv(mpi_ranks) + ["-in", "in.lmp", "-log", str(log_path), "-screen", "none", "-nocite"]
+    logging.getLogger("grainsound").info("LAMMPS command: %s", shlex.join(argv))  # serial, srun or mpiexec
     start = time.perf_counter()
     proc = subprocess.Popen(argv, cwd=scratch, env=lmp_binary()[1], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             start_new_session=True, preexec_fn=_die_with_parent)

@@ -45,8 +45,13 @@ rule run_chain:
     benchmark:
         paths.BENCHMARKS.replace("{rule}", "run")
     threads: lammps_threads
+    # mpi_ranks for the local scheduler and the logs; tasks/cpus_per_task/mpi for the slurm executor:
+    # one SLURM task per rank, one core per task (not threads × ranks).
     resources:
         mpi_ranks=lammps_threads,
+        tasks=lammps_threads,
+        cpus_per_task=1,
+        mpi=lammps_mpi_launcher,
         runtime=lammps_runtime,
         mem_mb=lammps_mem_mb,
     conda:

@@ -26,6 +26,16 @@ def lammps_threads(wildcards):
     return config["resources"]["mpi_ranks"]
 
 
+def lammps_mpi_launcher(wildcards):
+    """The SLURM executor's ``mpi`` resource: "srun" for a multi-rank run, unset (None) for a serial one.
+
+    With ``mpi`` set, the slurm plugin submits ``--ntasks=<tasks>`` and runs the job's script in the
+    batch step itself, where ``grainsound.lammps_shim.lmp_argv`` starts ``srun -n <ranks>``; without
+    it (serial), the plugin wraps the job in ``srun -n1`` as for any one-task job. Ignored locally.
+    """
+    return "srun" if config["resources"]["mpi_ranks"] > 1 else None
+
+
 def lammps_runtime(wildcards):
     """Wall-time request of a LAMMPS job in minutes (resources.runtime_minutes)."""
     return config["resources"]["runtime_minutes"]

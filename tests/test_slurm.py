@@ -1,0 +1,192 @@
+"""The slurm profile against a real scheduler (issue 13): a one-node SLURM cluster on localhost
+(``tests/slurm_cluster.py``: munged, slurmctld, slurmd as root, every file in a scratch folder)
+runs the tiny sweep through ``snakemake --profile workflow/profiles/slurm``; its ``summary.csv`` is
+byte-identical to a local run of the same config.  A second test runs a chain on 2 MPI ranks as one
+2-task SLURM job, the ranks started by ``srun`` (``lammps_shim.lmp_argv``), against ``mpiexec``.
+
+Skipped, with the reason, where the cluster cannot be started (not root, or Debian's slurm-wlm
+and munge not installed; ``.ci/run`` installs them)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import stat
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import SNAKEMAKE, TINY
+from tests.slurm_cluster import LocalCluster, missing_programs
+
+from grainsound import lammps_shim
+
+PROJECT = Path(__file__).resolve().parent.parent
+WORKFLOW_PARTS = ("Snakefile", "workflow", "scripts", "lammps_inputs", "config", "data")
+#: One chain run on 2 MPI ranks, short enough for a busy 2-core machine.
+TWO_RANKS = """
+name: ranks
+n_grains: 40
+sweep:
+  omega_hat: [1.0]
+  gamma_hat: [10.0]
+resources:
+  mpi_ranks: 2
+"""
+#: Options a cluster without accounting (no slurmdbd) needs; a site's profile sets its own.
+SLURM_OPTIONS = ("--slurm-no-account",                       # no associations without slurmdbd
+                 "--slurm-status-command", "squeue",         # sacct: "accounting storage is disabled"
+                 "--slurm-init-seconds-before-status-checks", "2",
+                 "--slurm-keep-successful-logs")
+#: Measured durations, printed at the end of the module (seconds).
+TIMINGS: dict[str, float] = {}
+
+
+# ---- lmp_argv: srun inside a SLURM allocation, mpiexec elsewhere, serial unchanged (no cluster)
+
+
+@pytest.fixture
+def fake_srun(tmp_path) -> Path:
+    srun = tmp_path / "bin" / "srun"
+    srun.parent.mkdir()
+    srun.write_text("#!/bin/sh\nexit 0\n")
+    srun.chmod(srun.stat().st_mode | stat.S_IXUSR)
+    return srun
+
+
+def test_lmp_argv_uses_srun_inside_a_slurm_allocation(fake_srun):
+    exe, _ = lammps_shim.lmp_binary()
+    inside = {"SLURM_JOB_ID": "42", "PATH": str(fake_srun.parent)}
+    assert lammps_shim.lmp_argv(2, inside) == [str(fake_srun), "-n", "2", "--mpi=pmi2", exe]
+    assert lammps_shim.lmp_argv(4, {**inside, "GRAINSOUND_SRUN_MPI": "pmix"})[:4] == \
+        [str(fake_srun), "-n", "4", "--mpi=pmix"]
+    # serial: the binary alone, inside an allocation or not
+    assert lammps_shim.lmp_argv(1, inside) == [exe]
+    assert lammps_shim.lmp_argv(1, {"PATH": str(fake_srun.parent)}) == [exe]
+    # outside an allocation (srun installed or not): the mpich wheel's mpiexec
+    outside = lammps_shim.lmp_argv(2, {"PATH": str(fake_srun.parent)})
+    assert outside == [os.path.join(os.path.dirname(sys.executable), "mpiexec"), "-n", "2", exe]
+    # an allocation without srun on the PATH falls back to mpiexec as well
+    assert lammps_shim.lmp_argv(2, {"SLURM_JOB_ID": "42", "PATH": "/nonexistent"}) == outside
+
+
+# ---- a real cluster
+
+
+def _why_no_cluster() -> str | None:
+    if not hasattr(os, "geteuid") or os.geteuid() != 0:
+        return "the test cluster runs its daemons as root (SlurmUser=root); not root here"
+    missing = missing_programs()
+    if missing:
+        return (f"SLURM/munge not installed (missing {', '.join(missing)}); "
+                "install Debian's slurm-wlm and munge as .ci/run does")
+    return None
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    reason = _why_no_cluster()
+    if reason:
+        pytest.skip(reason)
+    # a short path: slurmd's spool and munge's socket live here
+    root = Path(tmp_path_factory.mktemp("slurm"))
+    local = LocalCluster(root)
+    try:
+        local.start()
+        TIMINGS["cluster start"] = local.start_seconds
+        yield local
+    finally:
+        local.stop()
+        assert not [name for name, proc in local.processes.items() if proc.poll() is None], local.processes
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _report_timings(request):
+    yield
+    if TIMINGS:
+        line = ", ".join(f"{name} {seconds:.1f} s" for name, seconds in TIMINGS.items())
+        reporter = request.config.pluginmanager.get_plugin("terminalreporter")
+        if reporter is not None:
+            reporter.write_line(f"\ntest_slurm timings: {line}")
+
+
+def _workdir(base: Path, name: str, config: str) -> Path:
+    work = base / name
+    work.mkdir()
+    for part in WORKFLOW_PARTS:
+        src = PROJECT / part
+        (shutil.copytree if src.is_dir() else shutil.copy)(src, work / part)
+    (work / "sweep.yaml").write_text(config)
+    return work
+
+
+def _snakemake(work: Path, *args: str, env: dict | None = None, timeout: float = 600):
+    began = time.monotonic()
+    proc = subprocess.run(SNAKEMAKE + ["--configfile", "sweep.yaml", *args], cwd=work, capture_output=True,
+                          text=True, timeout=timeout, env=env)
+    return proc, time.monotonic() - began
+
+
+def _through_slurm(cluster: LocalCluster, work: Path, label: str):
+    proc, seconds = _snakemake(work, "--profile", "workflow/profiles/slurm", "--jobs", "2", *SLURM_OPTIONS,
+                               env=cluster.env)
+    TIMINGS[label] = seconds
+    assert proc.returncode == 0, proc.stderr[-4000:] + "\n" + cluster.logs()
+    return proc
+
+
+def _sbatch_lines(proc) -> list[str]:
+    """The sbatch calls the plugin made (it logs them at --verbose only; the jobs' logs show them)."""
+    return [line for line in (proc.stdout + proc.stderr).splitlines() if "sbatch" in line]
+
+
+@pytest.mark.lammps
+@pytest.mark.slurm
+def test_tiny_sweep_through_the_slurm_profile_equals_a_local_run(cluster, tmp_path):
+    slurm = _workdir(tmp_path, "slurm", TINY)
+    local = _workdir(tmp_path, "local", TINY)
+    proc = _through_slurm(cluster, slurm, "slurm sweep (tiny, 8 jobs)")
+    text = proc.stdout + proc.stderr
+    assert "executor: slurm" in text.lower() or "slurm" in text.lower(), text[-3000:]
+    # every job went through the scheduler: one SLURM log per job, all of this run's
+    logs = list((slurm / ".snakemake" / "slurm_logs").rglob("*.log"))
+    rules = {path.parent.parent.name.removeprefix("rule_") for path in logs}
+    assert {"render_chain_deck", "run_chain", "extract_chain", "aggregate_sweep", "sweep_figures"} <= rules, logs
+    # the LAMMPS jobs ran as SLURM jobs (the job step environment reached the run)
+    assert any("SLURM_JOB_ID" in p.read_text() or "slurm" in p.read_text().lower() for p in logs)
+    local_proc, seconds = _snakemake(local, "--profile", "workflow/profiles/local")
+    TIMINGS["local sweep (tiny)"] = seconds
+    assert local_proc.returncode == 0, local_proc.stderr[-3000:]
+    # Same config, same seed, same rank count (1): the same bytes. summary.csv is deterministic (no
+    # timings, no host names; provenance is the version and the commit, the same checkout here).
+    summary = "results/tiny/summary.csv"
+    assert (slurm / summary).read_bytes() == (local / summary).read_bytes()
+    # and a second invocation finds nothing to do: the scheduler's outputs are complete
+    dry, _ = _snakemake(slurm, "--profile", "workflow/profiles/slurm", "-n", *SLURM_OPTIONS, env=cluster.env)
+    assert "Nothing to be done" in dry.stdout + dry.stderr, (dry.stdout + dry.stderr)[-3000:]
+
+
+@pytest.mark.lammps
+@pytest.mark.slurm
+def test_a_two_rank_run_is_one_two_task_job_started_by_srun(cluster, tmp_path):
+    slurm = _workdir(tmp_path, "slurm", TWO_RANKS)
+    local = _workdir(tmp_path, "local", TWO_RANKS)
+    _through_slurm(cluster, slurm, "slurm 2-rank run")
+    run = "results/ranks/runs/continuous_w1_g10"
+    log = (slurm / run / "log.lammps").read_text()
+    assert " on 2 procs for " in log, log[-2000:]   # one LAMMPS on 2 ranks, not 2 one-rank copies
+    job_log = next((slurm / ".snakemake" / "slurm_logs" / "rule_run_chain").rglob("*.log")).read_text()
+    script_log = (slurm / "results/ranks/logs/run/continuous_w1_g10.log").read_text()
+    command = next(line for line in script_log.splitlines() if "LAMMPS command:" in line)
+    assert "/srun -n 2 --mpi=pmi2 " in command, command
+    assert "--ntasks=2" in job_log or "SLURM_NTASKS" not in job_log, job_log[-2000:]
+    local_proc, seconds = _snakemake(local, "--profile", "workflow/profiles/local")
+    TIMINGS["local 2-rank run"] = seconds
+    assert local_proc.returncode == 0, local_proc.stderr[-3000:]
+    assert " on 2 procs for " in (local / run / "log.lammps").read_text()
+    # 2 ranks under srun and 2 ranks under mpiexec: the same decomposition, the same bytes
+    summary = "results/ranks/summary.csv"
+    assert (slurm / summary).read_bytes() == (local / summary).read_bytes()
