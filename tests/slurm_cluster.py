@@ -125,9 +125,38 @@ class LocalCluster:
                                f"--log-file={munge / 'munged.log'}", f"--seed-file={munge / 'munged.seed'}"])
         self._wait(lambda: self.munge_socket.exists(), timeout, "munged did not create its socket")
         self._spawn("slurmctld", ["slurmctld", "-D", "-i", "-f", str(self.conf)])
-        self._spawn("slurmd", ["slurmd", "-D", "-f", str(self.conf), "-N", "localhost"])
+        self._spawn("slurmd", self._node_namespace(["slurmd", "-D", "-f", str(self.conf), "-N", "localhost"]))
         self._wait(self.node_idle, timeout, "the node did not become idle")
         self.start_seconds = time.monotonic() - began
+
+    def _node_namespace(self, argv: list[str]) -> list[str]:
+        """Run the node daemon where its jobs find our slurm.conf at the default path.
+
+        The slurm plugin's job step drops every ``SLURM_*`` variable but the job's identity before
+        it starts ``srun`` (snakemake_executor_plugin_slurm_jobstep), ``SLURM_CONF`` with them, so
+        ``srun`` inside a job reads ``/etc/slurm/slurm.conf`` as on a real node. slurmd therefore
+        runs in a private mount namespace in which our config folder is bound over /etc/slurm:
+        slurmd, slurmstepd and the jobs see it, nothing outside does, and nothing on disk changes.
+        Where namespaces are not allowed (a container without CAP_SYS_ADMIN), a ``srun`` shim first
+        on the jobs' PATH sets SLURM_CONF and runs the real one (``self.shim``)."""
+        etc = self.root / "etc"
+        etc.mkdir(exist_ok=True)
+        shutil.copy(self.conf, etc / "slurm.conf")
+        probe = subprocess.run(["unshare", "--mount", "--propagation", "private", "sh", "-c",
+                                f"mount --bind {etc} /etc/slurm && test -f /etc/slurm/slurm.conf"],
+                               capture_output=True) if shutil.which("unshare") and Path("/etc/slurm").is_dir() \
+            else None
+        if probe is not None and probe.returncode == 0 and os.environ.get("GRAINSOUND_TEST_SLURM_SHIM") != "1":
+            self.shim = None
+            return ["unshare", "--mount", "--propagation", "private", "sh", "-c",
+                    f'mount --bind "$0" /etc/slurm && exec "$@"', str(etc), *argv]
+        self.shim = self.root / "bin"
+        self.shim.mkdir(exist_ok=True)
+        srun = self.shim / "srun"
+        srun.write_text(f'#!/bin/sh\nSLURM_CONF={self.conf} exec {shutil.which("srun")} "$@"\n')
+        srun.chmod(0o755)
+        self.env["PATH"] = f"{self.shim}{os.pathsep}{self.env.get('PATH', '')}"
+        return argv
 
     def node_idle(self) -> bool:
         for name, proc in self.processes.items():

@@ -29,7 +29,7 @@ WORKFLOW_PARTS = ("Snakefile", "workflow", "scripts", "lammps_inputs", "config",
 #: One chain run on 2 MPI ranks, short enough for a busy 2-core machine.
 TWO_RANKS = """
 name: ranks
-n_grains: 40
+n_grains: 60
 sweep:
   omega_hat: [1.0]
   gamma_hat: [10.0]
@@ -130,63 +130,88 @@ def _snakemake(work: Path, *args: str, env: dict | None = None, timeout: float =
     return proc, time.monotonic() - began
 
 
-def _through_slurm(cluster: LocalCluster, work: Path, label: str):
-    proc, seconds = _snakemake(work, "--profile", "workflow/profiles/slurm", "--jobs", "2", *SLURM_OPTIONS,
-                               env=cluster.env)
-    TIMINGS[label] = seconds
-    assert proc.returncode == 0, proc.stderr[-4000:] + "\n" + cluster.logs()
-    return proc
+def _slurm_argv(*targets: str) -> list[str]:
+    return SNAKEMAKE + ["--configfile", "sweep.yaml", "--profile", "workflow/profiles/slurm", "--jobs", "2",
+                        *SLURM_OPTIONS, *targets]
 
 
-def _sbatch_lines(proc) -> list[str]:
-    """The sbatch calls the plugin made (it logs them at --verbose only; the jobs' logs show them)."""
-    return [line for line in (proc.stdout + proc.stderr).splitlines() if "sbatch" in line]
+@pytest.fixture(scope="module")
+def slurm_sweeps(cluster, tmp_path_factory) -> dict[str, Path]:
+    """Both sweeps through the slurm profile at once (most of a job's wall time is the plugin's
+    polling, not CPU; the scheduler shares the node's 2 CPUs between them)."""
+    base = Path(tmp_path_factory.mktemp("through-slurm"))
+    sweeps = {"tiny": (_workdir(base, "tiny", TINY), ()),
+              "ranks": (_workdir(base, "ranks", TWO_RANKS), ("results/ranks/summary.csv",))}
+    began = time.monotonic()
+    procs = {name: subprocess.Popen(_slurm_argv(*targets), cwd=work, env=cluster.env, stdout=subprocess.PIPE,
+                                    stderr=subprocess.STDOUT, text=True)
+             for name, (work, targets) in sweeps.items()}
+    try:
+        outputs = {name: proc.communicate(timeout=600)[0] for name, proc in procs.items()}
+    finally:
+        for proc in procs.values():
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    TIMINGS["slurm sweeps (tiny: 8 jobs, 2-rank: 4 jobs, concurrent)"] = time.monotonic() - began
+    for name, proc in procs.items():
+        assert proc.returncode == 0, f"{name}:\n{outputs[name][-4000:]}\n{cluster.logs()}"
+    return {name: work for name, (work, _) in sweeps.items()}
+
+
+def _slurm_logs(work: Path) -> dict[str, list[Path]]:
+    """The SLURM job logs by rule (.snakemake/slurm_logs/rule_<rule>/<wildcards>/<SLURM job id>.log)."""
+    logs: dict[str, list[Path]] = {}
+    for path in (work / ".snakemake" / "slurm_logs").glob("rule_*/*/*.log"):
+        logs.setdefault(path.parent.parent.name.removeprefix("rule_"), []).append(path)
+    return logs
 
 
 @pytest.mark.lammps
 @pytest.mark.slurm
-def test_tiny_sweep_through_the_slurm_profile_equals_a_local_run(cluster, tmp_path):
-    slurm = _workdir(tmp_path, "slurm", TINY)
+def test_tiny_sweep_through_the_slurm_profile_equals_a_local_run(cluster, slurm_sweeps, tmp_path):
+    slurm = slurm_sweeps["tiny"]
+    # every job of the sweep was a SLURM job: one log per job, named by its SLURM job id
+    logs = _slurm_logs(slurm)
+    assert {rule: len(paths) for rule, paths in logs.items()} == {
+        "render_chain_deck": 2, "run_chain": 2, "extract_chain": 2, "aggregate_sweep": 1, "sweep_figures": 1}
+    assert all(path.stem.isdigit() for paths in logs.values() for path in paths)
     local = _workdir(tmp_path, "local", TINY)
-    proc = _through_slurm(cluster, slurm, "slurm sweep (tiny, 8 jobs)")
-    text = proc.stdout + proc.stderr
-    assert "executor: slurm" in text.lower() or "slurm" in text.lower(), text[-3000:]
-    # every job went through the scheduler: one SLURM log per job, all of this run's
-    logs = list((slurm / ".snakemake" / "slurm_logs").rglob("*.log"))
-    rules = {path.parent.parent.name.removeprefix("rule_") for path in logs}
-    assert {"render_chain_deck", "run_chain", "extract_chain", "aggregate_sweep", "sweep_figures"} <= rules, logs
-    # the LAMMPS jobs ran as SLURM jobs (the job step environment reached the run)
-    assert any("SLURM_JOB_ID" in p.read_text() or "slurm" in p.read_text().lower() for p in logs)
-    local_proc, seconds = _snakemake(local, "--profile", "workflow/profiles/local")
+    proc, seconds = _snakemake(local, "--profile", "workflow/profiles/local")
     TIMINGS["local sweep (tiny)"] = seconds
-    assert local_proc.returncode == 0, local_proc.stderr[-3000:]
+    assert proc.returncode == 0, proc.stderr[-3000:]
     # Same config, same seed, same rank count (1): the same bytes. summary.csv is deterministic (no
-    # timings, no host names; provenance is the version and the commit, the same checkout here).
+    # timings, no host names; its provenance is the version and the commit, the same checkout here).
     summary = "results/tiny/summary.csv"
     assert (slurm / summary).read_bytes() == (local / summary).read_bytes()
-    # and a second invocation finds nothing to do: the scheduler's outputs are complete
+    # a second invocation finds nothing to do: the outputs the jobs wrote are complete
     dry, _ = _snakemake(slurm, "--profile", "workflow/profiles/slurm", "-n", *SLURM_OPTIONS, env=cluster.env)
     assert "Nothing to be done" in dry.stdout + dry.stderr, (dry.stdout + dry.stderr)[-3000:]
 
 
 @pytest.mark.lammps
 @pytest.mark.slurm
-def test_a_two_rank_run_is_one_two_task_job_started_by_srun(cluster, tmp_path):
-    slurm = _workdir(tmp_path, "slurm", TWO_RANKS)
-    local = _workdir(tmp_path, "local", TWO_RANKS)
-    _through_slurm(cluster, slurm, "slurm 2-rank run")
+def test_a_two_rank_run_is_one_two_task_job_started_by_srun(cluster, slurm_sweeps, tmp_path):
+    slurm = slurm_sweeps["ranks"]
     run = "results/ranks/runs/continuous_w1_g10"
     log = (slurm / run / "log.lammps").read_text()
     assert " on 2 procs for " in log, log[-2000:]   # one LAMMPS on 2 ranks, not 2 one-rank copies
-    job_log = next((slurm / ".snakemake" / "slurm_logs" / "rule_run_chain").rglob("*.log")).read_text()
     script_log = (slurm / "results/ranks/logs/run/continuous_w1_g10.log").read_text()
     command = next(line for line in script_log.splitlines() if "LAMMPS command:" in line)
     assert "/srun -n 2 --mpi=pmi2 " in command, command
-    assert "--ntasks=2" in job_log or "SLURM_NTASKS" not in job_log, job_log[-2000:]
-    local_proc, seconds = _snakemake(local, "--profile", "workflow/profiles/local")
+    # the job was one SLURM job of 2 tasks × 1 CPU, its memory and time from the config's resources:
+    # (the controller keeps a finished job MinJobAge seconds; the log is named by the job id)
+    (job_log,) = _slurm_logs(slurm)["run_chain"]
+    job = subprocess.run(["scontrol", "show", "job", job_log.stem], env=cluster.env, capture_output=True,
+                         text=True, timeout=30).stdout
+    for needle in ("JobState=COMPLETED", "NumTasks=2", "CPUs/Task=1", "mem=2000M", "TimeLimit=02:00:00"):
+        assert needle in job, job
+    local = _workdir(tmp_path, "local", TWO_RANKS)
+    proc, seconds = _snakemake(local, "--profile", "workflow/profiles/local", "results/ranks/summary.csv")
     TIMINGS["local 2-rank run"] = seconds
-    assert local_proc.returncode == 0, local_proc.stderr[-3000:]
-    assert " on 2 procs for " in (local / run / "log.lammps").read_text()
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    local_log = (local / "results/ranks/logs/run/continuous_w1_g10.log").read_text()
+    assert "/mpiexec -n 2 " in local_log and " on 2 procs for " in (local / run / "log.lammps").read_text()
     # 2 ranks under srun and 2 ranks under mpiexec: the same decomposition, the same bytes
     summary = "results/ranks/summary.csv"
     assert (slurm / summary).read_bytes() == (local / summary).read_bytes()
