@@ -29,9 +29,9 @@ WORKFLOW_PARTS = ("Snakefile", "workflow", "scripts", "lammps_inputs", "config",
 #: One chain run on 2 MPI ranks, short enough for a busy 2-core machine.
 TWO_RANKS = """
 name: ranks
-n_grains: 60
+n_grains: 40
 sweep:
-  omega_hat: [1.0]
+  omega_hat: [1.5]
   gamma_hat: [10.0]
 resources:
   mpi_ranks: 2
@@ -41,6 +41,10 @@ SLURM_OPTIONS = ("--slurm-no-account",                       # no associations w
                  "--slurm-status-command", "squeue",         # sacct: "accounting storage is disabled"
                  "--slurm-init-seconds-before-status-checks", "2",
                  "--slurm-keep-successful-logs")
+#: Every snakemake here, and the SLURM jobs (sbatch --export=ALL), import this checkout's package
+#: (a relative PYTHONPATH would resolve in the job's working folder, and an editable install
+#: elsewhere would win).
+PYTHONPATH = os.pathsep.join([str(PROJECT), *filter(None, os.environ.get("PYTHONPATH", "").split(os.pathsep))])
 #: Measured durations, printed at the end of the module (seconds).
 TIMINGS: dict[str, float] = {}
 
@@ -95,6 +99,7 @@ def cluster(tmp_path_factory):
     root = Path(tmp_path_factory.mktemp("slurm"))
     local = LocalCluster(root)
     try:
+        local.env["PYTHONPATH"] = PYTHONPATH
         local.start()
         TIMINGS["cluster start"] = local.start_seconds
         yield local
@@ -108,9 +113,11 @@ def _report_timings(request):
     yield
     if TIMINGS:
         line = ", ".join(f"{name} {seconds:.1f} s" for name, seconds in TIMINGS.items())
+        capture = request.config.pluginmanager.get_plugin("capturemanager")
         reporter = request.config.pluginmanager.get_plugin("terminalreporter")
-        if reporter is not None:
-            reporter.write_line(f"\ntest_slurm timings: {line}")
+        if capture is not None and reporter is not None:
+            with capture.global_and_fixture_disabled():
+                reporter.write_line(f"\ntest_slurm timings: {line}")
 
 
 def _workdir(base: Path, name: str, config: str) -> Path:
@@ -125,6 +132,7 @@ def _workdir(base: Path, name: str, config: str) -> Path:
 
 def _snakemake(work: Path, *args: str, env: dict | None = None, timeout: float = 600):
     began = time.monotonic()
+    env = env or {**os.environ, "PYTHONPATH": PYTHONPATH}
     proc = subprocess.run(SNAKEMAKE + ["--configfile", "sweep.yaml", *args], cwd=work, capture_output=True,
                           text=True, timeout=timeout, env=env)
     return proc, time.monotonic() - began
@@ -193,10 +201,10 @@ def test_tiny_sweep_through_the_slurm_profile_equals_a_local_run(cluster, slurm_
 @pytest.mark.slurm
 def test_a_two_rank_run_is_one_two_task_job_started_by_srun(cluster, slurm_sweeps, tmp_path):
     slurm = slurm_sweeps["ranks"]
-    run = "results/ranks/runs/continuous_w1_g10"
+    run = "results/ranks/runs/continuous_w1.5_g10"
     log = (slurm / run / "log.lammps").read_text()
     assert " on 2 procs for " in log, log[-2000:]   # one LAMMPS on 2 ranks, not 2 one-rank copies
-    script_log = (slurm / "results/ranks/logs/run/continuous_w1_g10.log").read_text()
+    script_log = (slurm / "results/ranks/logs/run/continuous_w1.5_g10.log").read_text()
     command = next(line for line in script_log.splitlines() if "LAMMPS command:" in line)
     assert "/srun -n 2 --mpi=pmi2 " in command, command
     # the job was one SLURM job of 2 tasks × 1 CPU, its memory and time from the config's resources:
@@ -210,7 +218,7 @@ def test_a_two_rank_run_is_one_two_task_job_started_by_srun(cluster, slurm_sweep
     proc, seconds = _snakemake(local, "--profile", "workflow/profiles/local", "results/ranks/summary.csv")
     TIMINGS["local 2-rank run"] = seconds
     assert proc.returncode == 0, proc.stderr[-3000:]
-    local_log = (local / "results/ranks/logs/run/continuous_w1_g10.log").read_text()
+    local_log = (local / "results/ranks/logs/run/continuous_w1.5_g10.log").read_text()
     assert "/mpiexec -n 2 " in local_log and " on 2 procs for " in (local / run / "log.lammps").read_text()
     # 2 ranks under srun and 2 ranks under mpiexec: the same decomposition, the same bytes
     summary = "results/ranks/summary.csv"
