@@ -267,8 +267,9 @@ properties:
         type: integer
         description: >
           MPI ranks per LAMMPS chain run (1 = serial). The job reserves this many cores
-          (threads), so `--cores 2` with 2 ranks runs one job at a time. Packings run serial
-          in-process whatever this says.
+          (threads), so `--cores 2` with 2 ranks runs one job at a time; under the slurm
+          profile it is one SLURM job of this many tasks × 1 CPU, the ranks started by `srun`
+          (docs/cluster.md). Packings run serial in-process whatever this says.
         minimum: 1
         maximum: 1024
         default: 1
