@@ -525,8 +525,8 @@ WAVES_SCHEMA = "grainsound.waves/1"
 WAVES_COLUMNS = [
     "run_id", "system", "dimension", "engine", "mode", "omega_hat", "gamma_hat", "omega_gamma", "pressure",
     "pressure_measured", "seed", "packing_id", "packing_h5", "n_grains", "amplitude", "absorber_length",
-    "k_hat", "k_hat_err", "alpha_hat", "alpha_hat_err", "c_hat", "c_hat_err", "fit_x_min", "fit_x_max", "n_fit",
-    "n_slabs", "k_residual", "alpha_residual", "reliable", "reliability", "dt_hat", "integrator_error",
+    "k_hat", "k_hat_err", "alpha_hat", "alpha_hat_err", "c_hat", "c_hat_err", "c_L_hat", "fit_x_min", "fit_x_max",
+    "n_fit", "n_slabs", "k_residual", "alpha_residual", "reliable", "reliability", "dt_hat", "integrator_error",
     "duration", "finite_ok", "contacts_changed", "contacts_changed_backbone", "contacts_ok", "valid",
     "grainsound_version", "git_commit", "lammps_version",
 ]
@@ -632,7 +632,7 @@ def waves_row(result: WavesResult) -> dict:
         "omega_gamma": p["omega_hat"] * p["gamma_hat"], "pressure": p["pressure"],
         "pressure_measured": pk.get("pressure", math.nan), "seed": p["seed"], "packing_id": p["packing_id"],
         "packing_h5": pk.get("packing_h5", ""), "n_grains": pk.get("n_grains", -1), "amplitude": p["amplitude"],
-        "absorber_length": p["absorber_length"],
+        "absorber_length": p["absorber_length"], "c_L_hat": pk.get("c_L_hat", math.nan),
         **{key: f.get(key, math.nan) for key in ("k_hat", "k_hat_err", "alpha_hat", "alpha_hat_err", "c_hat",
                                                   "c_hat_err", "fit_x_min", "fit_x_max", "k_residual",
                                                   "alpha_residual")},

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from analysis.elastic import longitudinal_modulus
 from analysis.linear_response import LinearSystem, driven_response, energy_balance
 from analysis.results import (WAVES_COLUMNS, WAVES_TIMING_COLUMNS, atomic_write_csv, load_packing,
                               load_waves_run, provenance, waves_row, waves_timing_row, write_waves_run)
@@ -85,6 +86,27 @@ def _read_final(path: Path) -> np.ndarray:
     return np.loadtxt(path, skiprows=9, ndmin=2)
 
 
+def _packing_info(run_id: str, packing, packing_h5: Path, result: Path, system: LinearSystem | None = None) -> dict:
+    """The packing's identity, statistics and quasi-static longitudinal speed for the result file.
+
+    ``c_L_hat`` = √(M/ρ) from the relaxed uniaxial strain of the packing between its walls
+    (:func:`analysis.elastic.longitudinal_modulus`, ρ of the grains with contacts): the
+    independent speed that ĉ(ω̂ → 0) must reach (issue 11, item 4).  One static sparse solve
+    (~0.02 s for 3000 grains).
+    """
+    results_root = Path(result).resolve().parents[2]
+    stats = packing.stats
+    elastic = longitudinal_modulus(system if system is not None else LinearSystem.from_packing(packing),
+                                   wall_skip=WALL_SKIP)
+    return {"packing_id": run_id, "n_grains": len(packing.grains["diameters"]),
+            "packing_h5": os.path.relpath(Path(packing_h5).resolve(), results_root),
+            "pressure": stats["pressure"], "phi": stats["phi"], "z": stats["z"],
+            "z_no_rattlers": stats["z_no_rattlers"], "rattler_fraction": stats["rattler_fraction"],
+            "c_L_hat": elastic.c_longitudinal, "c_L_all_hat": elastic.c_all, "modulus_M": elastic.modulus,
+            "density": elastic.density, "density_coupled": elastic.density_coupled,
+            "modulus_strain_residual": elastic.strain_residual}
+
+
 def extract_run(params: Path, run_json: Path, deck: Path, packing_h5: Path, result: Path) -> None:
     """Lock-in amplitudes, slab fit of α̂ and k̂ with errors, health flags → ``result.h5``."""
     payload = json.loads(Path(params).read_text())
@@ -122,12 +144,7 @@ def extract_run(params: Path, run_json: Path, deck: Path, packing_h5: Path, resu
         ql = complex(q_hat_lattice(run["omega_hat"], run["gamma_hat"]))
         theory = {"spacing": a, "k_hat_verlet": qv.real / a, "alpha_hat_verlet": qv.imag / a,
                   "k_hat_lattice": ql.real / a, "alpha_hat_lattice": ql.imag / a}
-    results_root = Path(result).resolve().parents[2]
-    stats = packing.stats
-    packing_info = {"packing_id": run["packing_id"], "n_grains": n,
-                    "packing_h5": os.path.relpath(Path(packing_h5).resolve(), results_root),
-                    "pressure": stats["pressure"], "phi": stats["phi"], "z": stats["z"],
-                    "z_no_rattlers": stats["z_no_rattlers"], "rattler_fraction": stats["rattler_fraction"]}
+    packing_info = _packing_info(run["packing_id"], packing, packing_h5, result)
     slabs = dict(fit.fit.slabs)
     grains = {**fit.grains, "walls": walls, "rattler": rattler}
     write_waves_run(result, parameters=run, plan=plan, deck_text=Path(deck).read_text(), packing=packing_info,
@@ -175,12 +192,7 @@ def solve_linear_run(run_params: dict, packing_h5: Path, result: Path) -> None:
               "valid": bool(finite_ok and energy_ok),
               "reason": "ok" if finite_ok and energy_ok else
               f"solve energy residual {balance.relative_residual:.3g}" if finite_ok else "non-finite solve"}
-    results_root = Path(result).resolve().parents[2]
-    stats = packing.stats
-    packing_info = {"packing_id": run.packing_id, "n_grains": len(x0),
-                    "packing_h5": os.path.relpath(Path(packing_h5).resolve(), results_root),
-                    "pressure": stats["pressure"], "phi": stats["phi"], "z": stats["z"],
-                    "z_no_rattlers": stats["z_no_rattlers"], "rattler_fraction": stats["rattler_fraction"]}
+    packing_info = _packing_info(run.packing_id, packing, packing_h5, result, system)
     plan = {"dt_hat": float("nan"), "integrator_error": 0.0, "duration": float("nan"),
             **{f"packing_{k}": v for k, v in asdict(bounds).items()}}
     info = {"wall_seconds": response.solve_seconds, "n_steps": 0, "loop_seconds": float("nan"),

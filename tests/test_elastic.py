@@ -1,0 +1,80 @@
+"""The quasi-static longitudinal modulus M and speed c_L (analysis.elastic, issue 11 item 4)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from analysis.elastic import longitudinal_modulus
+from analysis.linear_response import LinearSystem
+
+from tests.conftest import PACKING_TEMPLATES
+
+
+def _square_lattice(n_columns=60, n_rows=4, a=0.9, mass=1.0):
+    col, row = np.meshgrid(np.arange(n_columns), np.arange(n_rows), indexing="ij")
+    pos = np.column_stack([(col.ravel() + 0.5) * a, (row.ravel() + 0.5) * a])
+    walls = np.where(col.ravel() == 0, -1, np.where(col.ravel() == n_columns - 1, 1, 0))
+    n = len(pos)
+    return LinearSystem.from_arrays(pos, np.ones(n), np.full(n, mass), walls, [n_columns * a, n_rows * a],
+                                    [False, True])
+
+
+@pytest.mark.parametrize("a,mass", [(0.9, 1.0), (0.8, 2.5)])
+def test_square_lattice_is_exact(a, mass):
+    """Each row is a chain: σ_xx = κε (force κaε per row, rows a apart), ρ = m/a², so M = κ and
+    c_L = a√(κ/m).  Exact up to the sparse solve's round-off (1e-15 relative; 1e-10 allowed)."""
+    r = longitudinal_modulus(_square_lattice(a=a, mass=mass))
+    assert r.modulus == pytest.approx(1.0, rel=1e-10)
+    assert r.density == pytest.approx(mass / a**2, rel=1e-12)
+    assert r.c_longitudinal == pytest.approx(a / math.sqrt(mass), rel=1e-10)
+    # the relaxed field is affine here: no wall layer, no non-affine part
+    assert r.strain == pytest.approx(r.end_to_end_strain, rel=1e-10)
+    assert r.strain_residual < 1e-10 and r.force_balance < 1e-10
+
+
+def test_chain_is_exact():
+    """1D chain of spacing a: M = κa (force per unit strain), ρ = m/a, c_L = a√(κ/m)."""
+    a, n, mass = 0.9, 50, 2.0
+    pos = (a * (np.arange(n) + 0.5))[:, None]
+    walls = np.zeros(n, int)
+    walls[0], walls[-1] = -1, 1
+    r = longitudinal_modulus(LinearSystem.from_arrays(pos, np.ones(n), np.full(n, mass), walls, [a * n], [False]))
+    assert r.modulus == pytest.approx(a, rel=1e-10)
+    assert r.c_longitudinal == pytest.approx(a * math.sqrt(1.0 / mass), rel=1e-10)
+
+
+def test_needs_walls_and_an_open_x():
+    s = _square_lattice()
+    periodic = LinearSystem.from_arrays(s.positions, s.diameters, s.masses, s.walls, s.box_lengths, [True, True])
+    with pytest.raises(ValueError, match="open"):
+        longitudinal_modulus(periodic)
+
+
+@pytest.mark.lammps
+def test_disordered_packing_relaxes_below_affine_and_matches_the_plane_wave(tmp_path):
+    """A 600-disc packing at P̂ = 1e-2: the non-affine relaxation lowers c_L below the affine
+    estimate, and c_L agrees with the independent dynamic estimate, the frequency of the fully
+    periodic packing's longest longitudinal plane wave (normal modes): the two differ by the
+    finite-q dispersion and the walls (within 1 % on the 3000-disc campaign packings at this
+    pressure, 2.3 % at P̂ = 0.1; 5 % allowed for this small one)."""
+    from analysis.linear_response import normal_modes, plane_wave_speeds
+    from analysis.results import load_packing
+    from grainsound.packing_jobs import run_packing_job
+    from grainsound.specs import PackingRun
+    from grainsound.waves import packing_bounds
+
+    spec = PackingRun(name="t", dimension=2, n_grains=600, pressure_target=1e-2, seed=3)
+    folder = tmp_path / spec.run_id
+    run_packing_job(spec.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
+                    PACKING_TEMPLATES, progress=lambda message: None)
+    packing = load_packing(folder / "packing.h5")
+    r = longitudinal_modulus(LinearSystem.from_packing(packing))
+    assert r.force_balance < 1e-8 and r.residual < 1e-8
+    assert r.strain_residual > 1e-4  # the relaxed field is not affine
+    assert r.c_longitudinal < packing_bounds(packing).c_affine
+    periodic = LinearSystem.from_packing(packing, periodic=[True, True])
+    c_modes = plane_wave_speeds(periodic, normal_modes(periodic, n_modes=30), axis=0)[0]
+    assert r.c_longitudinal == pytest.approx(c_modes, rel=0.05)
