@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import matplotlib
@@ -14,7 +15,9 @@ from matplotlib.colors import LogNorm  # noqa: E402
 from analysis.packing import JAMMING_PHI, jamming_scaling  # noqa: E402
 from analysis.theory import q_hat_continuum, q_hat_lattice  # noqa: E402
 
-__all__ = ["plot_dispersion", "plot_snapshots", "plot_profiles", "save_figure", "figure_provenance"]
+__all__ = ["plot_dispersion", "plot_snapshots", "plot_profiles", "save_figure", "figure_provenance",
+           "plot_waves_dispersion", "waves_dispersion_figure", "plot_waves_displacement", "plot_waves_amplitude",
+           "waves_field_figure"]
 
 
 def figure_provenance(png: str | Path) -> dict:
@@ -247,4 +250,172 @@ def plot_packing_sweep(table, title: str = ""):
     if title:
         fig.suptitle(title)
     fig.tight_layout()
+    return fig
+
+
+# ---- sound through packings (system waves) --------------------------------------------
+
+def _pressure_colours(pressures):
+    pressures = np.asarray(sorted(set(float(p) for p in pressures)), dtype=float)
+    lo, hi = float(pressures.min()), float(pressures.max())
+    if lo == hi:
+        lo, hi = lo / 10, hi * 10
+    return LogNorm(vmin=lo, vmax=hi), plt.get_cmap("plasma_r")
+
+
+_GAMMA_MARKERS = "os^DvP*X"
+
+#: ``quantity`` of :func:`plot_waves_dispersion`: (column, axis label, log y)
+WAVES_QUANTITIES = {
+    "alpha_hat": ("alpha_hat", r"attenuation $\hat\alpha$ (per $d_{small}$)", True),
+    "c_hat": ("c_hat", r"phase speed $\hat c = \hat\omega/\hat k$", False),
+    "c_over_cL": ("c_over_cL", r"$\hat c / \hat c_L$", False),
+}
+
+
+def plot_waves_dispersion(by_pressure, summary=None, quantity: str = "alpha_hat", ax=None, reference: bool = True):
+    """One panel of thesis Figs. 4.8/4.9: a quantity against ω̂γ̂, coloured by P̂, marker by γ̂.
+
+    Reliable (P̂, ω̂, γ̂) points of ``by_pressure`` (:func:`analysis.results.waves_by_pressure`) are
+    drawn as filled markers with the std over seeds as error bars.  Every seed of a point that is
+    not reliable is drawn from ``summary`` as a hollow grey marker (a flag, never data).  The
+    reference is the 1D chain of unit grains (spacing 1, κ = m = 1, exact lattice dispersion,
+    :func:`analysis.theory.q_hat_lattice`), one grey line per γ̂: α̂ = Im q̂, ĉ = ω̂/Re q̂ (its
+    c/c₀ in the ĉ/c_L panel).
+
+    Parameters
+    ----------
+    by_pressure : pandas.DataFrame
+    summary : pandas.DataFrame, optional
+        The per-seed ``summary.csv`` (for the flagged points).
+    quantity : ``alpha_hat``, ``c_hat`` or ``c_over_cL``
+    ax : matplotlib Axes, optional
+    """
+    column, label, log_y = WAVES_QUANTITIES[quantity]
+    if ax is None:
+        _, ax = plt.subplots(figsize=(5.5, 4.2), constrained_layout=True)
+    norm, cmap = _pressure_colours(by_pressure["pressure"])
+    gammas = sorted(set(by_pressure["gamma_hat"]))
+    markers = {g: _GAMMA_MARKERS[i % len(_GAMMA_MARKERS)] for i, g in enumerate(gammas)}
+    if reference:
+        for g in gammas:
+            w = np.geomspace(by_pressure["omega_hat"].min() / 1.5, min(by_pressure["omega_hat"].max() * 1.2, 1.99), 200)
+            q = q_hat_lattice(w, g) if g > 0 else np.asarray(w, complex)
+            y = {"alpha_hat": q.imag, "c_hat": w / q.real, "c_over_cL": w / q.real}[quantity]
+            ax.plot(w * g, y, "-", color="0.6", lw=0.9, zorder=1)
+        ax.plot([], [], "-", color="0.6", label="1D chain (exact lattice), per γ̂")
+    good = by_pressure[by_pressure["reliable"].astype(bool)]
+    for (p, g), sub in good.groupby(["pressure", "gamma_hat"]):
+        sub = sub.sort_values("omega_gamma")
+        colour = cmap(norm(p))
+        std = sub[f"{column}_std"].to_numpy(float)
+        ax.errorbar(sub["omega_gamma"], sub[column], yerr=np.where(np.isfinite(std), std, 0.0), fmt=markers[g] + "-",
+                    color=colour, mec="k", mew=0.4, ms=5, lw=0.8, capsize=2, zorder=3)
+    if summary is not None:
+        frame = summary.copy()
+        frame["c_over_cL"] = frame["c_hat"] / frame["c_L_hat"]
+        flagged_keys = by_pressure.loc[~by_pressure["reliable"].astype(bool), ["pressure", "omega_hat", "gamma_hat"]]
+        flagged = frame.merge(flagged_keys, on=["pressure", "omega_hat", "gamma_hat"])
+        flagged = flagged[np.isfinite(flagged[column]) & ((flagged[column] > 0) if log_y else True)]
+        for g, sub in flagged.groupby("gamma_hat"):
+            ax.scatter(sub["omega_gamma"], sub[column], marker=markers.get(g, "o"), facecolors="none",
+                       edgecolors="0.55", s=22, lw=0.8, zorder=2)
+        if len(flagged):
+            ax.scatter([], [], marker="o", facecolors="none", edgecolors="0.55", label="unreliable fit (flag, per seed)")
+    for g in gammas:
+        ax.plot([], [], markers[g], color="0.3", ls="none", label=f"γ̂ = {g:g}")
+    ax.set_xscale("log")
+    if log_y:
+        ax.set_yscale("log")
+    ax.set(xlabel=r"$\hat\omega\hat\gamma$", ylabel=label)
+    ax.grid(alpha=0.3, which="both")
+    return ax
+
+
+def waves_dispersion_figure(by_pressure, summary=None, title: str = ""):
+    """Thesis Figs. 4.8/4.9 for a waves sweep: α̂, ĉ and ĉ/c_L against ω̂γ̂ (three panels)."""
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.6), constrained_layout=True)
+    for ax, quantity in zip(axes, ("alpha_hat", "c_hat", "c_over_cL")):
+        plot_waves_dispersion(by_pressure, summary, quantity, ax=ax)
+    axes[2].axhline(1.0, color="k", lw=0.6, ls=":")
+    axes[0].legend(fontsize=7, loc="lower right")
+    norm, cmap = _pressure_colours(by_pressure["pressure"])
+    fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=list(axes), label=r"$\hat P$")
+    fig.suptitle(title or "mean ± std over seeds; hollow grey: unreliable fits (flags, not data)", fontsize=10)
+    return fig
+
+
+def _bulk_field(result):
+    g = result.grains()
+    keep = (np.asarray(g["walls"]) == 0) & ~np.asarray(g["rattler"], bool)
+    z = g["amplitude"] / result.parameters["amplitude"]
+    return g["x0"][keep], z[keep], np.asarray(g["used"], bool)[keep]
+
+
+def plot_waves_displacement(result, ax=None, title: str = ""):
+    """Thesis Figs. 4.6/4.7: the in-phase displacement Re Z/A of every bulk grain against x₀.
+
+    Re Z/A is the x-displacement at the drive's phase t̂ = 0 of a period in steady state
+    (u = Re(Z e^{−iω̂t̂})), a snapshot of the wave; rattlers and walls are left out, the fit
+    window's grains are dark.
+    """
+    if ax is None:
+        _, ax = plt.subplots(figsize=(9, 3.2), constrained_layout=True)
+    x, z, used = _bulk_field(result)
+    ax.plot(x[~used], z.real[~used], ".", ms=2, color="0.7", label="outside the fit window")
+    ax.plot(x[used], z.real[used], ".", ms=2, color="C0", label="fit window")
+    p = result.parameters
+    ax.set(xlabel=r"initial position $x_0$ ($d_{small}$)", ylabel=r"Re $Z/A$",
+           title=title or f"P̂ = {p['pressure']:g}, seed {p['seed']}, ω̂ = {p['omega_hat']:g}, γ̂ = {p['gamma_hat']:g} "
+                          f"({p['engine']})")
+    ax.title.set_fontsize(9)
+    return ax
+
+
+def plot_waves_amplitude(result, ax=None, title: str = ""):
+    """Thesis Fig. 5.2: |Z|/A of every bulk grain against x₀, the slab medians and the fitted decay.
+
+    The line is exp(b − α̂x) over the fit window, b the least-squares intercept of ln|Z| of the
+    used slabs with the fitted slope.
+    """
+    if ax is None:
+        _, ax = plt.subplots(figsize=(9, 3.2), constrained_layout=True)
+    x, z, used = _bulk_field(result)
+    amplitude = np.abs(z)
+    ax.semilogy(x, amplitude, ".", ms=2, color="0.65", label="grains")
+    slabs = result.slabs()
+    f = result.fit
+    log_amp = np.asarray(slabs["log_amplitude"], float) - math.log(result.parameters["amplitude"])  # of |Z|/A
+    ax.semilogy(slabs["x"], np.exp(log_amp), "o", ms=3, mfc="none", color="C1", label="slab medians")
+    keep = np.asarray(slabs["used"], bool) if "used" in slabs else np.ones(len(slabs["x"]), bool)
+    alpha = float(f.get("alpha_hat", math.nan))
+    if keep.any() and math.isfinite(alpha):
+        b = float(np.mean(log_amp[keep] + alpha * slabs["x"][keep]))
+        xs = np.array([f["fit_x_min"], f["fit_x_max"]])
+        ax.semilogy(xs, np.exp(b - alpha * xs), "k-", lw=1.5,
+                    label=f"fit: α̂ = {alpha:.4g} ± {f.get('alpha_hat_err', math.nan):.2g}"
+                          f"{'' if f.get('reliable', False) else ' (unreliable)'}")
+    floor = amplitude[amplitude > 0]
+    if len(floor):
+        ax.set_ylim(bottom=max(floor.min(), amplitude.max() * 1e-12))
+    p = result.parameters
+    ax.set(xlabel=r"initial position $x_0$ ($d_{small}$)", ylabel=r"$|Z|/A$",
+           title=title or f"P̂ = {p['pressure']:g}, seed {p['seed']}, ω̂ = {p['omega_hat']:g}, γ̂ = {p['gamma_hat']:g}")
+    ax.title.set_fontsize(9)
+    ax.legend(fontsize=7)
+    return ax
+
+
+def waves_field_figure(results, kind: str = "displacement", title: str = ""):
+    """One panel per run (e.g. high and low pressure) of :func:`plot_waves_displacement`
+    (``kind="displacement"``, Figs. 4.6/4.7) or :func:`plot_waves_amplitude` (``"amplitude"``, Fig. 5.2)."""
+    plot = {"displacement": plot_waves_displacement, "amplitude": plot_waves_amplitude}[kind]
+    fig, axes = plt.subplots(len(results), 1, figsize=(10, 2.9 * len(results)), constrained_layout=True,
+                             squeeze=False)
+    for ax, result in zip(axes[:, 0], results):
+        plot(result, ax=ax)
+    if kind == "displacement":
+        axes[0, 0].legend(fontsize=7, markerscale=4)
+    if title:
+        fig.suptitle(title, fontsize=10)
     return fig

@@ -49,7 +49,7 @@ __all__ = ["SCHEMA", "SUMMARY_COLUMNS", "TIMING_COLUMNS", "timing_row", "is_comp
            "PACKING_SCHEMA", "PACKING_COLUMNS", "PackingResult", "write_packing", "load_packing", "packing_row",
            "summary_row", "provenance", "atomic_write_csv",
            "WAVES_SCHEMA", "WAVES_COLUMNS", "WAVES_TIMING_COLUMNS", "WavesResult", "write_waves_run", "load_waves_run",
-           "waves_row", "waves_timing_row"]
+           "waves_row", "waves_timing_row", "WAVES_BY_PRESSURE_COLUMNS", "waves_by_pressure"]
 
 SCHEMA = "grainsound.run/1"
 
@@ -662,3 +662,46 @@ def waves_timing_row(result: WavesResult) -> dict:
            "wall_seconds": r.get("wall_seconds", math.nan), "loop_seconds": r.get("loop_seconds", math.nan),
            "atom_steps_per_second": r.get("atom_steps_per_second", math.nan)}
     return {key: row[key] for key in WAVES_TIMING_COLUMNS}
+
+
+#: Columns of a waves sweep's waves_by_pressure.csv (one row per dimension, engine, P̂, ω̂, γ̂).
+WAVES_BY_PRESSURE_COLUMNS = [
+    "dimension", "engine", "pressure", "omega_hat", "gamma_hat", "omega_gamma", "n_seeds", "n_reliable", "reliable",
+    "k_hat", "k_hat_std", "alpha_hat", "alpha_hat_std", "c_hat", "c_hat_std", "c_L_hat", "c_L_hat_std",
+    "c_over_cL", "c_over_cL_std", "k_hat_err_mean", "alpha_hat_err_mean", "seeds_unreliable",
+]
+
+
+def waves_by_pressure(summary) -> "pd.DataFrame":
+    """Mean ± std over seeds of a waves ``summary.csv``, per (dimension, engine, P̂, ω̂, γ̂).
+
+    Means and sample standard deviations (ddof = 1; NaN for one seed) are over the **reliable**
+    seeds only (``reliable`` in the summary: the fit's criteria and a valid run); ``n_reliable``
+    of ``n_seeds`` says how many, ``seeds_unreliable`` which were left out.  A row is
+    ``reliable`` only if every seed is: a mean over the seeds that happened to fit would be biased
+    towards the easy packings, so a partly reliable point is flagged as a whole (and drawn
+    as flagged).  ``c_over_cL`` is the mean of the per-seed ĉ/c_L (each seed's own packing's c_L);
+    ``k_hat_err_mean``, ``alpha_hat_err_mean`` the mean per-seed fit errors, to compare with the std.
+    """
+    import pandas as pd
+
+    frame = summary.copy()
+    frame["c_over_cL"] = frame["c_hat"] / frame["c_L_hat"]
+    rows = []
+    keys = ["dimension", "engine", "pressure", "omega_hat", "gamma_hat"]
+    for key, group in frame.groupby(keys, sort=True):
+        good = group[group["reliable"].astype(bool)]
+        row = dict(zip(keys, key))
+        row.update({"omega_gamma": row["omega_hat"] * row["gamma_hat"], "n_seeds": int(len(group)),
+                    "n_reliable": int(len(good)), "reliable": bool(len(good) == len(group) and len(group) > 0),
+                    "seeds_unreliable": " ".join(str(int(s)) for s in sorted(set(group["seed"]) - set(good["seed"])))})
+        for col in ("k_hat", "alpha_hat", "c_hat", "c_L_hat", "c_over_cL"):
+            values = good[col].to_numpy(float)
+            row[col] = float(values.mean()) if len(values) else math.nan
+            row[f"{col}_std"] = float(values.std(ddof=1)) if len(values) > 1 else math.nan
+        row["k_hat_err_mean"] = float(good["k_hat_err"].mean()) if len(good) else math.nan
+        row["alpha_hat_err_mean"] = float(good["alpha_hat_err"].mean()) if len(good) else math.nan
+        rows.append(row)
+    out = pd.DataFrame(rows, columns=WAVES_BY_PRESSURE_COLUMNS)
+    return out.sort_values(["dimension", "engine", "pressure", "gamma_hat", "omega_hat"],
+                           ascending=[True, True, False, True, True]).reset_index(drop=True)

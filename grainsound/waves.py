@@ -33,7 +33,7 @@ from grainsound.specs import ConfigError, PackingRun, WavesRun
 from grainsound.timestep import STABILITY_SAFETY, TimestepPlan, integrator_error, plan_timestep, stability_limit
 
 __all__ = ["SYSTEM", "ENGINES", "complete_config", "expand", "check_config", "check_against_packing", "targets", "result_files",
-           "run_results", "absorber_damping",
+           "run_results", "figure_runs", "figure_files", "absorber_damping",
            "PackingBounds", "packing_bounds", "WavesPlan", "plan_waves_run", "deck_variables",
            "AMPLITUDE_OVERLAP_FRACTION", "MIN_FIT_LENGTH", "WALL_SKIP"]
 
@@ -110,8 +110,37 @@ def check_config(config: dict) -> None:
 
 
 def targets(config: dict) -> list[str]:
-    """Everything ``rule all`` builds for a waves sweep: the summary and every run result."""
-    return [paths.SUMMARY.format(name=config["name"]), *result_files(config)]
+    """Everything ``rule all`` builds for a waves sweep: the summary, the over-seed table, the
+    figures and every run result."""
+    name = config["name"]
+    return [paths.SUMMARY.format(name=name), paths.WAVES_BY_PRESSURE.format(name=name),
+            *figure_files(config), *result_files(config)]
+
+
+def figure_files(config: dict) -> list[str]:
+    """The sweep's figures, PNG and PDF (``paths.WAVES_FIGURE_NAMES``)."""
+    return [paths.figure(stem, ext).format(name=config["name"]) for stem in paths.WAVES_FIGURE_NAMES
+            for ext in ("png", "pdf")]
+
+
+def figure_runs(config: dict) -> list[str]:
+    """The runs drawn grain by grain (Figs. 4.6/4.7, 5.2): the highest and the lowest pressure
+    (one if the sweep has one), first seed, the middle ω̂ and γ̂ of the sorted sweep lists."""
+    runs = expand(config)
+    if not runs:
+        return []
+    sweep = config["sweep"]
+    omega = sorted(float(w) for w in sweep["omega_hat"])[len(sweep["omega_hat"]) // 2]
+    gamma = sorted(float(g) for g in sweep["gamma_hat"])[len(sweep["gamma_hat"]) // 2]
+    seed = sweep["seed"][0]
+    pressures = sorted({run.pressure for run in runs}, reverse=True)
+    pattern = paths.WAVES_LINEAR_RESULT if config.get("engine") == "linear" else paths.WAVES_RESULT
+    chosen = []
+    for p in dict.fromkeys([pressures[0], pressures[-1]]):
+        run = next(r for r in runs if r.pressure == p and r.seed == seed and r.omega_hat == omega
+                   and r.gamma_hat == gamma)
+        chosen.append(pattern.format(name=config["name"], waves_id=run.run_id))
+    return chosen
 
 
 def result_files(config: dict) -> list[str]:

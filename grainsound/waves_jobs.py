@@ -18,8 +18,10 @@ import pandas as pd
 
 from analysis.elastic import longitudinal_modulus
 from analysis.linear_response import LinearSystem, driven_response, energy_balance
+from analysis.figures import save_figure, waves_dispersion_figure, waves_field_figure
 from analysis.results import (WAVES_COLUMNS, WAVES_TIMING_COLUMNS, atomic_write_csv, load_packing,
-                              load_waves_run, provenance, waves_row, waves_timing_row, write_waves_run)
+                              load_waves_run, provenance, waves_by_pressure, waves_row, waves_timing_row,
+                              write_waves_run)
 from analysis.signals import read_dump_positions
 from analysis.theory import q_hat_lattice, q_hat_lattice_verlet
 from analysis.waves import fit_field, fit_waves
@@ -29,7 +31,7 @@ from grainsound.specs import WavesRun, spec_from_dict
 from grainsound.waves import (WALL_SKIP, absorber_damping, check_against_packing, deck_variables,
                              packing_bounds, plan_waves_run)
 
-__all__ = ["RUN_OUTPUTS", "render_run", "execute_run", "extract_run", "solve_linear_run", "aggregate",
+__all__ = ["RUN_OUTPUTS", "render_run", "execute_run", "extract_run", "solve_linear_run", "aggregate", "make_figures",
            "run_point", "LINEAR_ROUNDOFF", "LINEAR_ENERGY_TOLERANCE"]
 
 log = logging.getLogger("grainsound")
@@ -208,8 +210,10 @@ def solve_linear_run(run_params: dict, packing_h5: Path, result: Path) -> None:
              f.fit_x_max, f.n_slabs, fit.reliable, fit.reason, balance.relative_residual, response.solve_seconds)
 
 
-def aggregate(results: list[Path], summary: Path, timings: Path | None = None) -> pd.DataFrame:
-    """Collect waves results into ``summary.csv`` (deterministic) and ``timings.csv``."""
+def aggregate(results: list[Path], summary: Path, timings: Path | None = None,
+              by_pressure: Path | None = None) -> pd.DataFrame:
+    """Collect waves results into ``summary.csv`` (deterministic), ``timings.csv`` and the
+    over-seed table ``waves_by_pressure.csv`` (:func:`analysis.results.waves_by_pressure`)."""
     loaded = [load_waves_run(path) for path in results]
     order = ["dimension", "pressure", "seed", "omega_hat", "gamma_hat"]
     frame = pd.DataFrame([waves_row(r) for r in loaded], columns=WAVES_COLUMNS)
@@ -218,7 +222,26 @@ def aggregate(results: list[Path], summary: Path, timings: Path | None = None) -
     times = pd.DataFrame([waves_timing_row(r) for r in loaded], columns=WAVES_TIMING_COLUMNS)
     times = times.sort_values(["pressure", "seed", "omega_hat", "gamma_hat"]).reset_index(drop=True)
     atomic_write_csv(times, Path(timings) if timings else Path(summary).with_name("timings.csv"))
+    atomic_write_csv(waves_by_pressure(frame),
+                     Path(by_pressure) if by_pressure else Path(summary).with_name("waves_by_pressure.csv"))
     return frame
+
+
+def make_figures(summary: Path, by_pressure: Path, field_results: list[Path], out_dir: Path, name: str) -> None:
+    """Figures of a waves sweep (PNG and PDF): α̂, ĉ, ĉ/c_L against ω̂γ̂ by pressure (Figs. 4.8/4.9),
+    Re Z against x₀ (Figs. 4.6/4.7) and |Z| against x₀ with the fit (Fig. 5.2) for ``field_results``."""
+    out_dir = Path(out_dir)
+    frame, table = pd.read_csv(summary), pd.read_csv(by_pressure)
+    loaded = [load_waves_run(p) for p in field_results]
+    prov = {key: value for key, value in (loaded[0].provenance if loaded else {}).items() if key != "created_utc"}
+    prov["sweep"] = name
+    engine = ", ".join(sorted(set(frame["engine"])))
+    save_figure(waves_dispersion_figure(table, frame, title=f"{name} ({engine}): mean ± std over seeds; hollow grey: "
+                                        "unreliable fits (flags, not data)"), out_dir / "waves_dispersion", prov)
+    save_figure(waves_field_figure(loaded, "displacement", title=f"{name}: in-phase displacement Re Z/A"),
+                out_dir / "waves_displacement", prov)
+    save_figure(waves_field_figure(loaded, "amplitude", title=f"{name}: amplitude |Z|/A and the slab fit"),
+                out_dir / "waves_amplitude", prov)
 
 
 def run_point(run: WavesRun, folder: Path, template: Path, packing_h5: Path, packing_data: Path,

@@ -1,4 +1,4 @@
-"""Snakemake script: collect waves results into summary.csv and timings.csv."""
+"""Snakemake script: collect waves results into summary.csv, timings.csv and waves_by_pressure.csv."""
 import sys
 from pathlib import Path
 
@@ -9,4 +9,4 @@ from grainsound.waves_jobs import aggregate  # noqa: E402
 
 _snakelog.setup(snakemake)  # noqa: F821
 aggregate([Path(p) for p in snakemake.input.results], Path(snakemake.output.summary),  # noqa: F821
-          Path(snakemake.output.timings))  # noqa: F821
+          Path(snakemake.output.timings), Path(snakemake.output.by_pressure))  # noqa: F821

@@ -114,6 +114,7 @@ rule aggregate_waves:
     output:
         summary=paths.SUMMARY,
         timings=paths.TIMINGS,
+        by_pressure=paths.WAVES_BY_PRESSURE,
     log:
         paths.rule_log("aggregate_waves"),
     benchmark:
@@ -122,3 +123,28 @@ rule aggregate_waves:
         "../envs/grainsound.yaml"
     script:
         "../../scripts/aggregate_waves.py"
+
+
+rule waves_figures:
+    input:
+        summary=paths.SUMMARY,
+        by_pressure=paths.WAVES_BY_PRESSURE,
+        field_results=waves_system.figure_runs(config),
+    output:
+        dispersion=report(paths.figure("waves_dispersion"), caption="../report/waves_dispersion.rst",
+                          category="Waves"),
+        displacement=report(paths.figure("waves_displacement"), caption="../report/waves_displacement.rst",
+                            category="Waves"),
+        amplitude=report(paths.figure("waves_amplitude"), caption="../report/waves_amplitude.rst",
+                         category="Waves"),
+        pdf=[paths.figure(fig, "pdf") for fig in paths.WAVES_FIGURE_NAMES],
+    params:
+        name=NAME,
+    log:
+        paths.rule_log("waves_figures"),
+    benchmark:
+        paths.rule_benchmark("waves_figures")
+    conda:
+        "../envs/grainsound.yaml"
+    script:
+        "../../scripts/plot_waves.py"
