@@ -1,0 +1,32 @@
+# The thesis-scale 2D campaign (issue 11, item 8; Swartz 2023 ch. 4-5): 10,000 bidisperse discs,
+# width factor W = 10 (a ~1000 d x 14 d channel), three pressures, five seeds, a frequency sweep
+# at three dashpots.  Both engines from the same packings:
+#   snakemake --cores 2 --configfile config/thesis_2d.yaml                          # LAMMPS
+#   snakemake --cores 2 --configfile config/thesis_2d.yaml --config engine=linear   # exact steady state
+# Projected cost (docs/waves.md, "Campaign"; scripts/waves_campaign_cost.py): 15 packings ~1 core-hour;
+# 405 LAMMPS runs ~30 core-hours; the linear engine ~2 core-minutes (+ Snakemake overhead).
+# The documented on-machine subset is config/thesis_2d_subset.yaml.
+name: thesis_2d
+system: waves
+engine: lammps
+dimension: 2
+n_grains: 10000
+packing:
+  width_factor: 10
+drive:
+  mode: continuous
+  amplitude: 1.0e-6     # 2A well below 10 % of the mean overlap at P̂ = 1e-3 (~1e-3 d)
+  ramp_periods: 2
+  lockin_periods: 4
+  samples_per_period: 32
+timestep:
+  tolerance: 1.0e-2
+waves:
+  absorber_length: 60.0
+  absorber_strength: 1.0
+  slab_width: 1.0
+sweep:
+  pressure: [0.1, 0.01, 0.001]
+  seed: [1, 2, 3, 4, 5]
+  omega_hat: [0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.4, 2.0]
+  gamma_hat: [0.1, 0.3, 1.0]
