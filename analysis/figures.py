@@ -327,6 +327,8 @@ def plot_waves_dispersion(by_pressure, summary=None, quantity: str = "alpha_hat"
     ax.set_xscale("log")
     if log_y:
         ax.set_yscale("log")
+    elif len(good):  # flagged values can be anywhere: the axis follows the data (flags beyond are clipped)
+        ax.set_ylim(min(0.9 * float(good[column].min()), 0.9), 1.25 * float(good[column].max()))
     ax.set(xlabel=r"$\hat\omega\hat\gamma$", ylabel=label)
     ax.grid(alpha=0.3, which="both")
     return ax
@@ -357,13 +359,16 @@ def plot_waves_displacement(result, ax=None, title: str = ""):
 
     Re Z/A is the x-displacement at the drive's phase t̂ = 0 of a period in steady state
     (u = Re(Z e^{−iω̂t̂})), a snapshot of the wave; rattlers and walls are left out, the fit
-    window's grains are dark.
+    window's grains are dark.  The x axis ends where |Z| has fallen below 1 % of its largest value.
     """
     if ax is None:
         _, ax = plt.subplots(figsize=(9, 3.2), constrained_layout=True)
     x, z, used = _bulk_field(result)
     ax.plot(x[~used], z.real[~used], ".", ms=2, color="0.7", label="outside the fit window")
     ax.plot(x[used], z.real[used], ".", ms=2, color="C0", label="fit window")
+    visible = np.abs(z) > 1e-2 * np.abs(z).max()  # the axis ends where the wave has decayed to 1 %
+    if visible.any():
+        ax.set_xlim(float(x.min()) - 1.0, min(float(x.max()) + 1.0, float(np.percentile(x[visible], 99)) + 10.0))
     p = result.parameters
     ax.set(xlabel=r"initial position $x_0$ ($d_{small}$)", ylabel=r"Re $Z/A$",
            title=title or f"P̂ = {p['pressure']:g}, seed {p['seed']}, ω̂ = {p['omega_hat']:g}, γ̂ = {p['gamma_hat']:g} "

@@ -22,7 +22,7 @@ import yaml
 
 from analysis.linear_response import LinearSystem, driven_response
 from analysis.results import load_packing, load_waves_run
-from analysis.waves import fit_field
+from analysis.waves import fit_field, fit_slabs
 from grainsound.config import validate_config
 from grainsound.waves import WALL_SKIP, absorber_damping, expand, packing_bounds
 from grainsound.waves_jobs import run_point
@@ -62,25 +62,40 @@ def main() -> None:
             continue
         folder = base / "packings" / run.packing_id
         start = time.perf_counter()
-        result = load_waves_run(run_point(run, base / "lammps_subset" / run.run_id, ROOT / "lammps_inputs" / "waves.lmp",
-                                          folder / "packing.h5", folder / "packing.data"))
-        wall = time.perf_counter() - start
+        done = base / "lammps_subset" / run.run_id / "result.h5"
+        if done.exists():  # rerun the comparison only
+            result = load_waves_run(done)
+        else:
+            result = load_waves_run(run_point(run, base / "lammps_subset" / run.run_id,
+                                              ROOT / "lammps_inputs" / "waves.lmp", folder / "packing.h5",
+                                              folder / "packing.data"))
+        wall = float(result.run.get("wall_seconds", time.perf_counter() - start))
         packing = load_packing(folder / "packing.h5")
         lin = _linear_fit(run, packing).fit
-        disc = _linear_fit(run, packing, dt_hat=result.plan["dt_hat"]).fit
+        disc_field = _linear_fit(run, packing, dt_hat=result.plan["dt_hat"])
+        disc = disc_field.fit
         f = result.fit
+        # the time-discrete solve fitted over the LAMMPS run's own window (the engines' like-for-like test)
+        g = result.grains()
+        z_disc = disc_field.grains["amplitude_real"] + 1j * disc_field.grains["amplitude_imag"]
+        same = fit_slabs(g["x0"], z_disc, (g["walls"] == 0) & ~g["rattler"].astype(bool), run.slab_width,
+                         f["fit_x_min"], f["fit_x_max"], omega_hat=run.omega_hat)
         row = {"pressure": run.pressure, "seed": run.seed, "omega_hat": run.omega_hat, "gamma_hat": run.gamma_hat,
                "dt_hat": result.plan["dt_hat"], "n_steps": result.run["n_steps"], "wall_seconds": wall,
                "reliable": f["reliable"] and result.health["valid"], "contacts_changed_backbone":
                result.health["contacts_changed_backbone"], "fit_x_max": f["fit_x_max"],
                "k_lammps": f["k_hat"], "k_lammps_err": f["k_hat_err"], "alpha_lammps": f["alpha_hat"],
                "alpha_lammps_err": f["alpha_hat_err"], "k_linear": lin.k_hat, "alpha_linear": lin.alpha_hat,
-               "k_discrete": disc.k_hat, "alpha_discrete": disc.alpha_hat, "linear_fit_x_max": lin.fit_x_max}
+               "k_discrete": disc.k_hat, "alpha_discrete": disc.alpha_hat, "linear_fit_x_max": lin.fit_x_max,
+               "k_discrete_same_window": same.k_hat, "alpha_discrete_same_window": same.alpha_hat,
+               "k_rel_diff_same_window": f["k_hat"] / same.k_hat - 1,
+               "alpha_rel_diff_same_window": f["alpha_hat"] / same.alpha_hat - 1}
         rows.append(row)
         print(f"P̂={run.pressure:g} ω̂={run.omega_hat:g} γ̂={run.gamma_hat:g}: LAMMPS k̂={f['k_hat']:.5g}±{f['k_hat_err']:.2g} "
               f"α̂={f['alpha_hat']:.5g}±{f['alpha_hat_err']:.2g} window to {f['fit_x_max']:.4g} (reliable "
               f"{row['reliable']}); linear k̂={lin.k_hat:.5g} α̂={lin.alpha_hat:.5g} (to {lin.fit_x_max:.4g}); "
-              f"time-discrete k̂={disc.k_hat:.5g} α̂={disc.alpha_hat:.5g}; {wall:.0f} s, {row['n_steps']} steps",
+              f"time-discrete k̂={disc.k_hat:.5g} α̂={disc.alpha_hat:.5g}; same window: k̂ {row['k_rel_diff_same_window']:+.2e}, "
+              f"α̂ {row['alpha_rel_diff_same_window']:+.2e}; {wall:.0f} s, {row['n_steps']} steps",
               flush=True)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     with open(args.out, "w", newline="") as handle:
