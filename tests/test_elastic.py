@@ -78,3 +78,25 @@ def test_disordered_packing_relaxes_below_affine_and_matches_the_plane_wave(tmp_
     periodic = LinearSystem.from_packing(packing, periodic=[True, True])
     c_modes = plane_wave_speeds(periodic, normal_modes(periodic, n_modes=30), axis=0)[0]
     assert r.c_longitudinal == pytest.approx(c_modes, rel=0.05)
+
+
+@pytest.mark.lammps
+def test_c_L_reaches_summary_csv(tmp_path):
+    """The linear engine's job stores the packing's c_L, and waves_row (summary.csv) carries it."""
+    from analysis.results import load_packing, load_waves_run, waves_row
+    from grainsound.packing_jobs import run_packing_job
+    from grainsound.specs import PackingRun, WavesRun
+    from grainsound.waves_jobs import solve_linear_run
+
+    spec = PackingRun(name="t", dimension=2, n_grains=300, pressure_target=1e-2, seed=1, width_factor=4.0)
+    folder = tmp_path / "packings" / spec.run_id
+    run_packing_job(spec.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
+                    PACKING_TEMPLATES, progress=lambda message: None)
+    run = WavesRun(name="t", packing_id=spec.run_id, dimension=2, pressure=1e-2, seed=1, omega_hat=0.5, gamma_hat=1.0,
+                   amplitude=1e-6, absorber_length=10.0, absorber_strength=1.0, engine="linear")
+    out = tmp_path / "waves" / run.run_id / "linear.h5"
+    out.parent.mkdir(parents=True)
+    solve_linear_run(run.as_dict(), folder / "packing.h5", out)
+    row = waves_row(load_waves_run(out))
+    expected = longitudinal_modulus(LinearSystem.from_packing(load_packing(folder / "packing.h5"))).c_longitudinal
+    assert row["c_L_hat"] == pytest.approx(expected, rel=1e-12) and 0.3 < row["c_L_hat"] < 1.5
