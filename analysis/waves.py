@@ -248,7 +248,7 @@ def _lockins(time: np.ndarray, u: np.ndarray, omega_hat: float):
 def fit_waves(time: np.ndarray, displacement: np.ndarray, x0: np.ndarray, bulk: np.ndarray, rattler: np.ndarray,
               omega_hat: float, *, x_left: float, x_right: float, d_max: float, slab_width: float = 1.0,
               wall_skip: float = 2.0, absorber_length: float = 0.0,
-              reflection_free_length: float = math.inf) -> WavesFit:
+              reflection_free_length: float = math.inf, average: str = "median") -> WavesFit:
     """Lock-in, window from the signal, slab fit and reliability of one continuously driven run.
 
     Parameters
@@ -267,23 +267,29 @@ def fit_waves(time: np.ndarray, displacement: np.ndarray, x0: np.ndarray, bulk: 
     reflection_free_length : float
         Distance from the driven face that the right wall's reflection cannot have reached
         by the end of the record (the run's plan; ∞ with an absorber).
+    average : str
+        ``median`` or ``coherent`` slabs (:func:`slab_medians`).
     """
     z, unsteady, snr = _lockins(np.asarray(time, float), np.asarray(displacement, float), omega_hat)
     return fit_field(z, x0, bulk, rattler, omega_hat, x_left=x_left, x_right=x_right, d_max=d_max,
                      slab_width=slab_width, wall_skip=wall_skip, absorber_length=absorber_length,
-                     reflection_free_length=reflection_free_length, unsteady=unsteady, snr=snr)
+                     reflection_free_length=reflection_free_length, unsteady=unsteady, snr=snr,
+                     average=average)
 
 
 def fit_field(z: np.ndarray, x0: np.ndarray, bulk: np.ndarray, rattler: np.ndarray, omega_hat: float, *,
               x_left: float, x_right: float, d_max: float, slab_width: float = 1.0, wall_skip: float = 2.0,
               absorber_length: float = 0.0, reflection_free_length: float = math.inf,
-              unsteady: np.ndarray | None = None, snr: np.ndarray | None = None) -> WavesFit:
+              unsteady: np.ndarray | None = None, snr: np.ndarray | None = None,
+              average: str = "median") -> WavesFit:
     """Window, slab fit and reliability of a complex x-amplitude field Z (any engine).
 
     :func:`fit_waves` passes the lock-in's unsteadiness and SNR per grain; a steady-state solve
     passes none (unsteadiness 0) and an SNR against its round-off.  Everything else, the window
     from the walls and the absorber, the slabs, the fit and the reliability criteria, is the same
-    for both engines, so their α̂ and k̂ are comparable by construction.
+    for both engines, so their α̂ and k̂ are comparable by construction.  ``average`` chooses the
+    slabs' median or coherent (cross-section mean) amplitude and phase (:func:`slab_medians`); the
+    window's steadiness and noise tests are per-grain medians either way.
     """
     z = np.asarray(z, complex)
     unsteady = np.zeros(len(z)) if unsteady is None else np.asarray(unsteady, float)
@@ -312,7 +318,7 @@ def fit_field(z: np.ndarray, x0: np.ndarray, bulk: np.ndarray, rattler: np.ndarr
     x_max = min(x_hi, x_steady)
     grains = {"amplitude_real": z.real, "amplitude_imag": z.imag, "unsteadiness": unsteady, "snr": snr,
               "x0": x0, "used": base & (x0 >= x_min) & (x0 < x_max)}
-    fit = fit_slabs(x0, z, base, slab_width, x_min, x_max, omega_hat=omega_hat)
+    fit = fit_slabs(x0, z, base, slab_width, x_min, x_max, omega_hat=omega_hat, average=average)
     if fit.status != "ok":
         return WavesFit(fit, False, fit.status, limits, grains)
     reason = "ok"

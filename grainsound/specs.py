@@ -190,6 +190,9 @@ class WavesRun:
         Number of slabs of the quadratic ramp γ_i = γ_abs ((i − ½)/n)².
     slab_width : float
         Width (d_small) of the slabs along x in which the extraction takes medians.
+    slab_average : str
+        How a slab's amplitude and phase are formed (:func:`analysis.waves.slab_medians`): ``median``
+        (robust per-grain medians) or ``coherent`` (the cross-section mean Z̄, the coherent wave).
     engine : str
         ``lammps`` (the time-domain MD of this system; ``linear`` is to come).
     """
@@ -211,6 +214,7 @@ class WavesRun:
     absorber_strength: float = 0.0
     absorber_slabs: int = 8
     slab_width: float = 1.0
+    slab_average: str = "median"
     engine: str = "lammps"
 
     @property

@@ -70,6 +70,7 @@ def expand(config: dict) -> list[WavesRun]:
             samples_per_period=int(drive["samples_per_period"]), tolerance=float(config["timestep"]["tolerance"]),
             absorber_length=float(block["absorber_length"]), absorber_strength=float(block["absorber_strength"]),
             absorber_slabs=int(block["absorber_slabs"]), slab_width=float(block["slab_width"]),
+            slab_average=str(block["slab_average"]),
             engine=config["engine"],
         )
         if run.run_id in seen:

@@ -130,7 +130,8 @@ def extract_run(params: Path, run_json: Path, deck: Path, packing_h5: Path, resu
     fit = fit_waves(time, np.where(np.isfinite(displacement), displacement, 0.0), x0, walls == 0, rattler,
                     run["omega_hat"], x_left=plan["packing_x_left"], x_right=plan["packing_x_right"],
                     d_max=plan["packing_d_max"], slab_width=run["slab_width"], wall_skip=WALL_SKIP,
-                    absorber_length=run["absorber_length"], reflection_free_length=plan["reflection_free_length"])
+                    absorber_length=run["absorber_length"], reflection_free_length=plan["reflection_free_length"],
+                    average=run.get("slab_average", "median"))
     final = _read_final(folder / "final.dump")
     changed = final[:, 7] > 0
     changed_backbone = int((changed & ~rattler).sum())
@@ -186,7 +187,7 @@ def solve_linear_run(run_params: dict, packing_h5: Path, result: Path) -> None:
     snr = np.abs(z) / (LINEAR_ROUNDOFF * np.abs(z).max())
     fit = fit_field(z, x0, walls == 0, rattler, run.omega_hat, x_left=bounds.x_left, x_right=bounds.x_right,
                     d_max=bounds.d_max, slab_width=run.slab_width, wall_skip=WALL_SKIP,
-                    absorber_length=run.absorber_length, snr=snr)
+                    absorber_length=run.absorber_length, snr=snr, average=run.slab_average)
     energy_ok = abs(balance.relative_residual) < LINEAR_ENERGY_TOLERANCE
     health = {"finite_ok": finite_ok, "contacts_changed": 0, "contacts_changed_backbone": 0,
               "contacts_ok": True,  # the linear model's contact network is fixed by construction

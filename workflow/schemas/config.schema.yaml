@@ -263,6 +263,15 @@ properties:
         exclusiveMinimum: 0.0
         maximum: 20.0
         default: 1.0
+      slab_average:
+        type: string
+        description: >
+          How each slab's ln|Z| and phase are formed: median (robust medians over its grains, the
+          default) or coherent (the cross-section mean of the complex amplitudes, the coherent wave;
+          the incoherent scattered field averages out). See docs/waves.md, "How far reliable
+          extraction reaches".
+        enum: [median, coherent]
+        default: median
   fit:
     type: object
     description: Data fit (system fit), see analysis/fitting.py and docs/physical_units.md.
