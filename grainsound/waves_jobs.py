@@ -16,9 +16,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from analysis.elastic import longitudinal_modulus
 from analysis.linear_response import LinearSystem, driven_response, energy_balance
+from analysis.figures import save_figure, waves_dispersion_figure, waves_field_figure
 from analysis.results import (WAVES_COLUMNS, WAVES_TIMING_COLUMNS, atomic_write_csv, load_packing,
-                              load_waves_run, provenance, waves_row, waves_timing_row, write_waves_run)
+                              load_waves_run, provenance, waves_by_pressure, waves_row, waves_timing_row,
+                              write_waves_run)
 from analysis.signals import read_dump_positions
 from analysis.theory import q_hat_lattice, q_hat_lattice_verlet
 from analysis.waves import fit_field, fit_waves
@@ -28,7 +31,7 @@ from grainsound.specs import WavesRun, spec_from_dict
 from grainsound.waves import (WALL_SKIP, absorber_damping, check_against_packing, deck_variables,
                              packing_bounds, plan_waves_run)
 
-__all__ = ["RUN_OUTPUTS", "render_run", "execute_run", "extract_run", "solve_linear_run", "aggregate",
+__all__ = ["RUN_OUTPUTS", "render_run", "execute_run", "extract_run", "solve_linear_run", "aggregate", "make_figures",
            "run_point", "LINEAR_ROUNDOFF", "LINEAR_ENERGY_TOLERANCE"]
 
 log = logging.getLogger("grainsound")
@@ -79,6 +82,27 @@ def _read_final(path: Path) -> np.ndarray:
     return np.loadtxt(path, skiprows=9, ndmin=2)
 
 
+def _packing_info(run_id: str, packing, packing_h5: Path, result: Path, system: LinearSystem | None = None) -> dict:
+    """The packing's identity, statistics and quasi-static longitudinal speed for the result file.
+
+    ``c_L_hat`` = √(M/ρ) from the relaxed uniaxial strain of the packing between its walls
+    (:func:`analysis.elastic.longitudinal_modulus`, ρ of the grains with contacts): the
+    independent speed that ĉ(ω̂ → 0) must reach (issue 11, item 4).  One static sparse solve
+    (~0.02 s for 3000 grains).
+    """
+    results_root = Path(result).resolve().parents[2]
+    stats = packing.stats
+    elastic = longitudinal_modulus(system if system is not None else LinearSystem.from_packing(packing),
+                                   wall_skip=WALL_SKIP)
+    return {"packing_id": run_id, "n_grains": len(packing.grains["diameters"]),
+            "packing_h5": os.path.relpath(Path(packing_h5).resolve(), results_root),
+            "pressure": stats["pressure"], "phi": stats["phi"], "z": stats["z"],
+            "z_no_rattlers": stats["z_no_rattlers"], "rattler_fraction": stats["rattler_fraction"],
+            "c_L_hat": elastic.c_longitudinal, "c_L_all_hat": elastic.c_all, "modulus_M": elastic.modulus,
+            "density": elastic.density, "density_coupled": elastic.density_coupled,
+            "modulus_strain_residual": elastic.strain_residual}
+
+
 def extract_run(params: Path, run_json: Path, deck: Path, packing_h5: Path, result: Path) -> None:
     """Lock-in amplitudes, slab fit of α̂ and k̂ with errors, health flags → ``result.h5``."""
     payload = json.loads(Path(params).read_text())
@@ -100,7 +124,8 @@ def extract_run(params: Path, run_json: Path, deck: Path, packing_h5: Path, resu
     fit = fit_waves(time, np.where(np.isfinite(displacement), displacement, 0.0), x0, walls == 0, rattler,
                     run["omega_hat"], x_left=plan["packing_x_left"], x_right=plan["packing_x_right"],
                     d_max=plan["packing_d_max"], slab_width=run["slab_width"], wall_skip=WALL_SKIP,
-                    absorber_length=run["absorber_length"], reflection_free_length=plan["reflection_free_length"])
+                    absorber_length=run["absorber_length"], reflection_free_length=plan["reflection_free_length"],
+                    average=run.get("slab_average", "median"))
     final = _read_final(folder / "final.dump")
     changed = final[:, 7] > 0
     changed_backbone = int((changed & ~rattler).sum())
@@ -116,12 +141,7 @@ def extract_run(params: Path, run_json: Path, deck: Path, packing_h5: Path, resu
         ql = complex(q_hat_lattice(run["omega_hat"], run["gamma_hat"]))
         theory = {"spacing": a, "k_hat_verlet": qv.real / a, "alpha_hat_verlet": qv.imag / a,
                   "k_hat_lattice": ql.real / a, "alpha_hat_lattice": ql.imag / a}
-    results_root = Path(result).resolve().parents[2]
-    stats = packing.stats
-    packing_info = {"packing_id": run["packing_id"], "n_grains": n,
-                    "packing_h5": os.path.relpath(Path(packing_h5).resolve(), results_root),
-                    "pressure": stats["pressure"], "phi": stats["phi"], "z": stats["z"],
-                    "z_no_rattlers": stats["z_no_rattlers"], "rattler_fraction": stats["rattler_fraction"]}
+    packing_info = _packing_info(run["packing_id"], packing, packing_h5, result)
     slabs = dict(fit.fit.slabs)
     grains = {**fit.grains, "walls": walls, "rattler": rattler}
     write_waves_run(result, parameters=run, plan=plan, deck_text=Path(deck).read_text(), packing=packing_info,
@@ -161,7 +181,7 @@ def solve_linear_run(run_params: dict, packing_h5: Path, result: Path) -> None:
     snr = np.abs(z) / (LINEAR_ROUNDOFF * np.abs(z).max())
     fit = fit_field(z, x0, walls == 0, rattler, run.omega_hat, x_left=bounds.x_left, x_right=bounds.x_right,
                     d_max=bounds.d_max, slab_width=run.slab_width, wall_skip=WALL_SKIP,
-                    absorber_length=run.absorber_length, snr=snr)
+                    absorber_length=run.absorber_length, snr=snr, average=run.slab_average)
     energy_ok = abs(balance.relative_residual) < LINEAR_ENERGY_TOLERANCE
     health = {"finite_ok": finite_ok, "contacts_changed": 0, "contacts_changed_backbone": 0,
               "contacts_ok": True,  # the linear model's contact network is fixed by construction
@@ -169,12 +189,7 @@ def solve_linear_run(run_params: dict, packing_h5: Path, result: Path) -> None:
               "valid": bool(finite_ok and energy_ok),
               "reason": "ok" if finite_ok and energy_ok else
               f"solve energy residual {balance.relative_residual:.3g}" if finite_ok else "non-finite solve"}
-    results_root = Path(result).resolve().parents[2]
-    stats = packing.stats
-    packing_info = {"packing_id": run.packing_id, "n_grains": len(x0),
-                    "packing_h5": os.path.relpath(Path(packing_h5).resolve(), results_root),
-                    "pressure": stats["pressure"], "phi": stats["phi"], "z": stats["z"],
-                    "z_no_rattlers": stats["z_no_rattlers"], "rattler_fraction": stats["rattler_fraction"]}
+    packing_info = _packing_info(run.packing_id, packing, packing_h5, result, system)
     plan = {"dt_hat": float("nan"), "integrator_error": 0.0, "duration": float("nan"),
             **{f"packing_{k}": v for k, v in asdict(bounds).items()}}
     info = {"wall_seconds": response.solve_seconds, "n_steps": 0, "loop_seconds": float("nan"),
@@ -190,8 +205,10 @@ def solve_linear_run(run_params: dict, packing_h5: Path, result: Path) -> None:
              f.fit_x_max, f.n_slabs, fit.reliable, fit.reason, balance.relative_residual, response.solve_seconds)
 
 
-def aggregate(results: list[Path], summary: Path, timings: Path | None = None) -> pd.DataFrame:
-    """Collect waves results into ``summary.csv`` (deterministic) and ``timings.csv``."""
+def aggregate(results: list[Path], summary: Path, timings: Path | None = None,
+              by_pressure: Path | None = None) -> pd.DataFrame:
+    """Collect waves results into ``summary.csv`` (deterministic), ``timings.csv`` and the
+    over-seed table ``waves_by_pressure.csv`` (:func:`analysis.results.waves_by_pressure`)."""
     loaded = [load_waves_run(path) for path in results]
     order = ["dimension", "pressure", "seed", "omega_hat", "gamma_hat"]
     frame = pd.DataFrame([waves_row(r) for r in loaded], columns=WAVES_COLUMNS)
@@ -200,7 +217,26 @@ def aggregate(results: list[Path], summary: Path, timings: Path | None = None) -
     times = pd.DataFrame([waves_timing_row(r) for r in loaded], columns=WAVES_TIMING_COLUMNS)
     times = times.sort_values(["pressure", "seed", "omega_hat", "gamma_hat"]).reset_index(drop=True)
     atomic_write_csv(times, Path(timings) if timings else Path(summary).with_name("timings.csv"))
+    atomic_write_csv(waves_by_pressure(frame),
+                     Path(by_pressure) if by_pressure else Path(summary).with_name("waves_by_pressure.csv"))
     return frame
+
+
+def make_figures(summary: Path, by_pressure: Path, field_results: list[Path], out_dir: Path, name: str) -> None:
+    """Figures of a waves sweep (PNG and PDF): α̂, ĉ, ĉ/c_L against ω̂γ̂ by pressure (Figs. 4.8/4.9),
+    Re Z against x₀ (Figs. 4.6/4.7) and |Z| against x₀ with the fit (Fig. 5.2) for ``field_results``."""
+    out_dir = Path(out_dir)
+    frame, table = pd.read_csv(summary), pd.read_csv(by_pressure)
+    loaded = [load_waves_run(p) for p in field_results]
+    prov = {key: value for key, value in (loaded[0].provenance if loaded else {}).items() if key != "created_utc"}
+    prov["sweep"] = name
+    engine = ", ".join(sorted(set(frame["engine"])))
+    save_figure(waves_dispersion_figure(table, frame, title=f"{name} ({engine}): mean ± std over seeds; hollow grey: "
+                                        "unreliable fits (flags, not data)"), out_dir / "waves_dispersion", prov)
+    save_figure(waves_field_figure(loaded, "displacement", title=f"{name}: in-phase displacement Re Z/A"),
+                out_dir / "waves_displacement", prov)
+    save_figure(waves_field_figure(loaded, "amplitude", title=f"{name}: amplitude |Z|/A and the slab fit"),
+                out_dir / "waves_amplitude", prov)
 
 
 def run_point(run: WavesRun, folder: Path, template: Path, packing_h5: Path, packing_data: Path,
