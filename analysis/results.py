@@ -307,7 +307,7 @@ def summary_row(result: RunResult) -> dict:
         "run_id": p["run_id"], "system": "chain", "engine": p.get("engine", "lammps"), "dimension": 1,
         "mode": p["mode"],
         "omega_hat": p["omega_hat"], "gamma_hat": p["gamma_hat"], "omega_gamma": p["omega_hat"] * p["gamma_hat"],
-        "pressure": math.nan, "seed": 0, "n_grains": p["n_grains"],
+        "pressure": math.nan, "seed": 0, "n_grains": int(result.plan.get("n_grains", 0) or p["n_grains"]),
         "k_hat": f["k_hat"], "alpha_hat": f["alpha_hat"], "c_hat": f["c_hat"],
         "k_hat_theory": th["k_hat_lattice"], "alpha_hat_theory": th["alpha_hat_lattice"],
         "c_hat_theory": p["omega_hat"] / th["k_hat_lattice"],
@@ -342,7 +342,7 @@ def timing_row(result: RunResult) -> dict:
     """One timings.csv row for a loaded run."""
     p, r = result.parameters, result.run
     row = {"run_id": p["run_id"], "mode": p["mode"], "omega_hat": p["omega_hat"], "gamma_hat": p["gamma_hat"],
-           "n_grains": p["n_grains"], "n_steps": r.get("n_steps", -1),
+           "n_grains": int(result.plan.get("n_grains", 0) or p["n_grains"]), "n_steps": r.get("n_steps", -1),
            "wall_seconds": r.get("wall_seconds", math.nan), "loop_seconds": r.get("loop_seconds", math.nan),
            "atom_steps_per_second": r.get("atom_steps_per_second", math.nan)}
     return {key: row[key] for key in TIMING_COLUMNS}

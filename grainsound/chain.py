@@ -20,6 +20,19 @@ chain travels faster than one spacing per time unit (the largest group speed of
 the lattice is c₀), so nothing the drive emits can reach the fixed far end and
 return to any grain: the records are free of the far-end reflection by
 construction.  Extraction still checks this from the signal.
+
+Per-point size (continuous drive, issue 12): the configured ``n_grains`` is an
+upper bound.  Each run simulates the N that its fit needs, from the exact lattice
+q̂ = k̂ + iα̂ (:func:`sized_chain`): the grains until the wave reaches the
+extraction's noise floor (float64 round-off of the positions against the drive
+amplitude, at the lock-in's SNR threshold) plus ``FLOOR_HEADROOM_EFOLDS``, a far-end
+margin over which a reflection loses ``REFLECTION_MARGIN`` (exp(−2α̂·margin)), and
+the grains the light cone needs for the ramp, the transit of the steady state to the
+floor at min(v_g, c₀) and the lock-in.  The light-cone rule T = N − 1 is kept for
+every run: for the damped points it costs at most ~1.5× on runs that are < 10 % of a
+sweep (docs/performance.md), and it keeps the slow DC part of the start-up
+transient, which the dashpots barely attenuate, from ever returning.  The chosen N,
+and which of these limits set it, are in the plan (``n_grains``, ``n_grains_reason``).
 """
 
 from __future__ import annotations
@@ -29,13 +42,15 @@ import itertools
 import math
 from dataclasses import dataclass
 
+from analysis.extract import MIN_SNR
 from analysis.theory import LATTICE_CUTOFF_OMEGA_HAT, group_speed_hat_lattice, q_hat_lattice
 from grainsound import paths
 from grainsound.specs import ChainRun, ConfigError
 from grainsound.timestep import TimestepPlan, plan_timestep
 
 __all__ = ["SYSTEM", "ChainPlan", "expand", "check", "check_config", "targets", "result_files",
-           "plan_chain_run", "deck_variables", "MIN_PULSE_GRAINS", "AMPLITUDE_OVERLAP_FRACTION"]
+           "plan_chain_run", "deck_variables", "sized_chain", "MIN_PULSE_GRAINS", "AMPLITUDE_OVERLAP_FRACTION",
+           "POSITION_ROUNDOFF", "FLOOR_HEADROOM_EFOLDS", "REFLECTION_MARGIN", "SETTLING_PERIODS"]
 
 SYSTEM = "chain"
 #: Pulse: it must have fully passed at least this many grains inside the record.
@@ -43,6 +58,16 @@ MIN_PULSE_GRAINS = 20
 #: Largest relative compression of the driven contact, as a fraction of the overlap δ0, that
 #: keeps every contact closed and the Hookean response linear.
 AMPLITUDE_OVERLAP_FRACTION = 0.1
+#: Sizing: rms round-off of a recorded float64 position, relative to |x| (half an ulp is 1.1e-16;
+#: taken smaller, so the sized chain reaches past the floor the extraction actually sees).
+POSITION_ROUNDOFF = 5.0e-17
+#: Sizing: e-folds of decay simulated beyond the estimated noise floor.
+FLOOR_HEADROOM_EFOLDS = 2.0
+#: Sizing: a far-end reflection arrives at the noise-floor grain at most this fraction of the local wave
+#: (100x below the extraction's MAX_REFLECTION = 1e-4).
+REFLECTION_MARGIN = 1.0e-6
+#: Continuous drive: periods between the ramp and the lock-in (as before: 2).
+SETTLING_PERIODS = 2
 
 
 def expand(config: dict) -> list[ChainRun]:
@@ -126,6 +151,9 @@ class ChainPlan:
     n_steps: int
     sample_start: int
     thermo_every: int
+    n_grains: int = 0
+    n_grains_reason: str = ""
+    health_every: int = 1
 
     @property
     def duration(self) -> float:
@@ -139,14 +167,54 @@ class ChainPlan:
                 "samples_per_period": t.samples_per_period, "integrator_error": t.error_estimate,
                 "limited_by": t.limited_by, "n_periods": self.n_periods, "n_steps": self.n_steps,
                 "sample_start": self.sample_start, "thermo_every": self.thermo_every,
-                "duration": self.duration}
+                "duration": self.duration, "n_grains": self.n_grains, "n_grains_reason": self.n_grains_reason,
+                "health_every": self.health_every}
+
+
+def sized_chain(run: ChainRun) -> tuple[int, str]:
+    """Grains a continuous run needs, capped at ``run.n_grains``; ``(N, reason)``.
+
+    N = max(decay, schedule), capped: *decay* is the noise-floor grain j_f of the exact lattice
+    wave A·e^{−α̂j} (where it falls to MIN_SNR·√(2/n)·POSITION_ROUNDOFF·(j a), n the lock-in
+    frames) plus FLOOR_HEADROOM_EFOLDS/α̂, plus the margin ln(1/REFLECTION_MARGIN)/(2α̂);
+    *schedule* is 1 + the time of the ramp, the settling, the lock-in and the transit to j_f at
+    min(v_g, 1) (the run lasts N − 1).  Undamped or pulse runs keep the configured N.
+    """
+    cap = int(run.n_grains)
+    if run.mode != "continuous":
+        return cap, "configured (pulse)"
+    alpha = complex(q_hat_lattice(run.omega_hat, run.gamma_hat)).imag
+    if not alpha > 0:
+        return cap, "configured (no decay: light cone)"
+    spacing = 1.0 - run.overlap
+    n_frames = run.lockin_periods * run.samples_per_period
+    noise = MIN_SNR * math.sqrt(2.0 / n_frames) * POSITION_ROUNDOFF
+    j_floor = 1.0
+    for _ in range(50):  # fixed point of A e^{-α j} = noise · max(j a, 1)
+        j_floor = max(1.0, math.log(run.amplitude / (noise * max(j_floor * spacing, 1.0))) / alpha)
+    j_floor += FLOOR_HEADROOM_EFOLDS / alpha
+    decay = j_floor + math.log(1.0 / REFLECTION_MARGIN) / (2.0 * alpha) + FIRST_GRAIN_MARGIN
+    period = 2 * math.pi / run.omega_hat
+    v_transit = min(float(group_speed_hat_lattice(run.omega_hat, run.gamma_hat)), 1.0)
+    schedule = (run.ramp_periods + SETTLING_PERIODS + run.lockin_periods + 1) * period + j_floor / v_transit + 1
+    need = int(math.ceil(max(decay, schedule)))
+    reason = "decay (noise floor + reflection margin)" if decay >= schedule else \
+        "schedule (ramp + transit + lock-in)"
+    if need >= cap:
+        return cap, f"cap (n_grains; {reason} needs {need})"
+    return need, reason
+
+
+#: Grains kept beyond the decay estimate for the driven end (the fit starts at j = 2).
+FIRST_GRAIN_MARGIN = 10
 
 
 def plan_chain_run(run: ChainRun) -> ChainPlan:
     """Timestep and schedule for ``run``; raise :class:`ConfigError` if N is too small."""
     tplan = plan_timestep(run.omega_hat, run.gamma_hat, run.tolerance, run.samples_per_period)
     period = 2 * math.pi / run.omega_hat
-    budget = run.n_grains - 1.0
+    n_grains, reason = sized_chain(run)
+    budget = n_grains - 1.0
     n_periods = int(math.floor(budget / period + 1e-9))
     if run.mode == "continuous":
         needed = run.ramp_periods + run.lockin_periods + 2
@@ -170,15 +238,18 @@ def plan_chain_run(run: ChainRun) -> ChainPlan:
         sample_start = 0
     n_steps = n_periods * tplan.steps_per_period
     thermo_every = max(tplan.sample_every, (n_steps // 20) // tplan.sample_every * tplan.sample_every)
+    # Health sums every frame stride: the rectangle rule is exact for the steady drive's harmonics
+    # (grainsound.health / analysis.health; measured error in docs/performance.md).
     return ChainPlan(timestep=tplan, n_periods=n_periods, n_steps=n_steps, sample_start=sample_start,
-                     thermo_every=thermo_every)
+                     thermo_every=thermo_every, n_grains=n_grains, n_grains_reason=reason,
+                     health_every=tplan.sample_every)
 
 
 def deck_variables(run: ChainRun, plan: ChainPlan | None = None) -> dict:
     """The value of every ``index`` variable of ``lammps_inputs/chain.lmp`` for this run."""
     plan = plan_chain_run(run) if plan is None else plan
     return {
-        "n_grains": run.n_grains,
+        "n_grains": plan.n_grains,
         "overlap": run.overlap,
         "kappa": 1.0,
         "gamma": run.gamma_hat,
@@ -194,4 +265,5 @@ def deck_variables(run: ChainRun, plan: ChainPlan | None = None) -> dict:
         "sample_start": plan.sample_start,
         "sample_every": plan.timestep.sample_every,
         "thermo_every": plan.thermo_every,
+        "health_every": plan.health_every,
     }
