@@ -25,6 +25,32 @@ with no O(Δt) error: the residual is round-off.  The end states come from
 v^N + Δt f^N/(2m), x^{N+1} = x^N + Δt v^{N+½}, and the driven grain's u^1, u^{N+1}
 are printed by the deck.
 
+Sampled sums (continuous drive)
+-------------------------------
+Evaluating W^n and D^n every step costs 1.6–2× the run (docs/performance.md), so the deck
+samples them every k = ``health_every`` steps (the frame stride, 32 per drive period) and
+writes the samples to ``health.txt``.  The rectangle rule R = k Σ_m g(mk) differs from the
+step sum S = Σ_{n=1..N} g(n) by a boundary term only: the run starts from rest with a smooth
+ramp (g and its first derivatives vanish at n = 0) and ends after whole periods in the
+discrete steady state, which is exactly periodic (P steps) because the integrated chain is a
+linear time-invariant map driven with a whole number of steps per period.  For the periodic
+end state g(n) = Σ_h c_h e^{iθ_h n}, θ_h = 2πh/P, the boundary term is (Euler–Maclaurin
+summed per harmonic)
+
+    S − R = Σ_h c_h C(θ_h),  C(θ) = e^{iθ}/(e^{iθ} − 1) − k e^{ikθ}/(e^{ikθ} − 1),  C(0) = (1 − k)/2,
+
+with c_h fitted to the last periods' samples together with a quadratic drift q for the part
+that is not yet periodic, which adds (1 − k)/2 q(N) + (1 − k²)/12 q'(N)
+(:func:`strided_sum_correction`).  It is exact for every harmonic below the samples' Nyquist
+frequency (W and D of a linear chain driven at ω̂ hold the harmonics 0 and 2ω̂); what remains is
+the part of g that is not yet periodic at the end (transients still in the chain) and the
+kink of the ramp's second derivative, both measured at ≤ 10⁻⁸ relative on the validation and
+the performance sweeps (docs/performance.md), so ``energy_ok`` keeps its 10⁻⁶.  With k = 1
+(pulses, which end in no periodic state) C vanishes and the sums are the every-step sums.
+``contacts_opened`` counts (contact, sample) events at the same stride; a contact that opened
+between samples would still break the energy balance (its dashpot stops dissipating while D
+counts it), so such a run is flagged by ``energy_ok``.
+
 Tolerance: ``energy_ok`` requires |residual| ≤ ENERGY_RTOL·max(|W|, D) +
 ROUNDOFF_ULPS·ε·(Ũ^{½} + Ũ^{N+½}).  The second term is the round-off floor of the
 elastic sums, which carry the static preload ½κδ0² per contact (≈ 0.6 for the demo,
@@ -44,7 +70,8 @@ import numpy as np
 
 from analysis.signals import ChainSignal
 
-__all__ = ["Health", "ENERGY_RTOL", "ROUNDOFF_ULPS", "read_dump_frame", "read_energy", "energy_balance",
+__all__ = ["Health", "ENERGY_RTOL", "ROUNDOFF_ULPS", "read_dump_frame", "read_energy", "read_health_samples",
+           "strided_sum_correction", "energy_balance",
            "open_contacts_in_signal", "signal_is_finite", "assess"]
 
 #: Relative tolerance of the energy balance (see the module docstring).
@@ -61,7 +88,8 @@ class Health:
     Attributes
     ----------
     drive_work, dashpot_loss : float
-        W and D summed over every step by LAMMPS (D with the end term added).
+        W and D summed by LAMMPS (every step, or every k steps plus the exact boundary term of the
+        rectangle rule; D with the end term added).
     kinetic_start, kinetic_end, elastic_start, elastic_end : float
         Half-step kinetic energy of the integrated grains and elastic energy Ũ.
     energy_residual_abs : float
@@ -75,7 +103,7 @@ class Health:
     finite_ok : bool
         Signal, end state and fitted values all finite.
     contacts_opened : int
-        (contact, step) events with overlap ≤ 0, counted by LAMMPS every step.
+        (contact, step) events with overlap ≤ 0, counted by LAMMPS every k = ``health_every`` steps.
     contacts_opened_recorded : int
         The same count over the recorded frames only, from the signal.
     valid : bool
@@ -121,13 +149,61 @@ def read_energy(path: str | Path) -> dict:
     return out
 
 
+def read_health_samples(path: str | Path) -> np.ndarray:
+    """Rows ``step w_step d_step open_step`` of the deck's ``health.txt`` (steps > 0, one per step)."""
+    rows = np.loadtxt(path, comments="#", ndmin=2)
+    rows = rows[rows[:, 0] > 0]
+    _, keep = np.unique(rows[:, 0], return_index=True)
+    return rows[np.sort(keep)]
+
+
+#: Sampled sums: the end model is fitted over at most this many drive periods.
+END_FIT_PERIODS = 4
+
+
+def strided_sum_correction(steps: np.ndarray, values: np.ndarray, stride: int, steps_per_period: int,
+                           periods: int = END_FIT_PERIODS) -> float:
+    """S − R of the module docstring: the step sum minus the stride-``k`` rectangle sum of g.
+
+    ``steps``, ``values`` are the samples g(mk), m ≥ 1, ending at the last step N (a whole number of
+    periods P).  Over the last ``periods`` periods g is fitted by every harmonic of P that the samples
+    resolve plus a quadratic drift q (what is not yet periodic); the boundary term at N is then
+    Σ_h c_h C(θ_h) + (1 − k)/2 q(N) + (1 − k²)/12 q'(N) (Euler–Maclaurin; the start adds nothing,
+    g vanishes smoothly there).
+    """
+    k, period = int(stride), int(steps_per_period)
+    if k == 1:
+        return 0.0
+    per = period // k
+    n_use = min(len(values), periods * per)
+    n = np.asarray(steps[-n_use:], dtype=float)
+    g = np.asarray(values[-n_use:], dtype=float)
+    last = n[-1]
+    x = (n - last) / period
+    harmonics = range(1, (per + 1) // 2)  # the Nyquist harmonic (per even) is aliased: left out
+    columns = [np.ones_like(x), x, x**2]
+    for h in harmonics:
+        theta = 2 * np.pi * h / period
+        columns += [np.cos(theta * (n - last)), np.sin(theta * (n - last))]
+    design = np.column_stack(columns)
+    coef, *_ = np.linalg.lstsq(design, g, rcond=None)
+    total = (1 - k) / 2 * coef[0] + (1 - k**2) / 12 * coef[1] / period
+    for i, h in enumerate(harmonics):
+        theta = 2 * np.pi * h / period
+        c_h = 0.5 * (coef[3 + 2 * i] - 1j * coef[4 + 2 * i])   # g ⊃ c_h e^{iθ(n−N)} + c.c.
+        z1, zk = np.exp(1j * theta), np.exp(1j * k * theta)
+        total += 2 * float((c_h * (z1 / (z1 - 1) - k * zk / (zk - 1))).real)
+    return float(total)
+
+
 def _elastic(x_now: np.ndarray, x_next: np.ndarray, kappa: float) -> float:
     """Ũ = ½κ Σ_c δ_c(now) δ_c(next) with δ = d − (x_{c+1} − x_c), d = 1."""
     return float(0.5 * kappa * np.sum((1.0 - np.diff(x_now)) * (1.0 - np.diff(x_next))))
 
 
 def energy_balance(initial: np.ndarray, final: np.ndarray, energy: dict, dt: float, gamma: float,
-                   kappa: float = 1.0, mass: float = 1.0) -> dict:
+                   kappa: float = 1.0, mass: float = 1.0, samples: np.ndarray | None = None,
+                   stride: int = 1, steps_per_period: int = 0, overlap: float = 0.1) -> dict:
     """Close W = D + ΔK + ΔŨ for a chain (grain 1 driven, grain N fixed).
 
     Parameters
@@ -140,6 +216,11 @@ def energy_balance(initial: np.ndarray, final: np.ndarray, energy: dict, dt: flo
         ``energy.txt``: drive_work, dashpot_loss, u_next_0, u_next.
     dt, gamma, kappa, mass : float
         Timestep and contact constants of the run.
+    samples, stride, steps_per_period
+        Sampled sums (``stride`` > 1): the ``health.txt`` rows, the stride k and the period P in
+        steps.  W's preload share κδ0 Σ_n (u^{n+1} − u^{n−1})/2 telescopes to
+        κδ0 (u^{N+1} + u^N − u^1 − u^0)/2 and is taken exactly (``overlap`` = δ0); the rest of W
+        and D are the sampled sums plus the boundary term of :func:`strided_sum_correction`.
     """
     x0 = initial[:, 2]
     n = len(x0)
@@ -166,8 +247,16 @@ def energy_balance(initial: np.ndarray, final: np.ndarray, energy: dict, dt: flo
     # end term of the dashpot sum, contacts 2..N-1 (contact 1 is exact in the deck)
     b_end = (vh[:-1] - vh[1:])[1:]
     a_start = (vh0[:-1] - vh0[1:])[1:]
-    dashpot = energy["dashpot_loss"] - gamma * dt / 4.0 * float(np.sum(b_end**2) - np.sum(a_start**2))
-    work = energy["drive_work"]
+    work, dashpot_sum = energy["drive_work"], energy["dashpot_loss"]
+    if stride > 1:  # sampled sums: the preload's share of W exactly, the rest with its boundary term
+        preload = kappa * overlap
+        w_dyn = samples[:, 1] - preload * samples[:, 4]
+        work = (preload * 0.5 * (energy["u_next"] + energy["u_last"] - energy["u_next_0"])
+                + stride * float(np.sum(w_dyn))
+                + strided_sum_correction(samples[:, 0], w_dyn, stride, steps_per_period))
+        dashpot_sum = (stride * float(np.sum(samples[:, 2]))
+                       + strided_sum_correction(samples[:, 0], samples[:, 2], stride, steps_per_period))
+    dashpot = dashpot_sum - gamma * dt / 4.0 * float(np.sum(b_end**2) - np.sum(a_start**2))
     residual = work - dashpot - (k_end - k_start) - (u_end - u_start)
     scale = max(abs(work), dashpot)
     tolerance = ENERGY_RTOL * scale + ROUNDOFF_ULPS * _EPS * (abs(u_start) + abs(u_end))
@@ -199,8 +288,11 @@ def assess(folder: str | Path, signal: ChainSignal, fit_scalars: dict, parameter
     health = Health()
     energy = read_energy(folder / "energy.txt")
     final = read_dump_frame(folder / "final.dump")
+    stride = int(plan.get("health_every", 1))
+    samples = read_health_samples(folder / "health.txt") if stride > 1 else None
     balance = energy_balance(read_dump_frame(folder / "initial.dump"), final, energy, plan["dt_hat"],
-                             parameters["gamma_hat"])
+                             parameters["gamma_hat"], samples=samples, stride=stride,
+                             steps_per_period=int(plan["steps_per_period"]), overlap=parameters["overlap"])
     for key, value in balance.items():
         setattr(health, key, value)
     fitted = [fit_scalars.get(k, math.nan) for k in ("k_hat", "alpha_hat", "c_hat")]

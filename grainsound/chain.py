@@ -238,11 +238,12 @@ def plan_chain_run(run: ChainRun) -> ChainPlan:
         sample_start = 0
     n_steps = n_periods * tplan.steps_per_period
     thermo_every = max(tplan.sample_every, (n_steps // 20) // tplan.sample_every * tplan.sample_every)
-    # Health sums every frame stride: the rectangle rule is exact for the steady drive's harmonics
-    # (grainsound.health / analysis.health; measured error in docs/performance.md).
+    # Health sums every frame stride (continuous drive): the strided sum plus the periodic end-state
+    # correction of analysis.health.strided_sum_correction; a pulse's end state is not periodic, so
+    # pulses keep summing every step.
     return ChainPlan(timestep=tplan, n_periods=n_periods, n_steps=n_steps, sample_start=sample_start,
                      thermo_every=thermo_every, n_grains=n_grains, n_grains_reason=reason,
-                     health_every=tplan.sample_every)
+                     health_every=tplan.sample_every if run.mode == "continuous" else 1)
 
 
 def deck_variables(run: ChainRun, plan: ChainPlan | None = None) -> dict:

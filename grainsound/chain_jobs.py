@@ -37,7 +37,7 @@ __all__ = ["render_run", "execute_run", "extract_run", "solve_linear_run", "aggr
 log = logging.getLogger("grainsound")
 
 #: Files a chain deck writes, moved into the run folder only when the deck completes.
-RUN_OUTPUTS = ["initial.dump", "signal.dump", "drive.txt", "final.dump", "energy.txt"]
+RUN_OUTPUTS = ["initial.dump", "signal.dump", "drive.txt", "final.dump", "energy.txt", "health.txt"]
 #: Linear engine: grains whose |û| is below this fraction of the drive are left out of the fit.  The
 #: solve is exact to ~1e-15 relative; 1e-9 keeps six orders of magnitude above that round-off.
 LINEAR_FLOOR = 1.0e-9

@@ -30,6 +30,7 @@ INITIAL_DUMP = RUN_DIR + "/initial.dump"
 DRIVE_TXT = RUN_DIR + "/drive.txt"
 FINAL_DUMP = RUN_DIR + "/final.dump"
 ENERGY_TXT = RUN_DIR + "/energy.txt"
+HEALTH_TXT = RUN_DIR + "/health.txt"
 
 # system waves: one folder per run (its own wildcard, so the chain's run_id constraint never applies)
 WAVES_DIR = RESULTS + "/waves/{waves_id}"

@@ -39,6 +39,7 @@ rule run_chain:
         drive=paths.DRIVE_TXT,
         final=paths.FINAL_DUMP,
         energy=paths.ENERGY_TXT,
+        health=paths.HEALTH_TXT,
     log:
         script=paths.LOGS.replace("{rule}", "run"),
         lammps=paths.LAMMPS_LOG,
@@ -64,6 +65,7 @@ rule extract_chain:
         initial=paths.INITIAL_DUMP,
         final=paths.FINAL_DUMP,
         energy=paths.ENERGY_TXT,
+        health=paths.HEALTH_TXT,
     output:
         result=paths.RESULT,
     log:
