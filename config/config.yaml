@@ -3,7 +3,7 @@
 name: demo                 # results go under results/demo/
 system: chain              # the 1D grain chain of thesis ch. 2-4
 engine: lammps             # lammps (time domain) or linear (exact frequency-domain solve, continuous drive)
-n_grains: 400              # chain length N; the run lasts N-1 time units
+n_grains: 400              # upper bound on the chain length; each run takes what its fit needs (plan.n_grains)
 overlap: 0.1               # spacing a = (1 - overlap) d = 0.9 d as in the thesis
 drive:
   mode: continuous         # continuous (smooth sin² ramp) or pulse (Gaussian, eq. 3.13)

@@ -42,8 +42,11 @@ properties:
   n_grains:
     type: integer
     description: >
-      Number of grains N. Chain: the run lasts N-1 time units (t̂ = t√(κ/m)) so that no signal
-      can reach the fixed far end and come back; longer chains fit weaker decay. Packing: grains
+      Number of grains N. Chain: the upper bound; a continuous-drive run simulates the grains its
+      fit needs (noise floor of the exact lattice wave, reflection margin, ramp, transit and
+      lock-in; recorded as plan n_grains and n_grains_reason in params.json), at most N. A run of
+      N' grains lasts N'-1 time units (t̂ = t√(κ/m)) so that no signal can reach the fixed far end
+      and come back; longer chains fit weaker decay. Packing: grains
       in the channel, whose length is about N d / W^(D-1) (packing.width_factor W; thesis 10,000).
     minimum: 20
     maximum: 200000

@@ -1,0 +1,174 @@
+"""Issue 12 benchmark: the 9-point chain sweep through the pipeline, and the cost of the health sums.
+
+    PYTHONPATH=$PWD .venv/bin/python scripts/benchmark_perf.py [--skip-sweep] [--skip-health] [--repeat 3]
+
+1. **Sweep** (``config/perf_sweep.yaml``): Snakemake with ``--cores 2`` in a fresh directory; prints
+   the wall time of the whole pipeline (render, LAMMPS, extract, aggregate, figures), every run's
+   simulated N and steps, and its k̂, α̂ against the exact lattice (targets 1 % and 2 %) and the
+   energy-balance residual.  The *before* figure is the same nine points at the old schedule
+   (every run N = 2500 grains for N − 1 time units, health summed every step); running it takes
+   > 25 min, so it is extrapolated from its atom-steps and the atom-step rate of that deck, measured
+   in this run (N = 2500, every-step sums; ``--before-steps`` steps).
+2. **Health overhead**: the production deck at N = 2500, ω̂ = 1.3, γ̂ = 0.7 (21 760 steps), run with
+   no health section at all, with the sums every step (the old deck) and every frame stride
+   (k = 85, the new default); CPU seconds (user + sys of LAMMPS), the best of ``--repeat``.
+
+Load on the machine is printed (``os.getloadavg``): the cores are shared.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pandas as pd
+import yaml
+
+from grainsound.chain import deck_variables, plan_chain_run
+from grainsound.chain_validation import validation_run
+from grainsound.decks import render_deck
+from grainsound.lammps_shim import lmp_binary
+from grainsound.timestep import plan_timestep
+
+ROOT = Path(__file__).resolve().parent.parent
+CONFIG = ROOT / "config" / "perf_sweep.yaml"
+TEMPLATE = ROOT / "lammps_inputs" / "chain.lmp"
+
+
+def _runs(config: dict):
+    sweep = config["sweep"]
+    return [dataclasses.replace(validation_run(w, g), n_grains=int(config["n_grains"]), name=config["name"])
+            for w in sweep["omega_hat"] for g in sweep["gamma_hat"]]
+
+
+def old_atom_steps(run) -> int:
+    """Atom-steps of ``run`` under the old schedule: N = n_grains for N − 1 time units."""
+    tplan = plan_timestep(run.omega_hat, run.gamma_hat, run.tolerance, run.samples_per_period)
+    n_periods = math.floor((run.n_grains - 1.0) / (2 * math.pi / run.omega_hat) + 1e-9)
+    return run.n_grains * n_periods * tplan.steps_per_period
+
+
+def _deck(run, n_steps: int, health_every: int | None, folder: Path) -> Path:
+    """The production deck of ``run`` cut to ``n_steps`` (no frames), with the given health stride;
+    ``None`` removes the health section (and its outputs) entirely."""
+    plan = plan_chain_run(run)
+    values = deck_variables(run, plan)
+    values.update(n_steps=n_steps, sample_start=10 * n_steps, thermo_every=n_steps,
+                  health_every=health_every or 1)
+    values["n_grains"] = run.n_grains
+    text = render_deck(TEMPLATE.read_text(), values, source="benchmark")
+    if health_every is None:
+        a = text.index("# ---------------------------- numerical health")
+        b = text.index("# ---------------------------- run ")
+        text = text[:a] + text[b:]
+        text = text.replace(" v_w_total v_d_total v_opened", "")
+        i, j = text.index('print           """step'), text.index('print           "GRAINSOUND_RUN_COMPLETE"')
+        text = text[:i] + text[j:]
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "in.lmp").write_text(text)
+    return folder / "in.lmp"
+
+
+def _cpu_seconds(deck: Path) -> tuple[float, float]:
+    """(CPU s, wall s) of one serial LAMMPS run of ``deck``."""
+    binary, env = lmp_binary()
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run([binary, "-in", deck.name, "-log", "none", "-screen", "none", "-nocite"], cwd=deck.parent,
+                   env=env, check=True)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime), wall
+
+
+def health_overhead(tmp: Path, repeat: int) -> dict:
+    run = dataclasses.replace(validation_run(1.3, 0.7), n_grains=2500)
+    stride = plan_chain_run(run).health_every
+    n_steps = 256 * stride  # 8 drive periods
+    cases = {"no health section": None, "sums every step (old)": 1, f"sums every k = {stride} steps (new)": stride}
+    out = {}
+    for label, k in cases.items():
+        deck = _deck(run, n_steps, k, tmp / f"health_{k}")
+        best = min(_cpu_seconds(deck) for _ in range(repeat))
+        out[label] = {"cpu_s": best[0], "wall_s": best[1], "atom_steps": run.n_grains * n_steps}
+    base = out["no health section"]["cpu_s"]
+    for label, row in out.items():
+        row["ratio"] = row["cpu_s"] / base
+        print(f"  {label:34s} CPU {row['cpu_s']:7.2f} s  wall {row['wall_s']:7.2f} s  ×{row['ratio']:.3f} "
+              f"({row['atom_steps'] / row['cpu_s']:.3g} atom-steps/CPU-s)")
+    return out
+
+
+def sweep(tmp: Path, config: dict, before_steps: int, repeat: int) -> dict:
+    runs = _runs(config)
+    print(f"load average before: {os.getloadavg()}")
+    # the old rate: the deck as it was (N = 2500, every-step sums), measured now
+    old_run = dataclasses.replace(validation_run(1.3, 0.7), n_grains=int(config["n_grains"]))
+    deck = _deck(old_run, before_steps, 1, tmp / "old_rate")
+    cpu, wall = min(_cpu_seconds(deck) for _ in range(repeat))
+    old_rate = old_run.n_grains * before_steps / wall
+    old_total = sum(old_atom_steps(r) for r in runs)
+    work = tmp / "sweep"
+    work.mkdir()
+    cmd = [sys.executable, "-m", "snakemake", "--cores", "2", "--snakefile", str(ROOT / "Snakefile"),
+           "--directory", str(work), "--configfile", str(CONFIG), "--quiet"]
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    wall_sweep = time.perf_counter() - t0
+    print(f"load average after: {os.getloadavg()}")
+    summary = pd.read_csv(work / "results" / config["name"] / "summary.csv")
+    new_total = 0
+    print(f"  {'run':24s} {'N':>5} {'steps':>8} {'k_rel_err':>10} {'alpha_rel_err':>13} {'energy_res':>10} valid  reason")
+    for run in runs:
+        params = json.loads((work / "results" / config["name"] / "runs" / run.run_id / "params.json").read_text())
+        plan = params["plan"]
+        row = summary[summary.run_id == run.run_id].iloc[0]
+        new_total += plan["n_grains"] * plan["n_steps"]
+        print(f"  {run.run_id:24s} {plan['n_grains']:>5} {plan['n_steps']:>8} {row.k_rel_err:>+10.2e} "
+              f"{row.alpha_rel_err:>+13.2e} {row.energy_residual:>10.1e} {row.valid!s:5s}  {plan['n_grains_reason']}")
+    worst_k, worst_a = summary.k_rel_err.abs().max(), summary.alpha_rel_err.abs().max()
+    before_est = old_total / old_rate / 2  # 2 cores, perfectly packed: a lower bound on the old wall time
+    print(f"  sweep wall time through Snakemake: {wall_sweep:.1f} s (target ≤ 180 s)")
+    print(f"  worst |k̂/k̂_lattice − 1| = {worst_k:.2e} (≤ 1e-2), worst |α̂/α̂_lattice − 1| = {worst_a:.2e} (≤ 2e-2), "
+          f"all valid: {bool(summary.valid.all())}")
+    print(f"  atom-steps: before {old_total:.3g}, after {new_total:.3g} (×{old_total / new_total:.1f} fewer)")
+    print(f"  before (extrapolated): old deck {old_rate:.3g} atom-steps/s (wall, N = 2500, every-step sums) → "
+          f"≥ {before_est:.0f} s on 2 cores (LAMMPS alone)")
+    return {"wall_s": wall_sweep, "worst_k": worst_k, "worst_alpha": worst_a, "valid": bool(summary.valid.all()),
+            "atom_steps_before": old_total, "atom_steps_after": new_total, "old_rate": old_rate,
+            "before_estimate_s": before_est}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--skip-sweep", action="store_true")
+    parser.add_argument("--skip-health", action="store_true")
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--before-steps", type=int, default=21760)
+    parser.add_argument("--json", type=Path, help="write the numbers here")
+    args = parser.parse_args()
+    config = yaml.safe_load(CONFIG.read_text())
+    out = {"load_start": os.getloadavg()}
+    with tempfile.TemporaryDirectory() as tmp:
+        if not args.skip_health:
+            print("health overhead (N = 2500, ω̂ = 1.3, γ̂ = 0.7):")
+            out["health"] = health_overhead(Path(tmp), args.repeat)
+        if not args.skip_sweep:
+            print("9-point sweep (config/perf_sweep.yaml):")
+            out["sweep"] = sweep(Path(tmp), config, args.before_steps, args.repeat)
+    out["load_end"] = os.getloadavg()
+    if args.json:
+        args.json.write_text(json.dumps(out, indent=2, default=str))
+
+
+if __name__ == "__main__":
+    main()
