@@ -17,7 +17,9 @@ from tests.conftest import TEMPLATE, make_run, run_point
 
 pytestmark = pytest.mark.lammps
 
-RUN = make_run(1.0, 1.0, n_grains=600)  # 15-30 s of LAMMPS: long enough to interrupt midway
+# 10-30 s of LAMMPS: long enough to interrupt midway.  Weakly damped, so the sized chain is the
+# configured 2000 grains (a strongly damped run would now be sized down to a second or two).
+RUN = make_run(1.0, 0.02, n_grains=2000)
 
 
 def _start(folder: Path) -> subprocess.Popen:
