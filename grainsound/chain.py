@@ -29,8 +29,9 @@ amplitude, at the lock-in's SNR threshold) plus ``FLOOR_HEADROOM_EFOLDS``, a far
 margin over which a reflection loses ``REFLECTION_MARGIN`` (exp(−2α̂·margin)), and
 the grains the light cone needs for the ramp, the transit of the steady state to the
 floor at min(v_g, c₀) and the lock-in.  The light-cone rule T = N − 1 is kept for
-every run: for the damped points it costs at most ~1.5× on runs that are < 10 % of a
-sweep (docs/performance.md), and it keeps the slow DC part of the start-up
+every run: because the transit to the noise floor is part of the schedule, T set by
+the schedule alone would save ≤ 3 % of the 9-point sweep's atom-steps
+(docs/performance.md), and the rule keeps the slow DC part of the start-up
 transient, which the dashpots barely attenuate, from ever returning.  The chosen N,
 and which of these limits set it, are in the plan (``n_grains``, ``n_grains_reason``).
 """

@@ -13,6 +13,10 @@
    no health section at all, with the sums every step (the old deck) and every frame stride
    (k = 85, the new default); CPU seconds (user + sys of LAMMPS), the best of ``--repeat``.
 
+3. **Sampled sums against every-step sums** (``--compare-sums``): the same production run rendered
+   twice, health every step and every frame stride; W and D as analysis.health assembles them
+   (preload share exact, boundary term of the rectangle rule) and their relative difference.
+
 Load on the machine is printed (``os.getloadavg``): the cores are shared.
 """
 
@@ -108,6 +112,42 @@ def health_overhead(tmp: Path, repeat: int) -> dict:
     return out
 
 
+def compare_sums(tmp: Path, points) -> list[dict]:
+    from analysis.health import energy_balance, read_dump_frame, read_energy, read_health_samples
+    from grainsound.chain_jobs import render_run
+
+    binary, env = lmp_binary()
+    rows = []
+    for (w, g, n) in points:
+        run = dataclasses.replace(validation_run(w, g), n_grains=n)
+        base = tmp / f"sums_{run.run_id}_{n}"
+        base.mkdir(parents=True)
+        render_run(run.as_dict(), TEMPLATE, base / "in.chain.lmp", base / "params.json")
+        plan = json.loads((base / "params.json").read_text())["plan"]
+        out = {}
+        for k in (1, plan["health_every"]):
+            folder = base / f"k{k}"
+            folder.mkdir()
+            text = (base / "in.chain.lmp").read_text().replace(
+                f"variable health_every      index {plan['health_every']}", f"variable health_every      index {k}")
+            (folder / "in.lmp").write_text(text)
+            subprocess.run([binary, "-in", "in.lmp", "-log", "none", "-screen", "none", "-nocite"], cwd=folder,
+                           env=env, check=True)
+            out[k] = energy_balance(read_dump_frame(folder / "initial.dump"), read_dump_frame(folder / "final.dump"),
+                                    read_energy(folder / "energy.txt"), plan["dt_hat"], g,
+                                    samples=read_health_samples(folder / "health.txt"), stride=k,
+                                    steps_per_period=plan["steps_per_period"], overlap=run.overlap)
+        k = plan["health_every"]
+        row = {"omega_hat": w, "gamma_hat": g, "n_grains": plan["n_grains"], "k": k,
+               "W_rel_diff": out[k]["drive_work"] / out[1]["drive_work"] - 1,
+               "D_rel_diff": out[k]["dashpot_loss"] / out[1]["dashpot_loss"] - 1,
+               "residual_every_step": out[1]["energy_residual"], "residual_sampled": out[k]["energy_residual"]}
+        rows.append(row)
+        print(f"  ω̂={w:<4} γ̂={g:<5} N={row['n_grains']:<5} k={k:<4} W {row['W_rel_diff']:+.1e}  D {row['D_rel_diff']:+.1e}  "
+              f"residual every step {row['residual_every_step']:.1e}, sampled {row['residual_sampled']:.1e}")
+    return rows
+
+
 def sweep(tmp: Path, config: dict, before_steps: int, repeat: int) -> dict:
     runs = _runs(config)
     print(f"load average before: {os.getloadavg()}")
@@ -154,6 +194,7 @@ def main() -> None:
     parser.add_argument("--skip-health", action="store_true")
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--before-steps", type=int, default=21760)
+    parser.add_argument("--compare-sums", action="store_true", help="also part 3 (about a minute)")
     parser.add_argument("--json", type=Path, help="write the numbers here")
     args = parser.parse_args()
     config = yaml.safe_load(CONFIG.read_text())
@@ -162,6 +203,9 @@ def main() -> None:
         if not args.skip_health:
             print("health overhead (N = 2500, ω̂ = 1.3, γ̂ = 0.7):")
             out["health"] = health_overhead(Path(tmp), args.repeat)
+        if args.compare_sums:
+            print("sampled vs every-step health sums (relative difference of W and D):")
+            out["sums"] = compare_sums(Path(tmp), [(w, g, 2500) for w in (0.3, 0.9, 1.3) for g in (0.05, 0.7, 40)])
         if not args.skip_sweep:
             print("9-point sweep (config/perf_sweep.yaml):")
             out["sweep"] = sweep(Path(tmp), config, args.before_steps, args.repeat)
