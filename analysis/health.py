@@ -44,8 +44,10 @@ that is not yet periodic, which adds (1 − k)/2 q(N) + (1 − k²)/12 q'(N)
 (:func:`strided_sum_correction`).  It is exact for every harmonic below the samples' Nyquist
 frequency (W and D of a linear chain driven at ω̂ hold the harmonics 0 and 2ω̂); what remains is
 the part of g that is not yet periodic at the end (transients still in the chain) and the
-kink of the ramp's second derivative, both measured at ≤ 10⁻⁸ relative on the validation and
-the performance sweeps (docs/performance.md), so ``energy_ok`` keeps its 10⁻⁶.  With k = 1
+kink of the ramp's second derivative.  Measured against every-step sums on the 9-point
+performance sweep (docs/performance.md): D within 7·10⁻⁹, W within 1.6·10⁻⁷ (γ̂ = 40, where W is
+mostly dashpot work and the kink matters most), so ``energy_ok`` keeps its 10⁻⁶.  W's preload share
+κδ0 Σ_n (u^{n+1} − u^{n−1})/2 telescopes and is taken exactly, never through this term.  With k = 1
 (pulses, which end in no periodic state) C vanishes and the sums are the every-step sums.
 ``contacts_opened`` counts (contact, sample) events at the same stride; a contact that opened
 between samples would still break the energy balance (its dashpot stops dissipating while D
