@@ -49,9 +49,9 @@ performance sweep (docs/performance.md): D within 7·10⁻⁹, W within 1.6·10�
 mostly dashpot work and the kink matters most), so ``energy_ok`` keeps its 10⁻⁶.  W's preload share
 κδ0 Σ_n (u^{n+1} − u^{n−1})/2 telescopes and is taken exactly, never through this term.  With k = 1
 (pulses, which end in no periodic state) C vanishes and the sums are the every-step sums.
-``contacts_opened`` counts (contact, sample) events at the same stride; a contact that opened
-between samples would still break the energy balance (its dashpot stops dissipating while D
-counts it), so such a run is flagged by ``energy_ok``.
+``contacts_opened`` counts (contact, step) events at every step (the deck's own every-step
+average, whatever the stride of W and D): an opening between samples is not caught by the energy
+balance (with γ̂ = 0 it dissipates nothing), so it is counted directly.
 
 Tolerance: ``energy_ok`` requires |residual| ≤ ENERGY_RTOL·max(|W|, D) +
 ROUNDOFF_ULPS·ε·(Ũ^{½} + Ũ^{N+½}).  The second term is the round-off floor of the

@@ -127,3 +127,51 @@ def test_non_finite_signal_gives_an_invalid_row_with_no_numbers(results, tmp_pat
         assert math.isnan(row[key]), key
     # the untouched run is finite and valid
     assert summary_row(load_run(src / "result.h5"))["valid"]
+
+
+#: Continuous drive, sampled health (stride > 1), undamped, amplitude just large enough that the
+#: driven contact opens for a few steps between samples (a reviewer's counterexample: with γ̂ = 0
+#: an opening leaves the energy balance intact, so only the every-step count can flag it).
+MARGINAL = dataclasses.replace(make_run(1.0, 0.0, n_grains=150, amplitude=0.092), name="marginal")
+
+
+def test_an_opening_between_health_samples_is_still_counted(tmp_path):
+    result = load_run(run_points([MARGINAL], tmp_path)[MARGINAL.run_id])
+    assert result.plan.get("health_every", 1) > 1, result.plan  # the sampled path is the one tested
+    h = result.health
+    assert h["contacts_opened"] > 0, h
+    assert not h["valid"]
+
+
+def test_energy_ok_fails_when_the_record_is_off_by_1e_5(results, tmp_path):
+    """Negative control for the balance itself: the drive work LAMMPS recorded (its health.txt
+    samples when the sums are sampled, else energy.txt), perturbed by 1e-5 relative (ten times the
+    flag's 1e-6), must fail ``energy_ok``; unperturbed it passes."""
+    import shutil
+
+    from analysis.health import assess
+    from analysis.signals import ChainSignal
+
+    src = results[make_run(1.0, 1.0, n_grains=120).run_id].parent
+    folder = tmp_path / "perturbed"
+    shutil.copytree(src, folder)
+    result = load_run(folder / "result.h5")
+    signal = ChainSignal.from_run_folder(folder, result.parameters, result.plan["dt_hat"], result.plan["duration"])
+    assert assess(folder, signal, result.fit, result.parameters, result.plan).energy_ok
+    if int(result.plan.get("health_every", 1)) > 1:
+        path, lines = folder / "health.txt", (folder / "health.txt").read_text().splitlines()
+        out = []
+        for line in lines:
+            cols = line.split()
+            if cols and not line.startswith("#"):
+                cols[1] = repr(float(cols[1]) * (1 + 1e-5))
+                line = " ".join(cols)
+            out.append(line)
+    else:
+        path, lines = folder / "energy.txt", (folder / "energy.txt").read_text().splitlines()
+        out = [f"drive_work {float(line.split()[1]) * (1 + 1e-5)!r}" if line.startswith("drive_work ") else line
+               for line in lines]
+    assert out != lines
+    path.write_text("\n".join(out) + "\n")
+    bad = assess(folder, signal, result.fit, result.parameters, result.plan)
+    assert not bad.energy_ok and not bad.valid
