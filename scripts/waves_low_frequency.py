@@ -95,14 +95,19 @@ def main() -> None:
     table = {}
     for r in rows:
         table.setdefault((r["pressure"], r["omega_hat"]), []).append(r)
-    print("\n| P̂ | ω̂ | c_L (mean ± std) | ĉ (mean ± std) | ĉ/c_L (mean, min–max) | c_L plane-wave modes |")
-    print("|---|---|---|---|---|---|")
-    for (p, w), rs in sorted(table.items(), key=lambda kv: (-kv[0][0], kv[0][1])):
+    # only reliable fits are data: flagged seeds are counted, never averaged
+    print("\n| P̂ | ω̂ | reliable | c_L (mean ± std) | ĉ (mean ± std) | ĉ/c_L (mean, min–max) | c_L plane-wave modes |")
+    print("|---|---|---|---|---|---|---|")
+    for (p, w), all_rs in sorted(table.items(), key=lambda kv: (-kv[0][0], kv[0][1])):
+        rs = [r for r in all_rs if r["reliable"]]
+        if not rs:
+            print(f"| {p:g} | {w:g} | 0/{len(all_rs)} | – | – | – | – |")
+            continue
         cl = np.array([r["c_L_hat"] for r in rs])
         c = np.array([r["c_hat"] for r in rs])
         ratio = c / cl
         cm = np.array([r["c_L_modes"] for r in rs])
-        print(f"| {p:g} | {w:g} | {cl.mean():.4f} ± {cl.std(ddof=1) if len(cl) > 1 else 0:.4f} | "
+        print(f"| {p:g} | {w:g} | {len(rs)}/{len(all_rs)} | {cl.mean():.4f} ± {cl.std(ddof=1) if len(cl) > 1 else 0:.4f} | "
               f"{c.mean():.4f} ± {c.std(ddof=1) if len(c) > 1 else 0:.4f} | {ratio.mean():.4f} "
               f"({ratio.min():.4f}–{ratio.max():.4f}) | {np.nanmean(cm):.4f} |")
     print(f"total {time.perf_counter() - start_all:.1f} s")
