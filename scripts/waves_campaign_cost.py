@@ -1,6 +1,6 @@
 """Projected cost of config/thesis_2d.yaml from its plan (no LAMMPS run).
 
-    PYTHONPATH=/work/wt-waves2 /work/main/.venv/bin/python scripts/waves_campaign_cost.py \
+    .venv/bin/python scripts/waves_campaign_cost.py \
         --packings results/thesis_2d_subset/packings --rate 3e6
 
 Each run's schedule is planned exactly as the render job does (:func:`grainsound.waves.plan_waves_run`)

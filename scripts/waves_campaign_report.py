@@ -1,6 +1,6 @@
 """The numbers of a waves campaign for docs/waves.md: pressure trend, reliability reach, cost.
 
-    PYTHONPATH=/work/wt-waves2 /work/main/.venv/bin/python scripts/waves_campaign_report.py results/thesis_2d_subset
+    .venv/bin/python scripts/waves_campaign_report.py results/thesis_2d_subset
 
 Reads ``summary.csv``, ``waves_by_pressure.csv``, ``timings.csv`` and the Snakemake benchmarks of the
 sweep folder.  Prints (1) per (ω̂, γ̂) the over-seed α̂ and ĉ per pressure and the ratios lowest/highest

@@ -1,6 +1,6 @@
 """Effective 1D medium per pressure (and γ̂) from a waves sweep's waves_by_pressure.csv (issue 11, item 7).
 
-    PYTHONPATH=/work/wt-waves2 /work/main/.venv/bin/python scripts/waves_effective_medium.py \
+    .venv/bin/python scripts/waves_effective_medium.py \
         results/thesis_2d_subset/waves_by_pressure.csv --figure docs/figures/waves_effective_medium
 
 Fits c_eff = √κ_eff and τ_eff = γ_eff/κ_eff of the 1D chain (:func:`analysis.effective_medium.fit_effective_medium`)

@@ -1,6 +1,6 @@
 """A LAMMPS subset of the campaign, against the linear engine on the same packings.
 
-    PYTHONPATH=/work/wt-waves2 /work/main/.venv/bin/python scripts/waves_lammps_subset.py
+    .venv/bin/python scripts/waves_lammps_subset.py
 
 For each pressure of ``--config`` (seed ``--seed``) and each (ω̂, γ̂) of ``--points``: one LAMMPS run
 through the real jobs (render → run → extract, :func:`grainsound.waves_jobs.run_point`) on the

@@ -1,6 +1,6 @@
 """Does the linear engine's low-frequency phase speed reach c_L?  (issue 11, must-show 2)
 
-    PYTHONPATH=/work/wt-waves2 /work/main/.venv/bin/python scripts/waves_low_frequency.py \
+    .venv/bin/python scripts/waves_low_frequency.py \
         --packings results/thesis_2d_subset/packings --pressures 0.1 0.01 0.001 --seeds 1 2 3
 
 For every packing: c_L = √(M/ρ) from the relaxed uniaxial strain (:func:`analysis.elastic.longitudinal_modulus`,

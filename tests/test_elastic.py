@@ -100,3 +100,41 @@ def test_c_L_reaches_summary_csv(tmp_path):
     row = waves_row(load_waves_run(out))
     expected = longitudinal_modulus(LinearSystem.from_packing(load_packing(folder / "packing.h5"))).c_longitudinal
     assert row["c_L_hat"] == pytest.approx(expected, rel=1e-12) and 0.3 < row["c_L_hat"] < 1.5
+
+
+@pytest.mark.lammps
+def test_low_frequency_phase_speed_reaches_c_L(tmp_path):
+    """Issue 11's must-show on a small packing: the linear engine's phase speed at ω̂ = 0.02 (γ̂ = 0.1,
+    the packing replicated along x so that the fit window holds ≥ 4 wavelengths before a designed
+    absorbing layer; the pipeline's window and slab fit) equals the static c_L of the relaxed uniaxial
+    strain within 5 % (the issue's bound), and the fit is flagged reliable.  The two are independent
+    routes to the same modulus: a static strain line-fit and a dynamic phase slope."""
+    import math
+
+    from analysis.elastic import longitudinal_modulus
+    from analysis.linear_response import AbsorbingLayer, LinearSystem, driven_response
+    from analysis.results import load_packing
+    from analysis.waves import fit_field
+    from grainsound.packing_jobs import run_packing_job
+    from grainsound.specs import PackingRun
+    from tests.conftest import PACKING_TEMPLATES
+
+    spec = PackingRun(name="t", dimension=2, n_grains=600, pressure_target=0.1, seed=1)
+    run_packing_job(spec.as_dict(), tmp_path / "packing.h5", tmp_path / "packing.data", tmp_path / "log.lammps",
+                    PACKING_TEMPLATES, progress=lambda message: None)
+    packing = load_packing(tmp_path / "packing.h5")
+    c_l = longitudinal_modulus(LinearSystem.from_packing(packing)).c_longitudinal
+    omega = 0.02
+    wavelength = 2 * math.pi * c_l / omega
+    copies = math.ceil((7 * wavelength + 10.0) / float(packing.box_lengths[0]))
+    system = LinearSystem.from_packing(packing, copies=copies)
+    layer = AbsorbingLayer.designed(system, omega, 2 * math.pi / wavelength, 3.0)
+    response = driven_response(system, omega, 0.1, layer=layer)
+    x0, walls = system.positions[:, 0], system.walls
+    x_right = float(x0[walls == 1].min())
+    fit = fit_field(response.x_amplitude, x0, walls == 0, system.rattler, omega, x_left=float(x0[walls == -1].max()),
+                    x_right=x_right, d_max=float(system.diameters.max()), slab_width=1.0,
+                    absorber_length=x_right - layer.start_x)
+    print(f"c_L = {c_l:.4f}, ĉ = {fit.fit.c_hat:.4f}, ratio {fit.fit.c_hat / c_l:.4f}, {copies} copies")
+    assert fit.reliable, fit.reason
+    assert fit.fit.c_hat / c_l == pytest.approx(1.0, abs=0.05)
