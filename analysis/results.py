@@ -116,6 +116,18 @@ def _set_attrs(group, mapping: dict) -> None:
         group.attrs[key] = value
 
 
+def _write_arrays(group, arrays: dict) -> None:
+    """One dataset per entry of ``arrays`` (as numpy arrays)."""
+    for key, value in arrays.items():
+        group.create_dataset(key, data=np.asarray(value))
+
+
+def _write_attr_groups(h5, **groups: dict) -> None:
+    """One group of scalar attributes per keyword (``theory=…, health=…, run=…``)."""
+    for name, mapping in groups.items():
+        _set_attrs(h5.create_group(name), mapping or {})
+
+
 @contextlib.contextmanager
 def _atomic_result(path: Path, schema: str):
     """Open ``.<name>.tmp-<pid>`` for writing with ``schema`` and ``complete = False``; on a clean
@@ -157,12 +169,8 @@ def write_run(path: str | Path, *, signal: ChainSignal, fit: WaveFit, parameters
         sig.attrs.update({"spacing": signal.spacing, "duration": signal.duration})
         grp = h5.create_group("fit")
         _set_attrs(grp, fit.scalars())
-        prof = grp.create_group("profile")
-        for key, value in fit.profile.items():
-            prof.create_dataset(key, data=np.asarray(value))
-        _set_attrs(h5.create_group("theory"), theory)
-        _set_attrs(h5.create_group("health"), health or {})
-        _set_attrs(h5.create_group("run"), run_info)
+        _write_arrays(grp.create_group("profile"), fit.profile)
+        _write_attr_groups(h5, theory=theory, health=health, run=run_info)
     return path
 
 
@@ -287,12 +295,8 @@ def write_linear_run(path: str | Path, *, x0, amplitude, fit: WaveFit, parameter
         resp.create_dataset("amplitude", data=np.asarray(amplitude, dtype=np.complex128))
         grp = h5.create_group("fit")
         _set_attrs(grp, fit.scalars())
-        prof = grp.create_group("profile")
-        for key, value in fit.profile.items():
-            prof.create_dataset(key, data=np.asarray(value))
-        _set_attrs(h5.create_group("theory"), theory)
-        _set_attrs(h5.create_group("health"), health)
-        _set_attrs(h5.create_group("run"), run_info)
+        _write_arrays(grp.create_group("profile"), fit.profile)
+        _write_attr_groups(h5, theory=theory, health=health, run=run_info)
     return path
 
 
@@ -562,17 +566,11 @@ def write_waves_run(path: str | Path, *, parameters: dict, plan: dict, deck_text
         sig = h5.create_group("signal")
         sig.create_dataset("time", data=np.asarray(time, float), **opts)
         sig.create_dataset("displacement", data=np.asarray(displacement, float), **opts)
-        grp = h5.create_group("grains")
-        for key, value in grains.items():
-            grp.create_dataset(key, data=np.asarray(value))
+        _write_arrays(h5.create_group("grains"), grains)
         fgrp = h5.create_group("fit")
         _set_attrs(fgrp, fit)
-        sgrp = fgrp.create_group("slabs")
-        for key, value in slabs.items():
-            sgrp.create_dataset(key, data=np.asarray(value))
-        _set_attrs(h5.create_group("theory"), theory)
-        _set_attrs(h5.create_group("health"), health)
-        _set_attrs(h5.create_group("run"), run_info)
+        _write_arrays(fgrp.create_group("slabs"), slabs)
+        _write_attr_groups(h5, theory=theory, health=health, run=run_info)
     return path
 
 
