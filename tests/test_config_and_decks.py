@@ -146,13 +146,10 @@ PACKING_DECK_KEYS = ["dimension", "n_grains", "sweep.pressure", "sweep.seed", "p
                      "packing.pressure_tolerance", "packing.max_cycles", "packing.check_time"]
 
 
-@pytest.mark.parametrize("payload", INJECTIONS)
-def test_injection_is_refused_in_every_packing_field(payload):
-    """Every packing key (each reaches the decks or the initial data file) refuses the payload,
-    and the packing templates refuse it in every index variable."""
-
-    for key in PACKING_DECK_KEYS:
-        config = copy.deepcopy(PACKING_BASE)
+def _assert_every_key_refuses(base: dict, keys: list[str], payload) -> None:
+    """``payload`` put into each dotted key of ``base`` (as a one-item list under ``sweep``) is refused."""
+    for key in keys:
+        config = copy.deepcopy(base)
         head, _, tail = key.partition(".")
         value = [payload] if head == "sweep" else payload
         if tail:
@@ -161,6 +158,13 @@ def test_injection_is_refused_in_every_packing_field(payload):
             config[head] = value
         with pytest.raises(ConfigError):
             validate_config(config)
+
+@pytest.mark.parametrize("payload", INJECTIONS)
+def test_injection_is_refused_in_every_packing_field(payload):
+    """Every packing key (each reaches the decks or the initial data file) refuses the payload,
+    and the packing templates refuse it in every index variable."""
+
+    _assert_every_key_refuses(PACKING_BASE, PACKING_DECK_KEYS, payload)
     packing_values = {"dimension": 2, "seed": 1, "initial": "data", "n_grains": 300, "diameter_ratio": 1.4,
                       "fraction_large": 0.5, "width_factor": 10.0, "phi_init": 0.87, "kappa": 1.0,
                       "pressure": 1e-2, "tolerance": 0.01, "max_cycles": 120, "bulk_guess": 0.3, "shear": 0.1,
@@ -260,16 +264,7 @@ def _deck_defaults(text: str) -> dict:
 @pytest.mark.parametrize("payload", INJECTIONS)
 def test_injection_is_refused_in_every_waves_field(payload):
     """Every waves key refuses the payload, and waves.lmp refuses it in every index variable."""
-    for key in WAVES_KEYS:
-        config = copy.deepcopy(WAVES_BASE)
-        head, _, tail = key.partition(".")
-        value = [payload] if head == "sweep" else payload
-        if tail:
-            config.setdefault(head, {})[tail] = value
-        else:
-            config[head] = value
-        with pytest.raises(ConfigError):
-            validate_config(config)
+    _assert_every_key_refuses(WAVES_BASE, WAVES_KEYS, payload)
     text = (TEMPLATES / "waves.lmp").read_text()
     values = _deck_defaults(text)
     render_deck(text, values, "waves.lmp")  # its own defaults render
