@@ -159,6 +159,7 @@ def _assert_every_key_refuses(base: dict, keys: list[str], payload) -> None:
         with pytest.raises(ConfigError):
             validate_config(config)
 
+
 @pytest.mark.parametrize("payload", INJECTIONS)
 def test_injection_is_refused_in_every_packing_field(payload):
     """Every packing key (each reaches the decks or the initial data file) refuses the payload,
