@@ -17,7 +17,7 @@ from analysis.theory import q_hat_continuum, q_hat_lattice  # noqa: E402
 
 __all__ = ["plot_dispersion", "plot_snapshots", "plot_profiles", "save_figure", "figure_provenance",
            "plot_waves_dispersion", "waves_dispersion_figure", "plot_waves_displacement", "plot_waves_amplitude",
-           "waves_field_figure"]
+           "waves_field_figure", "plot_grain_motion", "waves_grain_motion_figure"]
 
 
 def figure_provenance(png: str | Path) -> dict:
@@ -421,6 +421,80 @@ def waves_field_figure(results, kind: str = "displacement", title: str = ""):
         plot(result, ax=ax)
     if kind == "displacement":
         axes[0, 0].legend(fontsize=7, markerscale=4)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def plot_grain_motion(time: np.ndarray, displacement: np.ndarray, depths, axes, title: str = "",
+                      drive_period: float | None = None) -> None:
+    """Thesis Fig. 5.1: x-displacement against t̂ of a few grains, one per axis, deepest last.
+
+    Parameters
+    ----------
+    time : (n_frames,) array
+        t̂.
+    displacement : (n_frames, n_grains) array
+        u_x of each grain (any unit; the y label says "u/A" when the caller scales by A).
+    depths : sequence of float
+        Each grain's initial distance from the driven face, d_small (the panel label).
+    axes : sequence of matplotlib axes, one per grain
+    title : str
+        Drawn above the first axis.
+    drive_period : float, optional
+        If given, the x label also gives t̂ in drive periods.
+    """
+    for k, ax in enumerate(axes):
+        ax.plot(time, displacement[:, k], lw=0.5, color="C0")
+        ax.set_ylabel("u/A")
+        ax.text(0.01, 0.85, f"x₀ − x_wall = {depths[k]:.0f} d", transform=ax.transAxes, fontsize=8)
+    if title:
+        axes[0].set_title(title, fontsize=9)
+    label = "t̂"
+    if drive_period:
+        label += f" (drive period {drive_period:.3g})"
+    axes[-1].set_xlabel(label)
+
+
+#: Depths (fractions of the fit window, from its start) of the grains drawn by :func:`waves_grain_motion_figure`.
+GRAIN_MOTION_FRACTIONS = (0.0, 0.33, 0.67, 1.0)
+
+
+def waves_grain_motion_figure(results, title: str = ""):
+    """Thesis Fig. 5.1 from waves runs: x(t)/A of four backbone grains at depths spread over each
+    run's fit window (:data:`GRAIN_MOTION_FRACTIONS`), one column per run.
+
+    A LAMMPS run with ``waves.record: run`` shows the whole run from t̂ = 0 (start-up, transit,
+    lock-in); with the default ``lockin`` only the recorded lock-in periods.  A run without a time
+    signal (``engine: linear``) gets a panel saying so.
+    """
+    results = list(results)
+    rows = len(GRAIN_MOTION_FRACTIONS)
+    fig, axes = plt.subplots(rows, max(1, len(results)), figsize=(5.5 * max(1, len(results)), 1.8 * rows),
+                             squeeze=False, constrained_layout=True)
+    for col, result in enumerate(results):
+        p, f = result.parameters, result.fit
+        time, displacement = result.signal()
+        head = (f"P̂ = {p['pressure']:g}, seed {p['seed']}, ω̂ = {p['omega_hat']:g}, γ̂ = {p['gamma_hat']:g}, "
+                f"ramp {p['ramp_periods']} periods, absorber {p['absorber_length']:g} d")
+        if len(time) == 0:
+            axes[0, col].text(0.5, 0.5, f"{head}\nno time signal (engine {p.get('engine', 'linear')})",
+                              ha="center", va="center", fontsize=8, transform=axes[0, col].transAxes)
+            for ax in axes[:, col]:
+                ax.set_axis_off()
+            continue
+        g = result.grains()
+        x0, used = np.asarray(g["x0"], float), np.asarray(g["used"], bool)
+        candidates = np.flatnonzero(used) if used.any() else np.flatnonzero(np.asarray(g["walls"]) == 0)
+        lo, hi = float(f.get("fit_x_min", x0[candidates].min())), float(f.get("fit_x_max", x0[candidates].max()))
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            lo, hi = float(x0[candidates].min()), float(x0[candidates].max())
+        picks = [int(candidates[np.argmin(np.abs(x0[candidates] - (lo + q * (hi - lo))))])
+                 for q in GRAIN_MOTION_FRACTIONS]
+        x_wall = float(result.plan.get("packing_x_left", x0.min()))
+        plot_grain_motion(time, displacement[:, picks] / p["amplitude"], x0[picks] - x_wall, axes[:, col],
+                          title=f"{head}; recorded: {p.get('record', 'lockin')}",
+                          drive_period=2 * math.pi / p["omega_hat"])
     if title:
         fig.suptitle(title, fontsize=10)
     return fig

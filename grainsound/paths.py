@@ -48,7 +48,7 @@ WAVES_LINEAR_RESULT = WAVES_DIR + "/linear.h5"
 #: mean ± std over seeds per (P̂, ω̂, γ̂), written by the waves aggregate job
 WAVES_BY_PRESSURE = RESULTS + "/waves_by_pressure.csv"
 #: figures of a waves sweep (PNG and PDF each): Figs. 4.8/4.9, 4.6/4.7 and 5.2 of the thesis
-WAVES_FIGURE_NAMES = ("waves_dispersion", "waves_displacement", "waves_amplitude")
+WAVES_FIGURE_NAMES = ("waves_dispersion", "waves_displacement", "waves_amplitude", "waves_grain_motion")
 
 
 def figure(stem: str, ext: str = "png") -> str:

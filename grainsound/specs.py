@@ -196,6 +196,10 @@ class WavesRun:
     engine : str
         ``lammps`` (the time-domain MD, ``lammps_inputs/waves.lmp``) or ``linear`` (the packing's
         exact steady state, ``grainsound.waves_jobs.solve_linear_run``).
+    record : str
+        LAMMPS frames kept: ``lockin`` (the last ``lockin_periods`` periods, the default) or ``run``
+        (every sample from t̂ = 0, for the grain-motion figure, thesis Fig. 5.1; the lock-in still
+        uses the last ``lockin_periods`` only).
     """
 
     name: str
@@ -217,6 +221,7 @@ class WavesRun:
     slab_width: float = 1.0
     slab_average: str = "median"
     engine: str = "lammps"
+    record: str = "lockin"
 
     @property
     def run_id(self) -> str:
@@ -226,6 +231,9 @@ class WavesRun:
 
     def as_dict(self) -> dict:
         out = asdict(self)
+        if out["record"] == "lockin":
+            # the default is left out, so that runs made before the key existed keep their params
+            del out["record"]
         out["run_id"] = self.run_id
         return out
 

@@ -70,7 +70,7 @@ def expand(config: dict) -> list[WavesRun]:
             samples_per_period=int(drive["samples_per_period"]), tolerance=float(config["timestep"]["tolerance"]),
             absorber_length=float(block["absorber_length"]), absorber_strength=float(block["absorber_strength"]),
             absorber_slabs=int(block["absorber_slabs"]), slab_width=float(block["slab_width"]),
-            slab_average=str(block["slab_average"]),
+            slab_average=str(block["slab_average"]), record=str(block["record"]),
             engine=config["engine"],
         )
         if run.run_id in seen:
@@ -279,6 +279,7 @@ class WavesPlan:
     n_steps: int
     sample_start: int
     thermo_every: int
+    lockin_start: int
     settle_time: float
     fit_length_target: float
     reflection_free_length: float
@@ -294,6 +295,7 @@ class WavesPlan:
                "samples_per_period": t.samples_per_period, "integrator_error": t.error_estimate,
                "limited_by": t.limited_by, "n_periods": self.n_periods, "n_steps": self.n_steps,
                "sample_start": self.sample_start, "thermo_every": self.thermo_every,
+               "lockin_start": self.lockin_start,
                "duration": self.duration, "settle_time": self.settle_time,
                "fit_length_target": self.fit_length_target,
                "reflection_free_length": self.reflection_free_length}
@@ -361,10 +363,11 @@ def plan_waves_run(run: WavesRun, bounds: PackingBounds) -> WavesPlan:
     n_steps = n_periods * tplan.steps_per_period
     duration = n_steps * tplan.dt_hat
     reflection_free = (math.inf if run.absorber_length > 0 else 2.0 * length - bounds.c_max * duration)
-    sample_start = (n_periods - run.lockin_periods) * tplan.steps_per_period
+    lockin_start = (n_periods - run.lockin_periods) * tplan.steps_per_period
+    sample_start = 0 if run.record == "run" else lockin_start
     thermo_every = max(tplan.sample_every, (n_steps // 20) // tplan.sample_every * tplan.sample_every)
     return WavesPlan(timestep=tplan, n_periods=n_periods, n_steps=n_steps, sample_start=sample_start,
-                     thermo_every=thermo_every, settle_time=settle, fit_length_target=fit_target,
+                     thermo_every=thermo_every, lockin_start=lockin_start, settle_time=settle, fit_length_target=fit_target,
                      reflection_free_length=reflection_free, bounds=bounds)
 
 

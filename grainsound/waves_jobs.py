@@ -18,7 +18,7 @@ import pandas as pd
 
 from analysis.elastic import longitudinal_modulus
 from analysis.linear_response import LinearSystem, driven_response, energy_balance
-from analysis.figures import save_figure, waves_dispersion_figure, waves_field_figure
+from analysis.figures import save_figure, waves_dispersion_figure, waves_field_figure, waves_grain_motion_figure
 from analysis.results import (WAVES_COLUMNS, WAVES_TIMING_COLUMNS, atomic_write_csv, load_packing,
                               load_waves_run, provenance, waves_by_pressure, waves_row, waves_timing_row,
                               write_waves_run)
@@ -121,7 +121,10 @@ def extract_run(params: Path, run_json: Path, deck: Path, packing_h5: Path, resu
     displacement = x - x0
     finite_ok = bool(np.isfinite(displacement).all())
     walls, rattler = np.asarray(g["walls"]), np.asarray(g["rattler"], bool)
-    fit = fit_waves(time, np.where(np.isfinite(displacement), displacement, 0.0), x0, walls == 0, rattler,
+    # waves.record = run keeps every frame from t̂ = 0 (the grain-motion figure); the lock-in uses the last periods
+    lock = steps >= plan.get("lockin_start", plan["sample_start"])
+    fit = fit_waves(time[lock], np.where(np.isfinite(displacement[lock]), displacement[lock], 0.0), x0, walls == 0,
+                    rattler,
                     run["omega_hat"], x_left=plan["packing_x_left"], x_right=plan["packing_x_right"],
                     d_max=plan["packing_d_max"], slab_width=run["slab_width"], wall_skip=WALL_SKIP,
                     absorber_length=run["absorber_length"], reflection_free_length=plan["reflection_free_length"],
@@ -224,7 +227,8 @@ def aggregate(results: list[Path], summary: Path, timings: Path | None = None,
 
 def make_figures(summary: Path, by_pressure: Path, field_results: list[Path], out_dir: Path, name: str) -> None:
     """Figures of a waves sweep (PNG and PDF): α̂, ĉ, ĉ/c_L against ω̂γ̂ by pressure (Figs. 4.8/4.9),
-    Re Z against x₀ (Figs. 4.6/4.7) and |Z| against x₀ with the fit (Fig. 5.2) for ``field_results``."""
+    Re Z against x₀ (Figs. 4.6/4.7), |Z| against x₀ with the fit (Fig. 5.2) and grain x(t) (Fig. 5.1)
+    for ``field_results``."""
     out_dir = Path(out_dir)
     frame, table = pd.read_csv(summary), pd.read_csv(by_pressure)
     loaded = [load_waves_run(p) for p in field_results]
@@ -237,6 +241,8 @@ def make_figures(summary: Path, by_pressure: Path, field_results: list[Path], ou
                 out_dir / "waves_displacement", prov)
     save_figure(waves_field_figure(loaded, "amplitude", title=f"{name}: amplitude |Z|/A and the slab fit"),
                 out_dir / "waves_amplitude", prov)
+    save_figure(waves_grain_motion_figure(loaded, title=f"{name}: grain motion x(t), four depths in the fit window"),
+                out_dir / "waves_grain_motion", prov)
 
 
 def run_point(run: WavesRun, folder: Path, template: Path, packing_h5: Path, packing_data: Path,

@@ -137,6 +137,8 @@ rule waves_figures:
                             category="Waves"),
         amplitude=report(paths.figure("waves_amplitude"), caption="../report/waves_amplitude.rst",
                          category="Waves"),
+        grain_motion=report(paths.figure("waves_grain_motion"), caption="../report/waves_grain_motion.rst",
+                            category="Waves"),
         pdf=[paths.figure(fig, "pdf") for fig in paths.WAVES_FIGURE_NAMES],
     params:
         name=NAME,

@@ -275,6 +275,14 @@ properties:
           extraction reaches".
         enum: [median, coherent]
         default: median
+      record:
+        type: string
+        description: >
+          LAMMPS frames kept in signal.dump and result.h5: lockin (the last drive.lockin_periods
+          periods, the default) or run (every sample from t = 0, for the grain-motion figure, thesis
+          Fig. 5.1; larger files; the lock-in still uses the last lockin_periods only).
+        enum: [lockin, run]
+        default: lockin
   fit:
     type: object
     description: Data fit (system fit), see analysis/fitting.py and docs/physical_units.md.

@@ -1,0 +1,30 @@
+# The 3D campaign sized for a workstation (docs/waves.md, "3D campaign"): 3200 spheres in a
+# W = 4 channel (about 200 d long, 4.9 d square cross-section; packing.DIMENSION_DEFAULTS),
+# three pressures x two seeds, 8 frequencies x 3 dashpots, engine: linear (LAMMPS cross-check
+# points: scripts/waves_lammps_subset.py).  Packings build in minutes on one core.
+#   snakemake --cores 1 --configfile config/thesis_3d.yaml
+#   scripts/waves_campaign_report.py results/thesis_3d
+name: thesis_3d
+system: waves
+engine: linear
+dimension: 3
+n_grains: 3200
+packing:
+  width_factor: 4
+drive:
+  mode: continuous
+  amplitude: 1.0e-6
+  ramp_periods: 2
+  lockin_periods: 4
+  samples_per_period: 32
+timestep:
+  tolerance: 1.0e-2
+waves:
+  absorber_length: 40.0
+  absorber_strength: 1.0
+  slab_width: 1.0
+sweep:
+  pressure: [0.1, 0.01, 0.001]
+  seed: [1, 2]
+  omega_hat: [0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.4, 2.0]
+  gamma_hat: [0.1, 0.3, 1.0]
