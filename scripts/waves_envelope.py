@@ -31,9 +31,9 @@ import numpy as np
 from analysis.figures import save_figure
 from analysis.grain_motion import (channel_modes, envelope_modulation, motion_spectrum, period_lockin,
                                    simulate_driven, spectral_peaks)
-from analysis.linear_response import LinearSystem
+from analysis.linear_response import LinearSystem, driven_response
 from analysis.results import load_packing
-from analysis.signals import read_dump_positions
+from analysis.signals import lockin, read_dump_positions
 from grainsound.decks import render_deck
 from grainsound.packing_jobs import run_packing_job
 from grainsound.runner import run_and_record
@@ -87,10 +87,16 @@ def _lammps_thesis_run(run: WavesRun, packing_dir: Path, work: Path, probes: np.
     return plan, steps * plan.timestep.dt_hat, x[:, order] - x_init, info
 
 
-def _line_table(name, motion, system, cavity, probes_depth, t_min, omega_hat):
+def _line_table(name, motion, system, cavity, probes_depth, t_min, omega_hat, steady, lockin_periods=4):
     spec = motion_spectrum(motion.time, motion.displacement, t_min=t_min)
     lock = period_lockin(motion.time, motion.displacement, omega_hat)
     mod = envelope_modulation(lock, t_min)
+    # the pipeline's lock-in (analysis.signals.lockin: cos, sin, constant, drift) over the last periods,
+    # against the exact time-discrete steady state: what the envelope does to a measured Z
+    per = int(round(2 * math.pi / omega_hat / (motion.time[1] - motion.time[0])))
+    last = slice(len(motion.time) - lockin_periods * per, None)
+    z = lockin(motion.time[last], motion.displacement[last], omega_hat).amplitude
+    bias = np.abs(z - steady) / np.abs(steady)
     rows = []
     for c, depth in enumerate(probes_depth):
         w, a = spectral_peaks(spec, c, omega_max=0.5 * omega_hat, n_peaks=3, relative_height=1e-6)
@@ -100,6 +106,7 @@ def _line_table(name, motion, system, cavity, probes_depth, t_min, omega_hat):
                      "low_line": float(a[0]) if len(a) else 0.0,
                      "low_lines_omega": " ".join(f"{v:.5f}" for v in w),
                      "envelope_rms": float(mod[0, c]), "baseline_rms": float(mod[1, c]),
+                     "lockin_bias": float(bias[c]),
                      "resolution": spec.resolution})
     return rows, spec, lock
 
@@ -183,7 +190,8 @@ def main() -> None:
         motion = simulate_driven(sys_c, omega, gamma, dt_c, steps_c, ramp_periods=case["ramp"], amplitude=amplitude,
                                  eta=eta, grains=probes, record_every=every_c)
         elapsed = time.perf_counter() - t0
-        r, s, lock = _line_table(name, motion, sys_c, cavity, depth, t_min, omega)
+        steady = 1j * amplitude * driven_response(sys_c, omega, gamma, dt_hat=dt_c, eta=eta).x_amplitude[probes]
+        r, s, lock = _line_table(name, motion, sys_c, cavity, depth, t_min, omega, steady)
         if case.get("copies", 1) > 1:
             cav2 = channel_modes(sys_c, n_modes=40)
             for row in r:
@@ -195,8 +203,9 @@ def main() -> None:
         spectra[name] = (s, motion, lock)
         print(f"{name}: {elapsed:.1f} s; " + "; ".join(
             f"x={row['depth']:.0f}: low {row['low_line_omega']:.4f} ({row['low_line'] / amplitude:.2e} A), "
-            f"drive {row['drive_line'] / amplitude:.2e} A, env {row['envelope_rms']:.2g}, base {row['baseline_rms']:.2g}"
-            for row in r))
+            f"drive {row['drive_line'] / amplitude:.2e} A, env {row['envelope_rms']:.2g}, base {row['baseline_rms']:.2g}, "
+            f"lock-in bias {row['lockin_bias']:.2g}"
+            for row in r), flush=True)
         if name.startswith("thesis") and lammps is not None:
             t_l, u_l = lammps
             n = min(len(t_l), len(motion.time))
@@ -204,7 +213,7 @@ def main() -> None:
                 raise RuntimeError("LAMMPS and the integrator sample different times")
             err = np.linalg.norm(u_l[:n] - motion.displacement[:n], axis=0) / np.linalg.norm(motion.displacement[:n], axis=0)
             out["lammps_vs_integrator_rel_l2"] = err.tolist()
-            print("LAMMPS vs linear integrator, relative L2 per probe over the whole record:", err)
+            print("LAMMPS vs linear integrator, relative L2 per probe over the whole record:", err, flush=True)
 
     args.figures.mkdir(parents=True, exist_ok=True)
     with open(args.figures / "waves_envelope.csv", "w", newline="") as fh:

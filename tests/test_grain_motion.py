@@ -11,7 +11,7 @@ import pytest
 
 from analysis.grain_motion import (channel_modes, envelope_modulation, motion_spectrum, period_lockin,
                                    simulate_driven, spectral_peaks, wall_displacement)
-from analysis.linear_response import chain_system, driven_response
+from analysis.linear_response import LinearSystem, chain_system, driven_response
 
 
 def test_wall_displacement_is_the_decks_drive():
@@ -89,3 +89,55 @@ def test_spectrum_scaling_and_checks():
         motion_spectrum(np.r_[t[:10], t[11:20]], u[:19])
     with pytest.raises(ValueError, match="whole periods"):
         period_lockin(t, u, 1.7)
+
+
+@pytest.mark.lammps
+def test_packing_transient_rings_in_its_longitudinal_cavity_modes(tmp_path):
+    """A 600-disc 2D packing in the thesis geometry (W = 10, a ≈ 54 d closed channel), the thesis's
+    abrupt start, no absorber, γ̂ = 0.1.
+
+    * The channel's first longitudinal mode (channel_modes) sits at πc_L/L, c_L the independent
+      quasi-static speed of analysis.elastic: within 5 % (the static c_L and the modes' plane-wave
+      speed differ by 0.9–2.5 % per packing, docs/waves.md; L between the walls' innermost centres
+      is uncertain by about half a large diameter, 1.3 % here; measured 1 % on a 2000-disc packing).
+    * Long after the drive's own wave has decayed, the strongest line below ω̂/2 of a deep grain's
+      motion is one of the channel's first three longitudinal modes, within a quarter of the record's
+      resolution 2π/T (the lattice test's criterion; Kelvin–Voigt damps these modes only at
+      γ̂ω̂²/2 ≈ 1e-4–1e-3, so they ring through the record).
+    * The deck's sin² ramp of 3 periods lowers that line by more than 10× (the ramp's spectrum at
+      ω̂_n ≪ ω̂ falls as (ω̂T_r)^-3; measured 38× on the 2000-disc packing)."""
+    from analysis.elastic import longitudinal_modulus
+    from analysis.results import load_packing
+    from grainsound.packing_jobs import run_packing_job
+    from grainsound.specs import PackingRun
+    from tests.conftest import PACKING_TEMPLATES
+
+    spec = PackingRun(name="t", dimension=2, n_grains=600, pressure_target=1e-2, seed=3)
+    run_packing_job(spec.as_dict(), tmp_path / "packing.h5", tmp_path / "packing.data", tmp_path / "log.lammps",
+                    PACKING_TEMPLATES, progress=lambda message: None)
+    system = LinearSystem.from_packing(load_packing(tmp_path / "packing.h5"))
+    modes = channel_modes(system, n_modes=40, n_profiles=3)
+    c_l = longitudinal_modulus(system, wall_skip=2.0).c_longitudinal
+    predicted = math.pi * c_l / modes.length
+    first = modes.longitudinal_frequency(1)
+    print(f"first longitudinal mode {first:.5f}, πc_L/L {predicted:.5f} (L = {modes.length:.2f} d)")
+    assert first == pytest.approx(predicted, rel=0.05)
+    x = system.positions[:, 0]
+    ok = (system.walls == 0) & ~system.rattler & ~system.isolated
+    x_left = x[system.walls == -1].max()
+    deep = np.array([int(np.argmin(np.where(ok, np.abs(x - x_left - 0.6 * modes.length), np.inf)))])
+    omega, gamma, dt = 0.5, 0.1, 2 * math.pi / 0.5 / 144
+    n_steps = 144 * 120
+    spectra = {}
+    for ramp in (0, 3):
+        motion = simulate_driven(system, omega, gamma, dt, n_steps, ramp_periods=ramp, grains=deep, record_every=4)
+        spectra[ramp] = motion_spectrum(motion.time, motion.displacement, t_min=0.3 * motion.time[-1])
+    spec0 = spectra[0]
+    peaks, _ = spectral_peaks(spec0, omega_max=0.5 * omega)
+    cavity = np.array([modes.longitudinal_frequency(n) for n in (1, 2, 3)])
+    nearest = cavity[np.argmin(np.abs(cavity - peaks[0]))]
+    print(f"strongest low line {peaks[0]:.5f}; cavity modes {np.round(cavity, 5)}; resolution {spec0.resolution:.4f}")
+    assert abs(peaks[0] - nearest) < 0.25 * spec0.resolution
+    line = [float(np.interp(nearest, s.omega_hat, s.amplitude[:, 0])) for s in (spectra[0], spectra[3])]
+    print(f"line: abrupt {line[0]:.3e}, ramp 3 {line[1]:.3e}")
+    assert line[1] < 0.1 * line[0]
