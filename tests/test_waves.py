@@ -237,3 +237,27 @@ def test_prebuilt_packing_runs_through_the_real_job(tmp_path):
     assert np.isfinite([f["k_hat"], f["alpha_hat"], f["k_hat_err"], f["alpha_hat_err"]]).all()
     assert f["k_hat"] > 0 and f["alpha_hat"] > 0
     assert result.packing["packing_h5"] == f"packings/{packing.run_id}/packing.h5"
+
+
+@pytest.mark.lammps
+def test_record_run_keeps_every_frame_and_the_same_fit(tmp_path):
+    """``waves.record: run`` (the grain-motion figure, thesis Fig. 5.1) records from t̂ = 0; the
+    dynamics and the lock-in frames are those of the default record, so the fit is identical
+    (bitwise: the same deck but for the dump's delay), and the figure draws from either."""
+    from analysis.figures import waves_grain_motion_figure
+
+    data, h5 = write_square_lattice(tmp_path / "packing", 60, 4, SPACING)
+    results = {}
+    for record in ("lockin", "run"):
+        run = _lattice_run(1.0, 1.0, record=record)
+        results[record] = load_waves_run(run_point(run, tmp_path / record, WAVES_TEMPLATE, h5, data))
+    short, full = results["lockin"], results["run"]
+    assert full.fit["k_hat"] == short.fit["k_hat"] and full.fit["alpha_hat"] == short.fit["alpha_hat"]
+    t_short, u_short = short.signal()
+    t_full, u_full = full.signal()
+    plan = full.plan
+    assert t_full[0] == 0.0 and len(t_full) == plan["n_steps"] // plan["sample_every"] + 1
+    assert len(t_short) < len(t_full) and np.array_equal(u_full[-len(t_short):], u_short)
+    assert "record" not in short.parameters and full.parameters["record"] == "run"
+    fig = waves_grain_motion_figure([short, full])
+    assert len(fig.axes) == 8
