@@ -39,6 +39,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
     parser.add_argument("--omega", type=float, nargs="+", default=[0.02, 0.05, 0.1])
     parser.add_argument("--gamma", type=float, default=0.1)
+    parser.add_argument("--dimension", type=int, default=2, choices=[2, 3], help="the packings' D (their id prefix)")
     parser.add_argument("--window-wavelengths", type=float, default=4.0)
     parser.add_argument("--layer-wavelengths", type=float, default=3.0)
     parser.add_argument("--modes", type=int, default=40, help="lowest modes for the plane-wave c_L (0: skip)")
@@ -48,7 +49,7 @@ def main() -> None:
     start_all = time.perf_counter()
     for pressure in args.pressures:
         for seed in args.seeds:
-            packing = load_packing(args.packings / f"d2_p{pressure:g}_s{seed}" / "packing.h5")
+            packing = load_packing(args.packings / f"d{args.dimension}_p{pressure:g}_s{seed}" / "packing.h5")
             base = LinearSystem.from_packing(packing)
             el = longitudinal_modulus(base)
             c_modes = math.nan

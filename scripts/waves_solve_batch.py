@@ -1,0 +1,47 @@
+"""The linear engine's solves of a waves config in one process (no Snakemake job per run).
+
+    PYTHONPATH=$PWD .venv/bin/python scripts/waves_solve_batch.py config/thesis_3d.yaml
+
+Each run is :func:`grainsound.waves_jobs.solve_linear_run`, written to the path the rule
+``solve_waves_linear`` writes (``grainsound.paths.WAVES_LINEAR_RESULT``), skipped if it exists; the
+packings must exist (``snakemake ... --until build_packing``).  Afterwards ``snakemake`` aggregates
+and draws the figures as usual.  Why: on a loaded workstation the per-job start-up of Snakemake and
+the imports (10–40 s per job at load 10) dwarf a solve (0.3–1.6 s for 3200 spheres).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import yaml
+
+from grainsound import paths
+from grainsound.config import validate_config
+from grainsound.waves import expand
+from grainsound.waves_jobs import solve_linear_run
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("config", type=Path)
+    args = parser.parse_args()
+    config = validate_config(yaml.safe_load(args.config.read_text()))
+    if config["engine"] != "linear":
+        raise SystemExit(f"{args.config}: engine is {config['engine']!r}; this batch is for engine: linear")
+    start, done = time.perf_counter(), 0
+    for run in expand(config):
+        out = Path(paths.WAVES_LINEAR_RESULT.format(name=config["name"], waves_id=run.run_id))
+        if out.exists():
+            continue
+        packing = Path(paths.PACKING_H5.format(name=config["name"], packing_id=run.packing_id))
+        out.parent.mkdir(parents=True, exist_ok=True)
+        solve_linear_run(run.as_dict(), packing, out)
+        done += 1
+        print(f"{run.run_id}: {time.perf_counter() - start:.1f} s", flush=True)
+    print(f"{done} solves in {time.perf_counter() - start:.1f} s wall")
+
+
+if __name__ == "__main__":
+    main()
