@@ -27,8 +27,9 @@ def test_integrator_reaches_the_time_discrete_steady_state():
     """A damped chain (the thesis's, as a packing) with an absorbing layer: after the start-up has decayed, the last period's
     lock-in equals the time-discrete steady state (driven_response with the same Δt̂), whose
     recursion the integrator runs.  The slowest transient, the lowest cavity mode, decays at
-    least as e^{−γ̂ω̂₁²t̂/2} (the absorber only adds to it): ω̂₁ ≈ 0.16 here, so after t̂ = 2500 it is
-    below e^{−16} ≈ 1e-7; 1e-5 leaves room for the period's lock-in leakage of that remainder."""
+    least as e^{−γ̂ω̂₁²t̂/2} (the absorber only adds to it): ω̂₁ = 2 sin(π/42) = 0.150 here, so after
+    t̂ = 400·2π it is below e^{−28}; what is left is round-off (measured 3e-14).  1e-5 is far above
+    both and far below any slip of the recursion (a dashpot on the wrong velocity shows at 1e-2)."""
     system = chain_system(22)
     omega, gamma, dt = 1.0, 1.0, 2 * math.pi / 200
     eta = np.where((system.positions[:, 0] > 12.0) & (system.walls == 0), 0.5, 0.0)
