@@ -46,7 +46,7 @@ from analysis.signals import ChainSignal
 
 __all__ = ["SCHEMA", "SUMMARY_COLUMNS", "TIMING_COLUMNS", "timing_row", "is_complete", "IncompleteResult",
            "RunResult", "write_run", "load_run",
-           "PACKING_SCHEMA", "PACKING_COLUMNS", "PackingResult", "write_packing", "load_packing", "packing_row",
+           "PACKING_SCHEMA", "PACKING_COLUMNS", "PackingResult", "write_packing", "load_packing", "read_packing_parameters", "packing_row",
            "summary_row", "provenance", "atomic_write_csv",
            "WAVES_SCHEMA", "WAVES_COLUMNS", "WAVES_TIMING_COLUMNS", "WavesResult", "write_waves_run", "load_waves_run",
            "waves_row", "waves_timing_row", "WAVES_BY_PRESSURE_COLUMNS", "waves_by_pressure"]
@@ -473,6 +473,19 @@ def load_packing(path: str | Path) -> PackingResult:
                 contacts={key: ds[()] for key, ds in h5["contacts"].items()},
                 stress=h5["stress"][()])
     return result
+
+
+def read_packing_parameters(path: str | Path) -> dict:
+    """The ``parameters`` of a complete packing file only (its identity), without loading its arrays.
+
+    Raises :class:`IncompleteResult` for an incomplete, corrupted or foreign file, as :func:`load_packing`.
+    """
+    path = Path(path)
+    with _refuse_unreadable(path, "packing"):
+        with h5py.File(path, "r") as h5:
+            if h5.attrs.get("schema") != PACKING_SCHEMA or not bool(h5.attrs.get("complete", False)):
+                raise IncompleteResult(f"{path}: not a complete {PACKING_SCHEMA} file")
+            return json.loads(h5["parameters"].attrs["json"])
 
 
 def packing_row(result: PackingResult) -> dict:

@@ -32,7 +32,8 @@ from analysis.packing import JAMMING_PHI, grain_volume
 from grainsound import paths
 from grainsound.specs import ConfigError, PackingRun
 
-__all__ = ["SYSTEM", "DIMENSION_DEFAULTS", "complete_config", "expand", "check", "check_config", "targets",
+__all__ = ["SYSTEM", "DIMENSION_DEFAULTS", "complete_config", "expand", "reuses_packings", "packing_sweep", "check",
+           "check_config", "targets",
            "result_files", "species_diameters", "initial_box", "initial_configuration", "wall_flags"]
 
 SYSTEM = "packing"
@@ -63,10 +64,24 @@ BUILT_FOR = (SYSTEM, "waves")
 
 
 def expand(config: dict) -> list[PackingRun]:
-    """All packings of a validated config (pressure outer, seed inner), also for systems that use them."""
-    if config.get("system") not in BUILT_FOR:
+    """The packings this sweep builds (pressure outer, seed inner), also for systems that use them.
+
+    None when a waves sweep reuses another sweep's packings (``packings_from``): they are inputs
+    then, never planned as ``build_packing`` jobs.
+    """
+    if config.get("system") not in BUILT_FOR or reuses_packings(config):
         return []
     return packings_of(config)
+
+
+def reuses_packings(config: dict) -> bool:
+    """True if a waves sweep takes its packings from another sweep (config key ``packings_from``)."""
+    return config.get("system") == "waves" and bool(config.get("packings_from"))
+
+
+def packing_sweep(config: dict) -> str:
+    """The sweep whose results folder holds this config's packings: ``packings_from`` or its own ``name``."""
+    return config["packings_from"] if reuses_packings(config) else config["name"]
 
 
 def packings_of(config: dict) -> list[PackingRun]:

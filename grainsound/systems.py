@@ -64,12 +64,14 @@ class SpecTable:
         """A regular expression matching exactly the ids (the rules' wildcard constraint)."""
         return "|".join(map(re.escape, sorted(self.by_id))) or "no-such-id"
 
-    def path_of(self, pattern: str):
+    def path_of(self, pattern: str, **fixed):
         """An input function: ``pattern`` filled from the job's wildcards and its spec's values
-        (e.g. the packing files of a waves run, named by the spec's ``packing_id``)."""
+        (e.g. the packing files of a waves run, named by the spec's ``packing_id``); ``fixed``
+        values override both (e.g. ``name=`` the sweep that built a reused packing)."""
 
         def path(wildcards) -> str:
-            return pattern.format(**{**self.by_id[getattr(wildcards, self.wildcard)], **dict(wildcards.items())})
+            values = {**self.by_id[getattr(wildcards, self.wildcard)], **dict(wildcards.items()), **fixed}
+            return pattern.format(**values)
 
         path.__name__ = f"path_of_{pattern.rsplit('/', 1)[-1].replace('.', '_')}"
         return path

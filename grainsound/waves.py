@@ -21,18 +21,20 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from analysis.results import PackingResult
+from analysis.results import IncompleteResult, PackingResult, read_packing_parameters
 from grainsound import paths
 from grainsound.packing import check as check_packing
-from grainsound.packing import complete_config, initial_configuration, packings_of
+from grainsound.packing import complete_config, initial_configuration, packing_sweep, packings_of, reuses_packings
 from grainsound.specs import ConfigError, PackingRun, WavesRun
 from grainsound.timestep import STABILITY_SAFETY, TimestepPlan, integrator_error, plan_timestep, stability_limit
 
-__all__ = ["SYSTEM", "ENGINES", "complete_config", "expand", "check_config", "check_against_packing", "targets", "result_files",
+__all__ = ["SYSTEM", "ENGINES", "complete_config", "expand", "check_config", "check_reused_packings", "packing_sweep",
+           "check_against_packing", "targets", "result_files",
            "run_results", "figure_runs", "figure_files", "absorber_damping",
            "PackingBounds", "packing_bounds", "WavesPlan", "plan_waves_run", "deck_variables",
            "AMPLITUDE_OVERLAP_FRACTION", "MIN_FIT_LENGTH", "WALL_SKIP"]
@@ -111,11 +113,54 @@ def check_config(config: dict) -> None:
         if block["absorber_length"] > 0 and block["absorber_strength"] <= 0:
             raise ConfigError("waves.absorber_strength must be > 0 when waves.absorber_length > 0 "
                               "(or set absorber_length: 0 to disable the absorber)")
+    check_reused_packings(config)
     for omega_hat in config["sweep"]["omega_hat"]:
         period = 2 * math.pi / float(omega_hat)
         if period * (config["drive"]["ramp_periods"] + config["drive"]["lockin_periods"]) > 1e5:
             raise ConfigError(f"sweep.omega_hat = {omega_hat}: ramp and lock-in alone last more than 1e5 "
                               "time units. Allowed: a larger omega_hat or fewer periods")
+
+
+#: Packing parameters that are not its identity: the sweep it was built for.
+_NOT_IDENTITY = ("name",)
+
+
+def check_reused_packings(config: dict) -> None:
+    """``packings_from``: every packing this config defines must already exist in that sweep's folder
+    (``packing.h5`` and ``packing.data``), built with exactly this config's identity (dimension,
+    n_grains, the ``packing`` block, pressure, seed).  Runs before any LAMMPS time; relative to the
+    working directory, as every results path; :class:`ConfigError` naming the key otherwise."""
+    if not reuses_packings(config):
+        return
+    source = packing_sweep(config)
+    if source == config["name"]:
+        raise ConfigError(f"packings_from = {source!r} names this sweep itself. Allowed: the name of another "
+                          "sweep whose results folder holds the packings, or null to build them here")
+    for packing in packings_of(config):
+        h5 = paths.PACKING_H5.format(name=source, packing_id=packing.run_id)
+        data = paths.PACKING_DATA.format(name=source, packing_id=packing.run_id)
+        missing = [p for p in (h5, data) if not os.path.exists(p)]
+        if missing:
+            raise ConfigError(
+                f"packings_from = {source!r}: packing {packing.run_id} (P̂ = {packing.pressure_target:g}, seed "
+                f"{packing.seed}) is not in that sweep: {', '.join(missing)} missing (in {os.getcwd()}). Allowed: "
+                f"a sweep that built every packing of sweep.pressure × sweep.seed with these packing values, "
+                "or packings_from: null to build them here")
+        try:
+            stored = read_packing_parameters(h5)
+        except IncompleteResult as exc:
+            raise ConfigError(f"packings_from = {source!r}: {exc}. Rebuild it in sweep {source!r}, or "
+                              "packings_from: null") from None
+        wanted = packing.as_dict()
+        differ = sorted(k for k in set(wanted) | set(stored) if k not in _NOT_IDENTITY
+                        and stored.get(k, "<absent>") != wanted.get(k, "<absent>"))
+        if differ:
+            detail = ", ".join(f"{k} = {stored.get(k, '<absent>')!r} there, {wanted.get(k, '<absent>')!r} here"
+                               for k in differ)
+            raise ConfigError(
+                f"packings_from = {source!r}: packing {packing.run_id} in {h5} was built with other values "
+                f"({detail}). Allowed: the same dimension, n_grains, packing block, pressure and seed as "
+                "that sweep, or packings_from: null to build these packings here")
 
 
 def targets(config: dict) -> list[str]:
@@ -153,7 +198,10 @@ def figure_runs(config: dict) -> list[str]:
 
 
 def result_files(config: dict) -> list[str]:
-    """The per-run HDF5 results of the sweep and the packings they use (corruption guard)."""
+    """The per-run HDF5 results of the sweep and the packings it builds (corruption guard; another
+    sweep's packings, ``packings_from``, are never moved aside from here: check_config refuses them)."""
+    if reuses_packings(config):
+        return run_results(config)
     name = config["name"]
     packings = sorted({run.packing_id for run in expand(config)})
     return run_results(config) + [paths.PACKING_H5.format(name=name, packing_id=pid) for pid in packings]

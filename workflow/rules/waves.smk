@@ -6,6 +6,8 @@ from grainsound import waves as waves_system
 
 # every validated value of each run: its identity (execution settings are not in it)
 WAVES_RUNS = SpecTable(waves_system.expand(config), "waves_id")
+# the sweep whose folder holds the packings: this one, or packings_from (reused, never rebuilt)
+PACKING_SWEEP = waves_system.packing_sweep(config)
 
 
 wildcard_constraints:
@@ -25,7 +27,7 @@ else:
 rule render_waves_deck:
     input:
         template=str(TEMPLATES / "waves.lmp"),
-        packing_h5=WAVES_RUNS.path_of(paths.PACKING_H5),
+        packing_h5=WAVES_RUNS.path_of(paths.PACKING_H5, name=PACKING_SWEEP),
     output:
         deck=paths.WAVES_DECK,
         params=paths.WAVES_PARAMS,
@@ -45,7 +47,7 @@ rule run_waves:
     input:
         deck=paths.WAVES_DECK,
         params=paths.WAVES_PARAMS,
-        packing_data=WAVES_RUNS.path_of(paths.PACKING_DATA),
+        packing_data=WAVES_RUNS.path_of(paths.PACKING_DATA, name=PACKING_SWEEP),
     output:
         run_json=paths.WAVES_RUN_JSON,
         signal=paths.WAVES_SIGNAL,
@@ -77,7 +79,7 @@ rule extract_waves:
         initial=paths.WAVES_INITIAL,
         final=paths.WAVES_FINAL,
         contacts=paths.WAVES_CONTACTS,
-        packing_h5=WAVES_RUNS.path_of(paths.PACKING_H5),
+        packing_h5=WAVES_RUNS.path_of(paths.PACKING_H5, name=PACKING_SWEEP),
     output:
         result=paths.WAVES_RESULT,
     log:
@@ -93,7 +95,7 @@ rule extract_waves:
 # engine: linear — the same runs from the frequency-domain solve of the packing (no deck, no LAMMPS)
 rule solve_waves_linear:
     input:
-        packing_h5=WAVES_RUNS.path_of(paths.PACKING_H5),
+        packing_h5=WAVES_RUNS.path_of(paths.PACKING_H5, name=PACKING_SWEEP),
     output:
         result=paths.WAVES_LINEAR_RESULT,
     params:

@@ -32,6 +32,15 @@ properties:
       step, any γ̂ and ω̂. Both give the same summary.csv columns, with `engine` a column.
     enum: [lammps, linear]
     default: lammps
+  packings_from:
+    type: [string, "null"]
+    description: >
+      System waves only: reuse the packings that another sweep (its `name`, i.e. its folder
+      results/<packings_from>/) built, with no rebuild. Every packing this config defines (dimension,
+      n_grains, the packing block, sweep.pressure x sweep.seed) must exist there with exactly these
+      values, else the run stops before any LAMMPS time naming the key. null = build them here.
+    pattern: "^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$"
+    default: null
   dimension:
     type: integer
     description: >
