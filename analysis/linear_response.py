@@ -69,13 +69,16 @@ from scipy.spatial import cKDTree
 
 from analysis.packing import CONTACT_OVERLAP_FRACTION, ContactNetwork
 
-__all__ = ["find_contacts", "stiffness_matrix", "dashpot_matrix", "anchored_rattlers", "LinearSystem",
+__all__ = ["NETWORKS", "bonded_pairs", "find_contacts", "stiffness_matrix", "dashpot_matrix", "anchored_rattlers", "LinearSystem",
            "chain_system", "time_discrete_factors", "AbsorbingLayer", "layer_reflection_estimate",
            "DrivenResponse", "driven_response", "EnergyBalance", "energy_balance", "power_beyond", "LayerReflection",
            "layer_reflection", "StandingWaveFit", "standing_wave_fit", "NormalModes", "normal_modes",
            "DensityOfStates", "density_of_states", "plane_wave_speeds", "debye_prefactor",
            "debye_departure_frequency"]
 
+#: The contact laws a packing's linear system can represent: the contact network (Hookean contacts
+#: with their pre-stress) or the fixed bonded network of unstressed springs (waves.network).
+NETWORKS = ("contacts", "bonds")
 #: Shift σ (in κ/m_small) of the shift-invert eigen-solver: just below the zero modes, so that
 #: K − σM is non-singular and the lowest modes (zero modes included) converge first.
 EIGEN_SHIFT = -1.0e-6
@@ -147,6 +150,14 @@ def find_contacts(positions: np.ndarray, diameters: np.ndarray, box_lengths: np.
                           force=kappa * overlap)
 
 
+def bonded_pairs(system: "LinearSystem") -> np.ndarray:
+    """The (i, j) pairs, i < j (0-based), that the bonded variant bonds: ``system.network.pairs`` of a
+    ``network="bonds"`` system (every pair with a positive overlap, minimum image in y/z)."""
+    if system.prestress:
+        raise ValueError("bonded_pairs needs a LinearSystem built with network='bonds'")
+    return np.asarray(system.network.pairs, int)
+
+
 def _pair_blocks_to_sparse(n_grains: int, pairs: np.ndarray, blocks: np.ndarray) -> sp.csr_matrix:
     """Assemble Σ_c [[B, −B], [−B, B]] on the dofs (i·D + a) of each pair into a CSR matrix."""
     n_c, dim, _ = blocks.shape
@@ -160,11 +171,15 @@ def _pair_blocks_to_sparse(n_grains: int, pairs: np.ndarray, blocks: np.ndarray)
     return sp.coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsr()
 
 
-def stiffness_matrix(n_grains: int, network: ContactNetwork, kappa: float = 1.0) -> sp.csr_matrix:
+def stiffness_matrix(n_grains: int, network: ContactNetwork, kappa: float = 1.0,
+                     prestress: bool = True) -> sp.csr_matrix:
     """Hessian K of the Hookean contact energy U = Σ_c κδ_c²/2 (units κ).
 
     Per contact the block is B = κ n nᵀ − (f/r)(I − n nᵀ) with f = κδ the compressive force
     and r the centre distance; the restoring force on the displacements u is −K u.
+    ``prestress=False`` drops the geometric term −(f/r)(I − n nᵀ): the Hessian of a network of
+    unstressed springs (rest length = the static distance), i.e. the bonded network of
+    ``lammps_inputs/waves.lmp`` (``network = bonds``: ``bond_style bpm/spring``, r0 = the initial length).
 
     Parameters
     ----------
@@ -174,12 +189,14 @@ def stiffness_matrix(n_grains: int, network: ContactNetwork, kappa: float = 1.0)
         Contacts (``normal``, ``branch``, ``force``).
     kappa : float
         Normal stiffness κ.
+    prestress : bool
+        Keep the geometric (pre-stress) term (the contact network; default) or drop it (bonds).
     """
     dim = network.normal.shape[1]
     n = network.normal
     nn = n[:, :, None] * n[:, None, :]
     tension = (network.force / np.linalg.norm(network.branch, axis=1))[:, None, None]
-    blocks = kappa * nn - tension * (np.eye(dim)[None] - nn)
+    blocks = kappa * nn - (tension * (np.eye(dim)[None] - nn) if prestress else 0.0)
     return _pair_blocks_to_sparse(n_grains, network.pairs, blocks)
 
 
@@ -246,6 +263,7 @@ class LinearSystem:
     dashpot: sp.csr_matrix
     rattler: np.ndarray
     kappa: float = 1.0
+    prestress: bool = True
 
     @property
     def dimension(self) -> int:
@@ -267,21 +285,34 @@ class LinearSystem:
 
     @classmethod
     def from_arrays(cls, positions, diameters, masses, walls, box_lengths, periodic,
-                    kappa: float = 1.0) -> "LinearSystem":
-        """Build the contacts and operators from arrays (see :func:`find_contacts`)."""
+                    kappa: float = 1.0, network: str = "contacts") -> "LinearSystem":
+        """Build the contacts and operators from arrays (see :func:`find_contacts`).
+
+        ``network="bonds"``: the fixed bonded network of ``lammps_inputs/waves.lmp`` instead of the
+        contact network: a bond at every pair with a positive overlap (no round-off threshold:
+        the deck bonds exactly these pairs, :func:`bonded_pairs`), each an unstressed spring κ
+        with the normal dashpot, so K has no pre-stress term.
+        """
+        if network not in NETWORKS:
+            raise ValueError(f"network must be one of {NETWORKS}, got {network!r}")
+        bonds = network == "bonds"
         pos = np.asarray(positions, dtype=float)
         periodic = np.asarray(periodic, dtype=bool)
         walls = np.asarray(walls, dtype=int)
-        net = find_contacts(pos, diameters, box_lengths, periodic, kappa=kappa)
+        net = find_contacts(pos, diameters, box_lengths, periodic, kappa=kappa,
+                            overlap_fraction=0.0 if bonds else CONTACT_OVERLAP_FRACTION)
         anchored = (walls != 0) if not periodic[0] else None
         return cls(positions=pos, diameters=np.asarray(diameters, dtype=float),
                    masses=np.asarray(masses, dtype=float), walls=walls, periodic=periodic,
                    box_lengths=np.asarray(box_lengths, dtype=float), network=net,
-                   stiffness=stiffness_matrix(len(pos), net, kappa), dashpot=dashpot_matrix(len(pos), net),
-                   rattler=anchored_rattlers(len(pos), net.pairs, pos.shape[1], anchored), kappa=kappa)
+                   stiffness=stiffness_matrix(len(pos), net, kappa, prestress=not bonds),
+                   dashpot=dashpot_matrix(len(pos), net),
+                   rattler=anchored_rattlers(len(pos), net.pairs, pos.shape[1], anchored), kappa=kappa,
+                   prestress=not bonds)
 
     @classmethod
-    def from_packing(cls, packing, periodic=None, kappa: float | None = None, copies: int = 1) -> "LinearSystem":
+    def from_packing(cls, packing, periodic=None, kappa: float | None = None, copies: int = 1,
+                     network: str = "contacts") -> "LinearSystem":
         """From a loaded packing (:class:`analysis.results.PackingResult`).
 
         Parameters
@@ -298,6 +329,8 @@ class LinearSystem:
             contacts across the periodic x face become contacts between neighbouring copies.
             Only the first copy's left wall and the last copy's right wall stay walls; x must
             then be open.
+        network : str
+            ``contacts`` (default) or ``bonds`` (:meth:`from_arrays`).
         """
         g = packing.grains
         dim = packing.dimension
@@ -320,7 +353,7 @@ class LinearSystem:
             lengths = lengths * np.where(np.arange(dim) == 0, copies, 1)
         rep = max(copies, 1)
         return cls.from_arrays(positions, np.tile(g["diameters"], rep), np.tile(g["masses"], rep), walls,
-                               lengths, periodic, kappa=kappa)
+                               lengths, periodic, kappa=kappa, network=network)
 
 
 def chain_system(n_grains: int, overlap: float = 0.1, dimension: int = 1, mass: float = 1.0,

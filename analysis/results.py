@@ -540,12 +540,12 @@ WAVES_SCHEMA = "grainsound.waves/1"
 
 #: Columns of a waves sweep's summary.csv, in order.
 WAVES_COLUMNS = [
-    "run_id", "system", "dimension", "engine", "mode", "omega_hat", "gamma_hat", "omega_gamma", "pressure",
+    "run_id", "system", "dimension", "engine", "network", "mode", "omega_hat", "gamma_hat", "omega_gamma", "pressure",
     "pressure_measured", "seed", "packing_id", "packing_h5", "n_grains", "amplitude", "absorber_length",
     "k_hat", "k_hat_err", "alpha_hat", "alpha_hat_err", "c_hat", "c_hat_err", "c_L_hat", "fit_x_min", "fit_x_max",
     "n_fit", "n_slabs", "k_residual", "alpha_residual", "reliable", "reliability", "dt_hat", "integrator_error",
-    "duration", "finite_ok", "contacts_changed", "contacts_changed_backbone", "contacts_ok", "valid",
-    "grainsound_version", "git_commit", "lammps_version",
+    "duration", "finite_ok", "contacts_changed", "contacts_changed_backbone", "contacts_closed_backbone",
+    "contacts_ok", "valid", "grainsound_version", "git_commit", "lammps_version",
 ]
 
 #: Columns of a waves sweep's timings.csv.
@@ -639,7 +639,7 @@ def waves_row(result: WavesResult) -> dict:
     finite = bool(h.get("finite_ok", False))
     row = {
         "run_id": p["run_id"], "system": "waves", "dimension": p["dimension"], "engine": p["engine"],
-        "mode": p["mode"], "omega_hat": p["omega_hat"], "gamma_hat": p["gamma_hat"],
+        "network": p.get("network", "contacts"), "mode": p["mode"], "omega_hat": p["omega_hat"], "gamma_hat": p["gamma_hat"],
         "omega_gamma": p["omega_hat"] * p["gamma_hat"], "pressure": p["pressure"],
         "pressure_measured": pk.get("pressure", math.nan), "seed": p["seed"], "packing_id": p["packing_id"],
         "packing_h5": pk.get("packing_h5", ""), "n_grains": pk.get("n_grains", -1), "amplitude": p["amplitude"],
@@ -655,6 +655,7 @@ def waves_row(result: WavesResult) -> dict:
         "duration": result.plan["duration"], "finite_ok": finite,
         "contacts_changed": int(h.get("contacts_changed", -1)),
         "contacts_changed_backbone": int(h.get("contacts_changed_backbone", -1)),
+        "contacts_closed_backbone": int(h.get("contacts_closed_backbone", 0)),
         "contacts_ok": bool(h.get("contacts_ok", False)), "valid": bool(h.get("valid", False)),
         "grainsound_version": result.provenance.get("grainsound_version", ""),
         "git_commit": result.provenance.get("git_commit", ""),

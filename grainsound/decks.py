@@ -23,6 +23,7 @@ __all__ = ["DeckError", "WORD_VALUES", "template_variables", "render_deck"]
 WORD_VALUES = {
     "drive_mode": frozenset({"continuous", "pulse"}),
     "initial": frozenset({"random", "data"}),  # packing.lmp: create the grains, or read initial.data
+    "network": frozenset({"contacts", "bonds"}),  # waves.lmp: pair granular contacts, or the fixed bonded network
 }
 
 _INDEX_LINE = re.compile(r"^(variable\s+)([A-Za-z_][A-Za-z0-9_]*)(\s+index\s+)(\S+)(.*)$")

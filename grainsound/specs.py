@@ -196,6 +196,9 @@ class WavesRun:
     engine : str
         ``lammps`` (the time-domain MD, ``lammps_inputs/waves.lmp``) or ``linear`` (the packing's
         exact steady state, ``grainsound.waves_jobs.solve_linear_run``).
+    network : str
+        ``contacts`` (Hookean contacts that may open and close) or ``bonds`` (the contact network held
+        fixed: an unstressed spring-dashpot bond at every contact, no pre-stress; docs/waves.md).
     """
 
     name: str
@@ -217,11 +220,15 @@ class WavesRun:
     slab_width: float = 1.0
     slab_average: str = "median"
     engine: str = "lammps"
+    network: str = "contacts"
 
     @property
     def run_id(self) -> str:
-        """Stable folder name, e.g. ``d2_p0.01_s1_w0.5_g1`` (``_<engine>`` appended unless lammps)."""
+        """Stable folder name, e.g. ``d2_p0.01_s1_w0.5_g1`` (``_bonds`` appended for the bonded network,
+        then ``_<engine>`` unless lammps)."""
         base = f"{self.packing_id}_w{self.omega_hat:.6g}_g{self.gamma_hat:.6g}"
+        if self.network != "contacts":
+            base = f"{base}_{self.network}"
         return base if self.engine == "lammps" else f"{base}_{self.engine}"
 
     def as_dict(self) -> dict:

@@ -73,7 +73,7 @@ def expand(config: dict) -> list[WavesRun]:
             absorber_length=float(block["absorber_length"]), absorber_strength=float(block["absorber_strength"]),
             absorber_slabs=int(block["absorber_slabs"]), slab_width=float(block["slab_width"]),
             slab_average=str(block["slab_average"]),
-            engine=config["engine"],
+            engine=config["engine"], network=str(block["network"]),
         )
         if run.run_id in seen:
             raise ConfigError(f"sweep: ω̂={omega_hat}, γ̂={gamma_hat} appears twice for packing "
@@ -434,6 +434,7 @@ def deck_variables(run: WavesRun, plan: WavesPlan) -> dict:
         "sample_start": plan.sample_start,
         "sample_every": plan.timestep.sample_every,
         "thermo_every": plan.thermo_every,
+        "network": run.network,
     }
 
 

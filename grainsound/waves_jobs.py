@@ -11,6 +11,7 @@ import json
 from dataclasses import asdict
 import logging
 import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +27,7 @@ from analysis.signals import read_dump_positions
 from analysis.theory import q_hat_lattice, q_hat_lattice_verlet
 from analysis.waves import fit_field, fit_waves
 from grainsound.decks import render_deck
+from grainsound.packing_data import write_bonded_data
 from grainsound.runner import atomic_write_text, run_and_record
 from grainsound.specs import WavesRun, spec_from_dict
 from grainsound.waves import (WALL_SKIP, absorber_damping, check_against_packing, deck_variables,
@@ -40,6 +42,8 @@ log = logging.getLogger("grainsound")
 RUN_OUTPUTS = ["initial.dump", "signal.dump", "final.dump", "contacts.txt"]
 #: The fixed name under which the packing's data file is handed to the deck.
 DATA_NAME = "packing.data"
+#: ... and the bonded one (``network: bonds``).
+BONDED_DATA_NAME = "bonded.data"
 #: Linear engine: the solve's relative round-off (SuperLU, residual ~1e-15), as the "noise" of its
 #: SNR; with the extraction's MIN_SNR = 1e3, grains above ~1e-10 of the largest amplitude are used.
 LINEAR_ROUNDOFF = 1.0e-13
@@ -68,17 +72,30 @@ def render_run(run_params: dict, template: Path, packing_h5: Path, deck_out: Pat
 
 
 def execute_run(deck: Path, params: Path, packing_data: Path, run_json: Path, log_path: Path,
-                mpi_ranks: int = 1) -> None:
-    """Run a rendered deck on the packing's data file; ``run.json`` is written last."""
+                mpi_ranks: int = 1, packing_h5: Path | None = None) -> None:
+    """Run a rendered deck on the packing's data file; ``run.json`` is written last.
+
+    ``network: bonds`` runs on ``bonded.data``, the packing with a bond at every contact
+    (:func:`grainsound.packing_data.write_bonded_data`, from ``packing_h5``), written for this run.
+    """
     payload = json.loads(Path(params).read_text())
-    info = run_and_record(Path(deck), RUN_OUTPUTS, Path(run_json), Path(log_path), mpi_ranks=mpi_ranks,
-                          inputs={DATA_NAME: Path(packing_data)})
+    with tempfile.TemporaryDirectory() as scratch:
+        inputs = {DATA_NAME: Path(packing_data)}
+        if payload["run"].get("network", "contacts") == "bonds":
+            if packing_h5 is None:
+                raise ValueError("network: bonds needs the packing's packing.h5 (its contact network)")
+            bonded = Path(scratch) / BONDED_DATA_NAME
+            n_bonds = write_bonded_data(Path(packing_h5), Path(packing_data), bonded)
+            log.info("run %s: %d bonds (the fixed network)", payload["run"]["run_id"], n_bonds)
+            inputs = {BONDED_DATA_NAME: bonded}
+        info = run_and_record(Path(deck), RUN_OUTPUTS, Path(run_json), Path(log_path), mpi_ranks=mpi_ranks,
+                              inputs=inputs)
     log.info("run %s: %.1f s wall on %d rank(s), %.3g atom-steps/s", payload["run"]["run_id"],
              info.wall_seconds, mpi_ranks, info.atom_steps_per_second)
 
 
 def _read_final(path: Path) -> np.ndarray:
-    """final.dump rows (id type x vx fx ncontact0 ncontact changed), sorted by id."""
+    """final.dump rows (id type x vx fx ncontact0 ncontact changed closed), sorted by id."""
     return np.loadtxt(path, skiprows=9, ndmin=2)
 
 
@@ -129,11 +146,18 @@ def extract_run(params: Path, run_json: Path, deck: Path, packing_h5: Path, resu
     final = _read_final(folder / "final.dump")
     changed = final[:, 7] > 0
     changed_backbone = int((changed & ~rattler).sum())
+    closed_backbone = int(((final[:, 8] > 0) & ~rattler).sum()) if final.shape[1] > 8 else 0
+    bonded = run.get("network", "contacts") == "bonds"
+    # contacts: any change of a non-rattler's contact count breaks the linear model.  bonds: the bonded
+    # pairs stay linear springs whatever their distance (their crossings of r_i + r_j are counted and
+    # flagged, not fatal); only a pair that was not bonded and closed (pair granular acts) breaks it.
     health = {"finite_ok": finite_ok, "contacts_changed": int(changed.sum()),
-              "contacts_changed_backbone": changed_backbone, "contacts_ok": changed_backbone == 0}
+              "contacts_changed_backbone": changed_backbone, "contacts_closed_backbone": closed_backbone,
+              "contacts_ok": (closed_backbone == 0) if bonded else changed_backbone == 0}
     health["valid"] = bool(finite_ok and health["contacts_ok"])
     health["reason"] = ("ok" if health["valid"] else "non-finite signal" if not finite_ok else
-                        f"{changed_backbone} non-rattler grains changed their contact count")
+                        f"{closed_backbone} non-rattler grains touched a grain they are not bonded to" if bonded
+                        else f"{changed_backbone} non-rattler grains changed their contact count")
     theory = {}
     if packing.protocol.get("lattice"):
         a = float(packing.protocol["spacing"])  # q̂ is per spacing a; α̂, k̂ here are per d
@@ -172,7 +196,7 @@ def solve_linear_run(run_params: dict, packing_h5: Path, result: Path) -> None:
     g = packing.grains
     walls, rattler = np.asarray(g["walls"]), np.asarray(g["rattler"], bool)
     x0 = np.asarray(g["positions"], float)[:, 0]
-    system = LinearSystem.from_packing(packing)
+    system = LinearSystem.from_packing(packing, network=run.network)
     eta = absorber_damping(run, x0, walls)
     response = driven_response(system, run.omega_hat, run.gamma_hat, eta=eta)
     balance = energy_balance(system, response)
@@ -184,7 +208,7 @@ def solve_linear_run(run_params: dict, packing_h5: Path, result: Path) -> None:
                     absorber_length=run.absorber_length, snr=snr, average=run.slab_average)
     energy_ok = abs(balance.relative_residual) < LINEAR_ENERGY_TOLERANCE
     health = {"finite_ok": finite_ok, "contacts_changed": 0, "contacts_changed_backbone": 0,
-              "contacts_ok": True,  # the linear model's contact network is fixed by construction
+              "contacts_closed_backbone": 0, "contacts_ok": True,  # the linear model's contact network is fixed by construction
               "energy_residual": balance.relative_residual, "energy_ok": energy_ok,
               "valid": bool(finite_ok and energy_ok),
               "reason": "ok" if finite_ok and energy_ok else
@@ -246,6 +270,7 @@ def run_point(run: WavesRun, folder: Path, template: Path, packing_h5: Path, pac
     folder.mkdir(parents=True, exist_ok=True)
     deck, params = folder / "in.waves.lmp", folder / "params.json"
     render_run(run.as_dict(), Path(template), Path(packing_h5), deck, params)
-    execute_run(deck, params, Path(packing_data), folder / "run.json", folder / "log.lammps", mpi_ranks=mpi_ranks)
+    execute_run(deck, params, Path(packing_data), folder / "run.json", folder / "log.lammps", mpi_ranks=mpi_ranks,
+                packing_h5=Path(packing_h5))
     extract_run(params, folder / "run.json", deck, Path(packing_h5), folder / "result.h5")
     return folder / "result.h5"

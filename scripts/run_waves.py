@@ -15,7 +15,8 @@ _snakelog.setup(snakemake)  # noqa: F821
 try:
     execute_run(Path(snakemake.input.deck), Path(snakemake.input.params),  # noqa: F821
                 Path(snakemake.input.packing_data), Path(snakemake.output.run_json),  # noqa: F821
-                Path(snakemake.log.lammps), mpi_ranks=snakemake.threads)  # noqa: F821
+                Path(snakemake.log.lammps), mpi_ranks=snakemake.threads,  # noqa: F821
+                packing_h5=Path(snakemake.input.packing_h5))  # noqa: F821
 except RunFailed as exc:
     print(f"[grainsound] {exc}", file=sys.stderr)
     sys.exit(1)

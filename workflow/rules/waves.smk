@@ -48,6 +48,8 @@ rule run_waves:
         deck=paths.WAVES_DECK,
         params=paths.WAVES_PARAMS,
         packing_data=WAVES_RUNS.path_of(paths.PACKING_DATA, name=PACKING_SWEEP),
+        # the contact network (network: bonds bonds its pairs)
+        packing_h5=WAVES_RUNS.path_of(paths.PACKING_H5, name=PACKING_SWEEP),
     output:
         run_json=paths.WAVES_RUN_JSON,
         signal=paths.WAVES_SIGNAL,

@@ -284,6 +284,17 @@ properties:
           extraction reaches".
         enum: [median, coherent]
         default: median
+      network:
+        type: string
+        description: >
+          The contact law of the waves runs. contacts: Hookean contacts with a normal dashpot, which
+          open and close (pair granular). bonds: the contact network held fixed, a bond at every
+          initial contact with the same spring κ and normal dashpot γ (bond_style bpm/spring), but
+          unstressed: the bonds carry no preload, so the linearised network lacks the pre-stress
+          term (the linear engine drops it too). Either way contacts that open or close are counted
+          and flagged; with bonds only a closed unbonded pair invalidates a run. See docs/waves.md.
+        enum: [contacts, bonds]
+        default: contacts
   fit:
     type: object
     description: Data fit (system fit), see analysis/fitting.py and docs/physical_units.md.
