@@ -70,11 +70,12 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.signals import ChainSignal
+from analysis.signals import ChainSignal, lockin
 
 __all__ = ["Health", "ENERGY_RTOL", "ROUNDOFF_ULPS", "read_dump_frame", "read_energy", "read_health_samples",
            "strided_sum_correction", "energy_balance",
-           "open_contacts_in_signal", "signal_is_finite", "assess"]
+           "open_contacts_in_signal", "signal_is_finite", "assess", "WAVES_ENERGY_RTOL", "read_wall_force",
+           "waves_energy_balance"]
 
 #: Relative tolerance of the energy balance (see the module docstring).
 ENERGY_RTOL = 1.0e-6
@@ -306,3 +307,103 @@ def assess(folder: str | Path, signal: ChainSignal, fit_scalars: dict, parameter
     health.energy_ok = bool(health.energy_ok and health.finite_ok)
     health.valid = bool(health.energy_ok and health.finite_ok and health.contacts_opened == 0)
     return health
+
+
+# ------------------------------------------------------------------------------------------
+# Waves runs (packings): the power budget over the lock-in window
+# ------------------------------------------------------------------------------------------
+#: ``waves_energy_ok`` requires |P_in − D − D_abs − dE/dt| ≤ WAVES_ENERGY_RTOL · P_in (see
+#: :func:`waves_energy_balance` for what is left and the measured values).
+WAVES_ENERGY_RTOL = 1.0e-3
+
+
+def read_wall_force(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """``wall_force.txt`` of ``waves.lmp`` (fix ave/time): steps and the x force of the grains on the driven wall."""
+    rows = np.loadtxt(path, comments="#", ndmin=2)
+    return rows[:, 0].astype(np.int64), rows[:, 1]
+
+
+def _whole_periods(time: np.ndarray, omega_hat: float) -> int:
+    """Frames covering the largest whole number of periods from the first frame."""
+    period = 2 * math.pi / omega_hat
+    n_periods = int(round((time[-1] - time[0]) / period))
+    per_period = int(round((len(time) - 1) / max(n_periods, 1)))
+    return n_periods * per_period, n_periods, per_period
+
+
+def waves_energy_balance(time: np.ndarray, displacement: np.ndarray, force_steps: np.ndarray,
+                         wall_force: np.ndarray, steps: np.ndarray, *, omega_hat: float, dt_hat: float,
+                         gamma_hat: float, masses: np.ndarray, walls: np.ndarray, pairs: np.ndarray,
+                         normals: np.ndarray, eta: np.ndarray, stiffness) -> dict:
+    """Wall power in = dashpot loss + absorber loss + dE/dt over the recorded window of a waves run.
+
+    Everything comes from the frames LAMMPS recorded every k = ``sample_every`` steps (32 per
+    period), never from per-step sums: the lock-in Ẑ_i (all components) of every grain and F̂ of the
+    wall force over the whole periods of the window.  The deck's velocity Verlet with the dashpot and
+    ``fix viscous`` on the half-step velocity v^{n−½} = (u^n − u^{n−1})/Δt has, per step, the exact
+    work identity of :func:`energy_balance` (the chain's): the agent's work −F^n (u^{n+1} − u^{n−1})/2,
+    each dashpot's loss Δt γ a(a + b)/2 (a, b = n·Δv at n ∓ ½; each absorber grain's Δt η v·(v + v')/2
+    with v, v' its velocities at n ∓ ½).  For
+    a field u = Re(Ẑ e^{−iω̂t̂}) their time averages are, exactly,
+
+        P_in  = −½ Re(F̂ · conj(ĉ Û_wall)),     ĉ = −i sin(ω̂Δt̂)/Δt̂,
+        D     = Σ_c γ̂ ¼|ŝ|² (1 + cos ω̂Δt̂) |n_c·(Ẑ_j − Ẑ_i)|²,   ŝ = (1 − e^{iω̂Δt̂})/Δt̂,
+        D_abs = Σ_i η_i ¼|ŝ|² (1 + cos ω̂Δt̂) |Ẑ_i|²,
+
+    (Δt̂ → 0: ½ω̂²γ̂|Δû_n|², the continuous balance of ``analysis.linear_response.energy_balance``).
+    dE/dt is the change of the cycle-averaged energy E = ¼Σ_mobile m_i|ŝ|²|Ẑ_i|² + ¼ Re(Ẑᴴ K Ẑ)
+    between the lock-ins of the window's two halves, over half the window.
+
+    The samples resolve every harmonic below 16ω̂ exactly (the lock-in is orthogonal to the others over
+    whole periods), so what is left is physics, not the sampling: the part of the field that is not
+    yet periodic beyond a linear amplitude drift, the geometric nonlinearity O(A/r) of the fixed
+    normals n_c and K, and contacts that open or close (which this balance is meant to catch).
+
+    Parameters
+    ----------
+    time : (n_frames,)  t̂ of the frames; ``steps`` their step numbers.
+    displacement : (n_frames, N, D)  displacements of every grain from the initial state.
+    force_steps, wall_force : the wall-force samples (:func:`read_wall_force`).
+    omega_hat, dt_hat, gamma_hat : float
+    masses, walls : (N,)  masses, wall flags (−1 driven, +1 held, 0 bulk).
+    pairs, normals : (C, 2), (C, D)  every pair whose dashpot acts (overlap > 0), unit normal i → j.
+    eta : (N,)  ``fix viscous`` coefficient per grain (the absorber).
+    stiffness : (N·D, N·D) sparse  K of the run's network (for E only).
+    """
+    n_use, n_periods, per_period = _whole_periods(np.asarray(time, float), omega_hat)
+    t = np.asarray(time, float)[:n_use]
+    n_frames, n, dim = displacement.shape
+    u = np.asarray(displacement, float)[:n_use].reshape(n_use, n * dim)
+    lookup = {int(s): k for k, s in enumerate(force_steps)}
+    missing = [int(s) for s in steps[:n_use] if int(s) not in lookup]
+    if missing:
+        raise ValueError(f"wall force not sampled at steps {missing[:3]}…")
+    force = np.asarray(wall_force, float)[[lookup[int(s)] for s in steps[:n_use]]]
+    half = (n_periods // 2) * per_period
+    z = lockin(t, u, omega_hat).amplitude.reshape(n, dim)
+    z_halves = [lockin(t[a:b], u[a:b], omega_hat).amplitude.reshape(n, dim) for a, b in ((0, half), (half, 2 * half))]
+    f_hat = complex(lockin(t, force[:, None], omega_hat).amplitude[0])
+    w, dt = float(omega_hat), float(dt_hat)
+    c_hat = -1j * math.sin(w * dt) / dt
+    s_hat = (1.0 - np.exp(1j * w * dt)) / dt
+    loss_factor = 0.25 * abs(s_hat) ** 2 * (1.0 + math.cos(w * dt))
+    u_wall = complex(np.mean(z[walls == -1, 0]))
+    power_in = -0.5 * float(np.real(f_hat * np.conj(c_hat * u_wall)))
+    rel = np.einsum("cd,cd->c", z[pairs[:, 1]] - z[pairs[:, 0]], normals)
+    dashpot = gamma_hat * loss_factor * float(np.sum(np.abs(rel) ** 2))
+    absorber = loss_factor * float(np.sum(np.asarray(eta, float) * np.sum(np.abs(z) ** 2, axis=1)))
+    mobile = np.asarray(walls) == 0
+
+    def energy(zz):
+        flat = zz.ravel()
+        kinetic = 0.25 * abs(s_hat) ** 2 * float(np.sum(masses[mobile] * np.sum(np.abs(zz[mobile]) ** 2, axis=1)))
+        return kinetic + 0.25 * float(np.real(np.conj(flat) @ (stiffness @ flat)))
+
+    e1, e2 = energy(z_halves[0]), energy(z_halves[1])
+    d_energy = (e2 - e1) / (t[half] - t[0])
+    residual = power_in - dashpot - absorber - d_energy
+    relative = residual / power_in if power_in != 0 else math.nan
+    ok = bool(np.isfinite([power_in, dashpot, absorber, d_energy]).all() and abs(relative) <= WAVES_ENERGY_RTOL)
+    return {"power_in": power_in, "dashpot_loss": dashpot, "absorber_loss": absorber, "energy_rate": d_energy,
+            "energy_mean": 0.5 * (e1 + e2), "energy_residual": relative, "energy_tolerance": WAVES_ENERGY_RTOL,
+            "energy_ok": ok}

@@ -18,7 +18,7 @@ import pandas as pd
 __all__ = ["ChainSignal", "read_dump_positions", "lockin", "LockIn"]
 
 
-def read_dump_positions(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def read_dump_positions(path: str | Path, axes: str = "x") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Read a grainsound text dump (``id type x y z``, sorted by id).
 
     Returns
@@ -26,7 +26,8 @@ def read_dump_positions(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.nd
     steps : ndarray of int, shape (n_frames,)
     ids : ndarray of int, shape (n_atoms,)
     x : ndarray of float64, shape (n_frames, n_atoms)
-        x coordinates, exactly as LAMMPS held them.
+        x coordinates, exactly as LAMMPS held them; with ``axes="xyz"`` (or ``"xy"``) the
+        coordinates, shape (n_frames, n_atoms, len(axes)).
     """
     table = pd.read_csv(path, sep=" ", header=None, names=["a", "b", "x", "y", "z"], comment="I",
                         engine="c", skip_blank_lines=True)
@@ -40,6 +41,9 @@ def read_dump_positions(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.nd
         raise ValueError(f"{path}: truncated dump ({len(atoms)} atom lines for {len(steps)} frames "
                          f"of {n_atoms} atoms)")
     ids = atoms["a"].to_numpy()[:n_atoms].astype(np.int64)
+    if axes != "x":
+        xyz = np.stack([atoms[a].to_numpy(dtype=np.float64).reshape(n_frames, n_atoms) for a in axes], axis=-1)
+        return steps, ids, xyz
     x = atoms["x"].to_numpy(dtype=np.float64).reshape(n_frames, n_atoms)
     return steps, ids, x
 

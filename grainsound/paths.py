@@ -42,6 +42,7 @@ WAVES_SIGNAL = WAVES_DIR + "/signal.dump"
 WAVES_INITIAL = WAVES_DIR + "/initial.dump"
 WAVES_FINAL = WAVES_DIR + "/final.dump"
 WAVES_CONTACTS = WAVES_DIR + "/contacts.txt"
+WAVES_WALL_FORCE = WAVES_DIR + "/wall_force.txt"
 WAVES_RESULT = WAVES_DIR + "/result.h5"
 #: engine: linear — the frequency-domain solve of the same run
 WAVES_LINEAR_RESULT = WAVES_DIR + "/linear.h5"

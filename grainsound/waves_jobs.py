@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from analysis.elastic import longitudinal_modulus
+from analysis.health import WAVES_ENERGY_RTOL, read_wall_force, waves_energy_balance
 from analysis.linear_response import LinearSystem, driven_response, energy_balance
 from analysis.figures import save_figure, waves_dispersion_figure, waves_field_figure
 from analysis.results import (WAVES_COLUMNS, WAVES_TIMING_COLUMNS, atomic_write_csv, load_packing,
@@ -39,7 +40,7 @@ __all__ = ["RUN_OUTPUTS", "render_run", "execute_run", "extract_run", "solve_lin
 log = logging.getLogger("grainsound")
 
 #: Files the waves deck writes, moved into the run folder only when the deck completes.
-RUN_OUTPUTS = ["initial.dump", "signal.dump", "final.dump", "contacts.txt"]
+RUN_OUTPUTS = ["initial.dump", "signal.dump", "final.dump", "contacts.txt", "wall_force.txt"]
 #: The fixed name under which the packing's data file is handed to the deck.
 DATA_NAME = "packing.data"
 #: ... and the bonded one (``network: bonds``).
@@ -158,6 +159,10 @@ def extract_run(params: Path, run_json: Path, deck: Path, packing_h5: Path, resu
     health["reason"] = ("ok" if health["valid"] else "non-finite signal" if not finite_ok else
                         f"{closed_backbone} non-rattler grains touched a grain they are not bonded to" if bonded
                         else f"{changed_backbone} non-rattler grains changed their contact count")
+    health.update(_energy_balance(folder, run, plan, packing, steps, time, x0))
+    health["valid"] = bool(health["valid"] and health["energy_ok"])
+    if health["reason"] == "ok" and not health["energy_ok"]:
+        health["reason"] = f"energy balance off by {health['energy_residual']:.3g} (allowed {WAVES_ENERGY_RTOL:g})"
     theory = {}
     if packing.protocol.get("lattice"):
         a = float(packing.protocol["spacing"])  # q̂ is per spacing a; α̂, k̂ here are per d
@@ -176,6 +181,29 @@ def extract_run(params: Path, run_json: Path, deck: Path, packing_h5: Path, resu
              "contacts changed %d (backbone %d)", run["run_id"], f.k_hat, f.k_hat_err, f.alpha_hat, f.alpha_hat_err,
              f.fit_x_min, f.fit_x_max, f.n_slabs, f.n_fit, fit.reliable, fit.reason, health["contacts_changed"],
              changed_backbone)
+
+
+def _energy_balance(folder: Path, run: dict, plan: dict, packing, steps, time, x0) -> dict:
+    """The run's power budget over the recorded window (:func:`analysis.health.waves_energy_balance`)
+    from ``signal.dump`` (all components), ``initial.dump`` and ``wall_force.txt``."""
+    dim = packing.dimension
+    axes = "xyz"[:dim]
+    _, _, xyz0 = read_dump_positions(folder / "initial.dump", axes=axes)
+    _, _, xyz = read_dump_positions(folder / "signal.dump", axes=axes)
+    disp = xyz - xyz0[0][None]
+    lengths = np.asarray(packing.box_lengths, float)
+    disp[..., 1:] -= lengths[1:dim] * np.round(disp[..., 1:] / lengths[1:dim])  # periodic y (z): minimum image
+    g = packing.grains
+    walls = np.asarray(g["walls"])
+    network = run.get("network", "contacts")
+    touching = LinearSystem.from_packing(packing, network="bonds")  # every pair with δ > 0: its dashpot acts
+    system = touching if network == "bonds" else LinearSystem.from_packing(packing)
+    eta = absorber_damping(spec_from_dict(WavesRun, run), x0, walls)
+    force_steps, wall_force = read_wall_force(folder / "wall_force.txt")
+    return waves_energy_balance(time, disp, force_steps, wall_force, steps, omega_hat=run["omega_hat"],
+                                dt_hat=plan["dt_hat"], gamma_hat=run["gamma_hat"],
+                                masses=np.asarray(g["masses"], float), walls=walls, pairs=touching.network.pairs,
+                                normals=touching.network.normal, eta=eta, stiffness=system.stiffness)
 
 
 def solve_linear_run(run_params: dict, packing_h5: Path, result: Path) -> None:
@@ -209,7 +237,7 @@ def solve_linear_run(run_params: dict, packing_h5: Path, result: Path) -> None:
     energy_ok = abs(balance.relative_residual) < LINEAR_ENERGY_TOLERANCE
     health = {"finite_ok": finite_ok, "contacts_changed": 0, "contacts_changed_backbone": 0,
               "contacts_closed_backbone": 0, "contacts_ok": True,  # the linear model's contact network is fixed by construction
-              "energy_residual": balance.relative_residual, "energy_ok": energy_ok,
+              "power_in": balance.power_in, "energy_residual": balance.relative_residual, "energy_ok": energy_ok,
               "valid": bool(finite_ok and energy_ok),
               "reason": "ok" if finite_ok and energy_ok else
               f"solve energy residual {balance.relative_residual:.3g}" if finite_ok else "non-finite solve"}

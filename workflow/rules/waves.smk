@@ -56,6 +56,7 @@ rule run_waves:
         initial=paths.WAVES_INITIAL,
         final=paths.WAVES_FINAL,
         contacts=paths.WAVES_CONTACTS,
+        wall_force=paths.WAVES_WALL_FORCE,
     log:
         script=paths.rule_log("run_waves", "waves_id"),
         lammps=paths.WAVES_LAMMPS_LOG,
@@ -81,6 +82,7 @@ rule extract_waves:
         initial=paths.WAVES_INITIAL,
         final=paths.WAVES_FINAL,
         contacts=paths.WAVES_CONTACTS,
+        wall_force=paths.WAVES_WALL_FORCE,
         packing_h5=WAVES_RUNS.path_of(paths.PACKING_H5, name=PACKING_SWEEP),
     output:
         result=paths.WAVES_RESULT,
