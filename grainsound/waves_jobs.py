@@ -159,10 +159,12 @@ def extract_run(params: Path, run_json: Path, deck: Path, packing_h5: Path, resu
     health["reason"] = ("ok" if health["valid"] else "non-finite signal" if not finite_ok else
                         f"{closed_backbone} non-rattler grains touched a grain they are not bonded to" if bonded
                         else f"{changed_backbone} non-rattler grains changed their contact count")
+    # its own flag (energy_ok), not part of valid: the lock-in balance holds for a window steady to
+    # first order; an unsteady far field fails it even where the near-field fit is good (docs/waves.md)
     health.update(_energy_balance(folder, run, plan, packing, steps, time, x0))
-    health["valid"] = bool(health["valid"] and health["energy_ok"])
-    if health["reason"] == "ok" and not health["energy_ok"]:
-        health["reason"] = f"energy balance off by {health['energy_residual']:.3g} (allowed {WAVES_ENERGY_RTOL:g})"
+    if not health["energy_ok"]:
+        log.warning("extract %s: energy balance off by %.3g (allowed %g)", run["run_id"], health["energy_residual"],
+                    WAVES_ENERGY_RTOL)
     theory = {}
     if packing.protocol.get("lattice"):
         a = float(packing.protocol["spacing"])  # q̂ is per spacing a; α̂, k̂ here are per d

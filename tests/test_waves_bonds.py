@@ -16,6 +16,7 @@ import pytest
 
 from tests.conftest import PACKING_TEMPLATES, TEMPLATES
 
+from analysis.health import WAVES_ENERGY_RTOL
 from analysis.linear_response import LinearSystem, bonded_pairs, driven_response, stiffness_matrix
 from analysis.results import load_packing, load_waves_run
 from analysis.waves import fit_slabs
@@ -119,6 +120,11 @@ def test_bonded_run_matches_its_linear_solve_grain_by_grain(compared, omega_hat,
     assert result.parameters["network"] == "bonds" and result.health["contacts_closed_backbone"] == 0
     assert err["bonds"] < 0.01
     assert err["contacts"] > 20 * err["bonds"]
+    # the run's power budget closes (analysis.health.waves_energy_balance; measured 3.7e-6 and 2.5e-5)
+    h = result.health
+    print(f"  energy: P_in {h['power_in']:.4g}, dashpot {h['dashpot_loss']:.4g}, absorber {h['absorber_loss']:.3g}, "
+          f"dE/dt {h['energy_rate']:.3g}, residual {h['energy_residual']:.2e}")
+    assert h["energy_ok"] and abs(h["energy_residual"]) < WAVES_ENERGY_RTOL
 
 
 @pytest.mark.lammps
@@ -149,7 +155,7 @@ def test_low_pressure_contact_opens_in_the_contact_network_but_the_bond_holds(tm
     run_packing_job(spec.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
                     PACKING_TEMPLATES, progress=lambda message: None)
     rattler = np.asarray(load_packing(folder / "packing.h5").grains["rattler"], bool)
-    final = {}
+    final, energy = {}, {}
     for network in ("contacts", "bonds"):
         run = WavesRun(name="t", packing_id=spec.run_id, dimension=2, pressure=1e-3, seed=1, omega_hat=0.5,
                        gamma_hat=0.1, amplitude=5e-5, absorber_length=20.0, absorber_strength=1.0, network=network)
@@ -157,6 +163,11 @@ def test_low_pressure_contact_opens_in_the_contact_network_but_the_bond_holds(tm
                                           folder / "packing.h5", folder / "packing.data"))
         assert result.health["contacts_changed_backbone"] > 0 and not result.health["valid"]
         final[network] = np.loadtxt(tmp_path / run.run_id / "final.dump", skiprows=9, ndmin=2)
+        energy[network] = result.health["energy_residual"]
+    # the opened contact breaks the contact run's power budget (measured 5.9e-2); the bonded run's closes
+    # (measured −7e-5, with dE/dt 19 % of the power in: this window is far from steady)
+    print(f"energy residual: contacts {energy['contacts']:.3g}, bonds {energy['bonds']:.3g}")
+    assert abs(energy["contacts"]) > 10 * WAVES_ENERGY_RTOL and abs(energy["bonds"]) < WAVES_ENERGY_RTOL
     c, b = final["contacts"], final["bonds"]
     opened = (c[:, 6] < c[:, 5]) & ~rattler  # backbone grains that end with fewer contacts
     print(f"contact network: {int(opened.sum())} backbone grains lost a contact (ids {c[opened, 0].astype(int)}); "
