@@ -177,3 +177,26 @@ def test_low_pressure_contact_opens_in_the_contact_network_but_the_bond_holds(tm
     assert (b[opened, 7] > 0).all()  # its crossing of r_i + r_j was counted
     assert (b[opened, 8] == 0).all()  # and no unbonded pair touched these grains
     assert (c[:, 8] == 0).all()  # the contact deck has no bonds, so no closed flags
+
+
+def test_linear_engine_solves_the_bonded_network(packing, tmp_path):
+    """engine: linear with waves.network: bonds solves the network without pre-stress (its own run id)."""
+    from grainsound.waves_jobs import solve_linear_run
+
+    spec, folder = packing
+    fits = {}
+    for network in ("contacts", "bonds"):
+        run = WavesRun(name="t", packing_id=spec.run_id, dimension=2, pressure=spec.pressure_target, seed=spec.seed,
+                       omega_hat=0.5, gamma_hat=1.0, amplitude=1e-5, absorber_length=20.0, absorber_strength=1.0,
+                       engine="linear", network=network)
+        solve_linear_run(run.as_dict(), folder / "packing.h5", tmp_path / f"{run.run_id}.h5")
+        result = load_waves_run(tmp_path / f"{run.run_id}.h5")
+        assert result.parameters["network"] == network and result.health["energy_ok"]
+        g = result.grains()
+        fits[network] = (result.fit, g["amplitude_real"] + 1j * g["amplitude_imag"], g["used"])
+    assert run.run_id.endswith("_w0.5_g1_bonds_linear")
+    # without the pre-stress term the field differs by several % (6 % L2 on the LAMMPS window) and k̂ by
+    # 1.8e-3 on the linear engine's own (longer) window at P̂ = 1e-2
+    (fb, zb, used), (fc, zc, _) = fits["bonds"], fits["contacts"]
+    assert np.linalg.norm(zb[used] - zc[used]) / np.linalg.norm(zc[used]) > 1e-2
+    assert abs(fb["k_hat"] / fc["k_hat"] - 1) > 1e-3
