@@ -1,7 +1,7 @@
 """``packings_from``: a waves sweep reuses the packings another sweep built, with no rebuild (issue 11).
 
 One tiny packing is built by the real packing job in a first sweep's folder (where its rule puts it);
-a second sweep names it.  Its dry run plans no ``build_packing`` job, its real LAMMPS run reads the
+a second sweep names it (and runs the bonded network, so the pipeline's bonds path runs too).  Its dry run plans no ``build_packing`` job, its real LAMMPS run reads the
 first sweep's files and records them in ``packing_h5`` (relative to its own results folder), and a
 missing or mismatched packing is refused before planning, naming the key.
 """
@@ -45,9 +45,10 @@ sweep:
   omega_hat: [0.5]
   gamma_hat: [1.0]
 """
-#: The second sweep: its own name, LAMMPS, another ω̂, the first sweep's packing.
+#: The second sweep: its own name, LAMMPS on the fixed (bonded) network, another ω̂, the first sweep's packing.
 REUSER = (BUILDER.replace("name: builder", "name: reuser\npackings_from: builder")
-          .replace("engine: linear", "engine: lammps").replace("omega_hat: [0.5]", "omega_hat: [1.0]"))
+          .replace("engine: linear", "engine: lammps").replace("omega_hat: [0.5]", "omega_hat: [1.0]")
+          .replace("absorber_strength: 1.0", "absorber_strength: 1.0\n  network: bonds"))
 PACKING = "d2_p0.01_s1"
 
 
@@ -95,6 +96,9 @@ def test_real_reuse_records_the_other_sweeps_packing(built):
     assert (built / "results" / "reuser" / row["packing_h5"]).resolve() == \
         (built / "results/builder/packings" / PACKING / "packing.h5").resolve()
     assert row["valid"] and row["k_hat"] > 0
+    # the bonded network through the pipeline: its run job bonded the reused packing
+    assert row["network"] == "bonds" and row["contacts_closed_backbone"] == 0
+    assert row["energy_ok"] and abs(row["energy_residual"]) < 1e-3
     assert not (built / "results" / "reuser" / "packings").exists()
     # the reused file was read, not rebuilt
     assert (built / "results/builder/packings" / PACKING / "packing.h5").stat().st_mtime_ns == before
@@ -130,4 +134,4 @@ def test_packings_from_is_ignored_unless_set(built, monkeypatch):
     assert [p.run_id for p in packing.expand(config)] == [PACKING]
     reuse = validate_config(_config(REUSER))
     assert packing.expand(reuse) == [] and waves.packing_sweep(reuse) == "builder"
-    assert waves.result_files(reuse) == [f"results/reuser/waves/{PACKING}_w1_g1/result.h5"]
+    assert waves.result_files(reuse) == [f"results/reuser/waves/{PACKING}_w1_g1_bonds/result.h5"]
