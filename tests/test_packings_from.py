@@ -52,9 +52,9 @@ REUSER = (BUILDER.replace("name: builder", "name: reuser\npackings_from: builder
 PACKING = "d2_p0.01_s1"
 
 
-def _snakemake(work, config_text, *extra, name="cfg.yaml"):
+def _snakemake(work, config_text, *extra, name="cfg.yaml", targets=()):
     (work / name).write_text(config_text)
-    return subprocess.run(SNAKEMAKE + ["--cores", "2", "--snakefile", str(PROJECT / "Snakefile"), "--directory",
+    return subprocess.run(SNAKEMAKE + [*targets, "--cores", "2", "--snakefile", str(PROJECT / "Snakefile"), "--directory",
                                        str(work), "--configfile", str(work / name), *extra],
                           capture_output=True, text=True, timeout=600)
 
@@ -87,7 +87,7 @@ def test_dry_run_plans_no_packing_build(built):
 
 def test_real_reuse_records_the_other_sweeps_packing(built):
     before = (built / "results/builder/packings" / PACKING / "packing.h5").stat().st_mtime_ns
-    proc = _snakemake(built, REUSER)
+    proc = _snakemake(built, REUSER, targets=["results/reuser/summary.csv"])  # the figures are not this test's
     assert proc.returncode == 0, proc.stderr[-3000:]
     summary = pd.read_csv(built / "results/reuser/summary.csv")
     assert len(summary) == 1
