@@ -200,6 +200,9 @@ class WavesRun:
         LAMMPS frames kept: ``lockin`` (the last ``lockin_periods`` periods, the default) or ``run``
         (every sample from t̂ = 0, for the grain-motion figure, thesis Fig. 5.1; the lock-in still
         uses the last ``lockin_periods`` only).
+    network : str
+        ``contacts`` (Hookean contacts that may open and close) or ``bonds`` (the contact network held
+        fixed: an unstressed spring-dashpot bond at every contact, no pre-stress; docs/waves.md).
     """
 
     name: str
@@ -222,18 +225,24 @@ class WavesRun:
     slab_average: str = "median"
     engine: str = "lammps"
     record: str = "lockin"
+    network: str = "contacts"
 
     @property
     def run_id(self) -> str:
-        """Stable folder name, e.g. ``d2_p0.01_s1_w0.5_g1`` (``_<engine>`` appended unless lammps)."""
+        """Stable folder name, e.g. ``d2_p0.01_s1_w0.5_g1`` (``_bonds`` appended for the bonded network,
+        then ``_<engine>`` unless lammps)."""
         base = f"{self.packing_id}_w{self.omega_hat:.6g}_g{self.gamma_hat:.6g}"
+        if self.network != "contacts":
+            base = f"{base}_{self.network}"
         return base if self.engine == "lammps" else f"{base}_{self.engine}"
 
     def as_dict(self) -> dict:
         out = asdict(self)
-        if out["record"] == "lockin":
-            # the default is left out, so that runs made before the key existed keep their params
-            del out["record"]
+        # the defaults of keys added later are left out, so that runs made before they existed keep
+        # their params
+        for key, default in (("record", "lockin"), ("network", "contacts")):
+            if out[key] == default:
+                del out[key]
         out["run_id"] = self.run_id
         return out
 

@@ -11,12 +11,14 @@ import json
 from dataclasses import asdict
 import logging
 import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from analysis.elastic import longitudinal_modulus
+from analysis.health import WAVES_ENERGY_RTOL, read_wall_force, waves_energy_balance
 from analysis.linear_response import LinearSystem, driven_response, energy_balance
 from analysis.figures import save_figure, waves_dispersion_figure, waves_field_figure, waves_grain_motion_figure
 from analysis.results import (WAVES_COLUMNS, WAVES_TIMING_COLUMNS, atomic_write_csv, load_packing,
@@ -26,6 +28,7 @@ from analysis.signals import read_dump_positions
 from analysis.theory import q_hat_lattice, q_hat_lattice_verlet
 from analysis.waves import fit_field, fit_waves
 from grainsound.decks import render_deck
+from grainsound.packing_data import write_bonded_data
 from grainsound.runner import atomic_write_text, run_and_record
 from grainsound.specs import WavesRun, spec_from_dict
 from grainsound.waves import (WALL_SKIP, absorber_damping, check_against_packing, deck_variables,
@@ -37,9 +40,11 @@ __all__ = ["RUN_OUTPUTS", "render_run", "execute_run", "extract_run", "solve_lin
 log = logging.getLogger("grainsound")
 
 #: Files the waves deck writes, moved into the run folder only when the deck completes.
-RUN_OUTPUTS = ["initial.dump", "signal.dump", "final.dump", "contacts.txt"]
+RUN_OUTPUTS = ["initial.dump", "signal.dump", "final.dump", "contacts.txt", "wall_force.txt"]
 #: The fixed name under which the packing's data file is handed to the deck.
 DATA_NAME = "packing.data"
+#: ... and the bonded one (``network: bonds``).
+BONDED_DATA_NAME = "bonded.data"
 #: Linear engine: the solve's relative round-off (SuperLU, residual ~1e-15), as the "noise" of its
 #: SNR; with the extraction's MIN_SNR = 1e3, grains above ~1e-10 of the largest amplitude are used.
 LINEAR_ROUNDOFF = 1.0e-13
@@ -68,17 +73,30 @@ def render_run(run_params: dict, template: Path, packing_h5: Path, deck_out: Pat
 
 
 def execute_run(deck: Path, params: Path, packing_data: Path, run_json: Path, log_path: Path,
-                mpi_ranks: int = 1) -> None:
-    """Run a rendered deck on the packing's data file; ``run.json`` is written last."""
+                mpi_ranks: int = 1, packing_h5: Path | None = None) -> None:
+    """Run a rendered deck on the packing's data file; ``run.json`` is written last.
+
+    ``network: bonds`` runs on ``bonded.data``, the packing with a bond at every contact
+    (:func:`grainsound.packing_data.write_bonded_data`, from ``packing_h5``), written for this run.
+    """
     payload = json.loads(Path(params).read_text())
-    info = run_and_record(Path(deck), RUN_OUTPUTS, Path(run_json), Path(log_path), mpi_ranks=mpi_ranks,
-                          inputs={DATA_NAME: Path(packing_data)})
+    with tempfile.TemporaryDirectory() as scratch:
+        inputs = {DATA_NAME: Path(packing_data)}
+        if payload["run"].get("network", "contacts") == "bonds":
+            if packing_h5 is None:
+                raise ValueError("network: bonds needs the packing's packing.h5 (its contact network)")
+            bonded = Path(scratch) / BONDED_DATA_NAME
+            n_bonds = write_bonded_data(Path(packing_h5), Path(packing_data), bonded)
+            log.info("run %s: %d bonds (the fixed network)", payload["run"]["run_id"], n_bonds)
+            inputs = {BONDED_DATA_NAME: bonded}
+        info = run_and_record(Path(deck), RUN_OUTPUTS, Path(run_json), Path(log_path), mpi_ranks=mpi_ranks,
+                              inputs=inputs)
     log.info("run %s: %.1f s wall on %d rank(s), %.3g atom-steps/s", payload["run"]["run_id"],
              info.wall_seconds, mpi_ranks, info.atom_steps_per_second)
 
 
 def _read_final(path: Path) -> np.ndarray:
-    """final.dump rows (id type x vx fx ncontact0 ncontact changed), sorted by id."""
+    """final.dump rows (id type x vx fx ncontact0 ncontact changed closed), sorted by id."""
     return np.loadtxt(path, skiprows=9, ndmin=2)
 
 
@@ -132,11 +150,24 @@ def extract_run(params: Path, run_json: Path, deck: Path, packing_h5: Path, resu
     final = _read_final(folder / "final.dump")
     changed = final[:, 7] > 0
     changed_backbone = int((changed & ~rattler).sum())
+    closed_backbone = int(((final[:, 8] > 0) & ~rattler).sum()) if final.shape[1] > 8 else 0
+    bonded = run.get("network", "contacts") == "bonds"
+    # contacts: any change of a non-rattler's contact count breaks the linear model.  bonds: the bonded
+    # pairs stay linear springs whatever their distance (their crossings of r_i + r_j are counted and
+    # flagged, not fatal); only a pair that was not bonded and closed (pair granular acts) breaks it.
     health = {"finite_ok": finite_ok, "contacts_changed": int(changed.sum()),
-              "contacts_changed_backbone": changed_backbone, "contacts_ok": changed_backbone == 0}
+              "contacts_changed_backbone": changed_backbone, "contacts_closed_backbone": closed_backbone,
+              "contacts_ok": (closed_backbone == 0) if bonded else changed_backbone == 0}
     health["valid"] = bool(finite_ok and health["contacts_ok"])
     health["reason"] = ("ok" if health["valid"] else "non-finite signal" if not finite_ok else
-                        f"{changed_backbone} non-rattler grains changed their contact count")
+                        f"{closed_backbone} non-rattler grains touched a grain they are not bonded to" if bonded
+                        else f"{changed_backbone} non-rattler grains changed their contact count")
+    # its own flag (energy_ok), not part of valid: the lock-in balance holds for a window steady to
+    # first order; an unsteady far field fails it even where the near-field fit is good (docs/waves.md)
+    health.update(_energy_balance(folder, run, plan, packing, steps, time, x0))
+    if not health["energy_ok"]:
+        log.warning("extract %s: energy balance off by %.3g (allowed %g)", run["run_id"], health["energy_residual"],
+                    WAVES_ENERGY_RTOL)
     theory = {}
     if packing.protocol.get("lattice"):
         a = float(packing.protocol["spacing"])  # q̂ is per spacing a; α̂, k̂ here are per d
@@ -157,6 +188,29 @@ def extract_run(params: Path, run_json: Path, deck: Path, packing_h5: Path, resu
              changed_backbone)
 
 
+def _energy_balance(folder: Path, run: dict, plan: dict, packing, steps, time, x0) -> dict:
+    """The run's power budget over the recorded window (:func:`analysis.health.waves_energy_balance`)
+    from ``signal.dump`` (all components), ``initial.dump`` and ``wall_force.txt``."""
+    dim = packing.dimension
+    axes = "xyz"[:dim]
+    _, _, xyz0 = read_dump_positions(folder / "initial.dump", axes=axes)
+    _, _, xyz = read_dump_positions(folder / "signal.dump", axes=axes)
+    disp = xyz - xyz0[0][None]
+    lengths = np.asarray(packing.box_lengths, float)
+    disp[..., 1:] -= lengths[1:dim] * np.round(disp[..., 1:] / lengths[1:dim])  # periodic y (z): minimum image
+    g = packing.grains
+    walls = np.asarray(g["walls"])
+    network = run.get("network", "contacts")
+    touching = LinearSystem.from_packing(packing, network="bonds")  # every pair with δ > 0: its dashpot acts
+    system = touching if network == "bonds" else LinearSystem.from_packing(packing)
+    eta = absorber_damping(spec_from_dict(WavesRun, run), x0, walls)
+    force_steps, wall_force = read_wall_force(folder / "wall_force.txt")
+    return waves_energy_balance(time, disp, force_steps, wall_force, steps, omega_hat=run["omega_hat"],
+                                dt_hat=plan["dt_hat"], gamma_hat=run["gamma_hat"],
+                                masses=np.asarray(g["masses"], float), walls=walls, pairs=touching.network.pairs,
+                                normals=touching.network.normal, eta=eta, stiffness=system.stiffness)
+
+
 def solve_linear_run(run_params: dict, packing_h5: Path, result: Path) -> None:
     """``engine: linear``: the continuous-time steady state of the run's packing, fitted like a run.
 
@@ -175,7 +229,7 @@ def solve_linear_run(run_params: dict, packing_h5: Path, result: Path) -> None:
     g = packing.grains
     walls, rattler = np.asarray(g["walls"]), np.asarray(g["rattler"], bool)
     x0 = np.asarray(g["positions"], float)[:, 0]
-    system = LinearSystem.from_packing(packing)
+    system = LinearSystem.from_packing(packing, network=run.network)
     eta = absorber_damping(run, x0, walls)
     response = driven_response(system, run.omega_hat, run.gamma_hat, eta=eta)
     balance = energy_balance(system, response)
@@ -187,8 +241,8 @@ def solve_linear_run(run_params: dict, packing_h5: Path, result: Path) -> None:
                     absorber_length=run.absorber_length, snr=snr, average=run.slab_average)
     energy_ok = abs(balance.relative_residual) < LINEAR_ENERGY_TOLERANCE
     health = {"finite_ok": finite_ok, "contacts_changed": 0, "contacts_changed_backbone": 0,
-              "contacts_ok": True,  # the linear model's contact network is fixed by construction
-              "energy_residual": balance.relative_residual, "energy_ok": energy_ok,
+              "contacts_closed_backbone": 0, "contacts_ok": True,  # the linear model's contact network is fixed by construction
+              "power_in": balance.power_in, "energy_residual": balance.relative_residual, "energy_ok": energy_ok,
               "valid": bool(finite_ok and energy_ok),
               "reason": "ok" if finite_ok and energy_ok else
               f"solve energy residual {balance.relative_residual:.3g}" if finite_ok else "non-finite solve"}
@@ -252,6 +306,7 @@ def run_point(run: WavesRun, folder: Path, template: Path, packing_h5: Path, pac
     folder.mkdir(parents=True, exist_ok=True)
     deck, params = folder / "in.waves.lmp", folder / "params.json"
     render_run(run.as_dict(), Path(template), Path(packing_h5), deck, params)
-    execute_run(deck, params, Path(packing_data), folder / "run.json", folder / "log.lammps", mpi_ranks=mpi_ranks)
+    execute_run(deck, params, Path(packing_data), folder / "run.json", folder / "log.lammps", mpi_ranks=mpi_ranks,
+                packing_h5=Path(packing_h5))
     extract_run(params, folder / "run.json", deck, Path(packing_h5), folder / "result.h5")
     return folder / "result.h5"

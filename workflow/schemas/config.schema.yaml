@@ -32,6 +32,15 @@ properties:
       step, any γ̂ and ω̂. Both give the same summary.csv columns, with `engine` a column.
     enum: [lammps, linear]
     default: lammps
+  packings_from:
+    type: [string, "null"]
+    description: >
+      System waves only: reuse the packings that another sweep (its `name`, i.e. its folder
+      results/<packings_from>/) built, with no rebuild. Every packing this config defines (dimension,
+      n_grains, the packing block, sweep.pressure x sweep.seed) must exist there with exactly these
+      values, else the run stops before any LAMMPS time naming the key. null = build them here.
+    pattern: "^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$"
+    default: null
   dimension:
     type: integer
     description: >
@@ -283,6 +292,17 @@ properties:
           Fig. 5.1; larger files; the lock-in still uses the last lockin_periods only).
         enum: [lockin, run]
         default: lockin
+      network:
+        type: string
+        description: >
+          The contact law of the waves runs. contacts: Hookean contacts with a normal dashpot, which
+          open and close (pair granular). bonds: the contact network held fixed, a bond at every
+          initial contact with the same spring κ and normal dashpot γ (bond_style bpm/spring), but
+          unstressed: the bonds carry no preload, so the linearised network lacks the pre-stress
+          term (the linear engine drops it too). Either way contacts that open or close are counted
+          and flagged; with bonds only a closed unbonded pair invalidates a run. See docs/waves.md.
+        enum: [contacts, bonds]
+        default: contacts
   fit:
     type: object
     description: Data fit (system fit), see analysis/fitting.py and docs/physical_units.md.
