@@ -238,11 +238,9 @@ class WavesRun:
 
     def as_dict(self) -> dict:
         out = asdict(self)
-        # the defaults of keys added later are left out, so that runs made before they existed keep
-        # their params
-        for key, default in (("record", "lockin"), ("network", "contacts")):
-            if out[key] == default:
-                del out[key]
+        if out["record"] == "lockin":
+            # the default is left out, so that runs made before the key existed keep their params
+            del out["record"]
         out["run_id"] = self.run_id
         return out
 
