@@ -383,7 +383,7 @@ def atomic_write_csv(frame, path: str | Path) -> None:
 #     /stats       attrs  phi, pressure, pressure_periodic, pressure_rms_overlap, z, z_no_rattlers, ...
 #     /stress      virial stress (D, D) from the contacts; attrs lammps (6 components) and after_check
 #     /check       attrs  ke_max_per_grain, ke_mean_per_grain_max, check_time, pressure_after_check
-#     /protocol    attrs  cycles (json), wall_seconds; datasets with the rendered decks
+#     /protocol    attrs  cycles (json), wall_seconds, mpi_ranks; datasets with the rendered decks
 # ----------------------------------------------------------------------------------------
 
 PACKING_SCHEMA = "grainsound.packing/1"

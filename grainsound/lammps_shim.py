@@ -16,7 +16,8 @@ import functools
 import os
 from importlib import metadata
 
-__all__ = ["LammpsUnavailable", "load_lammps", "new_instance", "lammps_version", "lmp_executable"]
+__all__ = ["LammpsUnavailable", "load_lammps", "new_instance", "lammps_version", "lmp_executable",
+           "lmp_binary", "mpi_argv", "lmp_argv"]
 
 REQUIRED_PACKAGES = ("GRANULAR", "EXTRA-PAIR")
 
@@ -139,14 +140,17 @@ def lmp_executable() -> str:
 SRUN_MPI = "pmi2"
 
 
-def lmp_argv(mpi_ranks: int = 1, environ: dict | None = None) -> list[str]:
-    """Command line that starts the wheel's ``lmp``: serial, under ``srun`` or under ``mpiexec``.
+def mpi_argv(program: list[str], mpi_ranks: int = 1, environ: dict | None = None) -> list[str]:
+    """Command line that starts ``program`` on ``mpi_ranks`` ranks: serial, under ``srun`` or ``mpiexec``.
 
-    - ``mpi_ranks`` <= 1: the binary alone (serial; unchanged wherever it runs).
+    The one launch path of every MPI program grainsound starts: the wheel's ``lmp`` (:func:`lmp_argv`)
+    and the packing protocol's Python driver (``grainsound.packing_protocol``).
+
+    - ``mpi_ranks`` <= 1: ``program`` alone (serial; unchanged wherever it runs).
     - inside a SLURM allocation (``SLURM_JOB_ID`` set, ``srun`` on the PATH): ``srun -n <ranks>
       --mpi=pmi2`` starts the ranks as one job step, so SLURM places, accounts for and cleans up
       every rank (the job was submitted with ``--ntasks=<ranks>``, see ``workflow/rules/chain.smk``).
-      Without ``--mpi=pmi2`` each rank would start as its own one-rank LAMMPS.
+      Without ``--mpi=pmi2`` each rank would start as its own one-rank program.
     - otherwise: the ``mpiexec`` (Hydra) the ``mpich`` wheel installs next to Python.
 
     ``environ`` is the environment to decide from (default: ``os.environ``).
@@ -155,14 +159,18 @@ def lmp_argv(mpi_ranks: int = 1, environ: dict | None = None) -> list[str]:
     import sys
 
     environ = os.environ if environ is None else environ
-    exe, _ = lmp_binary()
     if mpi_ranks <= 1:
-        return [exe]
+        return list(program)
     ranks = str(int(mpi_ranks))
     srun = shutil.which("srun", path=environ.get("PATH")) if environ.get("SLURM_JOB_ID") else None
     if srun:
-        return [srun, "-n", ranks, f"--mpi={environ.get('GRAINSOUND_SRUN_MPI') or SRUN_MPI}", exe]
+        return [srun, "-n", ranks, f"--mpi={environ.get('GRAINSOUND_SRUN_MPI') or SRUN_MPI}", *program]
     mpiexec = os.path.join(os.path.dirname(sys.executable), "mpiexec")
     if not os.path.exists(mpiexec):
         raise LammpsUnavailable("mpi_ranks > 1 needs `mpiexec` from the mpich wheel next to Python.")
-    return [mpiexec, "-n", ranks, exe]
+    return [mpiexec, "-n", ranks, *program]
+
+
+def lmp_argv(mpi_ranks: int = 1, environ: dict | None = None) -> list[str]:
+    """Command line that starts the wheel's ``lmp`` binary on ``mpi_ranks`` ranks (:func:`mpi_argv`)."""
+    return mpi_argv([lmp_binary()[0]], mpi_ranks, environ)

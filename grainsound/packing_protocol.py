@@ -32,14 +32,12 @@ Units: κ = 1, m_small = 1, d_small = 1; P̂ = P d^(D-2)/κ; masses m ∝ d^D.
 
 from __future__ import annotations
 
-from __future__ import annotations
-
 import ctypes
 import json
 import math
 import os
+import sys
 import time
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -51,7 +49,8 @@ from grainsound.decks import render_deck
 from grainsound.packing import initial_configuration, wall_flags
 from grainsound.packing_data import write_initial_data
 from grainsound.pressure_control import PressureController
-from grainsound.specs import PackingRun
+from grainsound.runner import run_program
+from grainsound.specs import PackingRun, spec_from_dict
 
 __all__ = ["PackingFailed", "PackingOutcome", "build_packing", "STATIC_KE_PER_GRAIN", "MAX_ITERATIONS",
            "CHECK_DT", "TEMPLATE_NAMES"]
@@ -70,22 +69,15 @@ DECK_TOLERANCE_FACTOR = 5.0
 #: and the MD timestep (well below the stability limit, as CHECK_DT).
 DECK_COMPRESSION = {"bulk_guess": 0.3, "shear": 0.1, "max_step": 0.05, "compress_steps": 200,
                     "damping": 1.0, "md_dt": 0.05}
+#: Files of the driver's working folder: its job (the run and force tolerances), rank 0's outcome
+#: (arrays, then the scalars, written last) or its failure.
+JOB_FILE, OUTCOME_ARRAYS, OUTCOME_JSON, FAILURE_JSON = "job.json", "outcome.npz", "outcome.json", "failure.json"
 #: The deck templates the protocol reads, by role; the caller passes their paths (rule inputs).
 TEMPLATE_NAMES = {"packing": "packing.lmp", "check": "packing_check.lmp"}
 
 
 class PackingFailed(RuntimeError):
     """The protocol did not reach the target pressure or a static state."""
-
-
-@contextmanager
-def _working_directory(path: Path):
-    old = os.getcwd()
-    os.chdir(path)
-    try:
-        yield
-    finally:
-        os.chdir(old)
 
 
 @dataclass
@@ -112,6 +104,7 @@ class PackingOutcome:
     ftol: float = 0.0
     ftol_loose: float = 0.0
     deck_pressure: float = float("nan")
+    mpi_ranks: int = 1
 
     def cycles_json(self) -> str:
         return json.dumps(self.cycles)
@@ -129,7 +122,8 @@ def _box(lmp, dim: int) -> tuple[np.ndarray, np.ndarray]:
     return np.array(lo[:dim]), np.array(hi[:dim])
 
 
-def build_packing(run: PackingRun, workdir: Path, templates: dict[str, Path], progress=print) -> PackingOutcome:
+def build_packing(run: PackingRun, workdir: Path, templates: dict[str, Path], progress=print,
+                  mpi_ranks: int = 1) -> PackingOutcome:
     """Run the protocol in ``workdir`` (initial.data, log.lammps, packing.data are written there).
 
     Parameters
@@ -142,6 +136,9 @@ def build_packing(run: PackingRun, workdir: Path, templates: dict[str, Path], pr
         Snakemake rule passes its declared inputs, so an edited template is the one used.
     progress : callable
         Receives one line per cycle.
+    mpi_ranks : int
+        MPI ranks of the LAMMPS driver (1 = serial); started like every LAMMPS run
+        (:func:`grainsound.lammps_shim.mpi_argv`), atoms read with ``gather_atoms``.
 
     Raises
     ------
@@ -181,87 +178,30 @@ def build_packing(run: PackingRun, workdir: Path, templates: dict[str, Path], pr
     for name, text in decks.items():
         (workdir / name).write_text(text)
 
-    start = time.perf_counter()
     pt = run.pressure_target
-    cycles: list[dict] = []
-    with _working_directory(workdir):
-        lmp = lammps_shim.new_instance(["-screen", "none", "-nocite", "-log", "log.lammps"])
-        try:
-            lmp.file("packing.lmp")  # compresses to near the target and writes compressed.data
-            deck_pressure = float(_stress(lmp, dim).mean())
-            progress(f"[{run.run_id}] deck: P/P_target - 1 = {deck_pressure / pt - 1.0:+.2e}")
-            controller = PressureController(pt, dim)
-            converged = False
-            close = False  # within 5x the tolerance: from then on, the tight force tolerance
-            for cycle in range(run.max_cycles):
-                cycle_ftol = ftol if close else loose_ftol
-                lmp.command(f"minimize 0.0 {cycle_ftol!r} {MAX_ITERATIONS} {10 * MAX_ITERATIONS}")
-                sigma = _stress(lmp, dim)
-                fmax = float(lmp.get_thermo("fmax"))
-                residual = sigma / pt - 1.0
-                lo, hi = _box(lmp, dim)
-                e = np.log(hi - lo)
-                cycles.append({"cycle": cycle, "stress": sigma.tolist(), "fmax": fmax,
-                               "log_lengths": e.tolist()})
-                progress(f"[{run.run_id}] cycle {cycle:2d}: σ_ii/P_target - 1 = "
-                         + " ".join(f"{r:+.2e}" for r in residual) + f"  (fmax {fmax:.1e})")
-                if np.abs(residual).max() < run.pressure_tolerance and fmax <= 10 * ftol:
-                    converged = True
-                    break
-                if not close and np.abs(residual).max() < 5 * run.pressure_tolerance:
-                    close = True
-                    continue  # same box, tighter forces, then judge again
-                if close and fmax > 10 * ftol:
-                    raise PackingFailed(
-                        f"{run.run_id}: the minimiser stopped at a largest force {fmax:.3g} κd, above "
-                        f"10 × ftol = {10 * ftol:.3g} (max iterations); the packing is not force-balanced")
-                step = controller.propose(e, sigma)
-                scale = np.exp(step)
-                axes = "xyz"[:dim]
-                lmp.command("change_box all " + " ".join(
-                    f"{a} scale {float(s)!r}" for a, s in zip(axes, scale)) + " remap")
-            if not converged:
-                raise PackingFailed(
-                    f"{run.run_id}: pressure not within {run.pressure_tolerance:g} of P̂ = {pt:g} after "
-                    f"{run.max_cycles} cycles; last σ_ii/P - 1 = {residual.tolist()}")
-            # `run 0` sets up (re-neighbours), which wraps every grain into the box exactly as
-            # write_data will, so the wall flags below see the coordinates the data file gets.
-            lmp.command("run 0 post no")
-            positions = lmp.numpy.extract_atom("x")[: run.n_grains, :dim].copy()
-            ids = lmp.numpy.extract_atom("id")[: run.n_grains].copy()
-            order = np.argsort(ids)
-            positions = positions[order]
-            radius = lmp.numpy.extract_atom("radius")[: run.n_grains].copy()[order]
-            masses = lmp.numpy.extract_atom("rmass")[: run.n_grains].copy()[order]
-            types = lmp.numpy.extract_atom("type")[: run.n_grains].copy()[order]
-            boxlo, boxhi = _box(lmp, dim)
-            stress_lammps = _stress(lmp)
-            fmax_final = float(lmp.get_thermo("fmax"))
-
-            walls = wall_flags(positions[:, 0], boxlo[0], boxhi[0], run.wall_thickness)
-            s = run.n_species_types
-            new_types = types + np.where(walls == -1, s, np.where(walls == 1, 2 * s, 0))
-            # write the data file with the wall types (arrays are in id order, as scatter_atoms
-            # expects), then restore the bulk types for the static check
-            lmp.scatter_atoms("type", 0, 1, _int_array(new_types))
-            lmp.command("write_data packing.data nocoeff")
-            lmp.scatter_atoms("type", 0, 1, _int_array(types))
-
-            lmp.file("packing_check.lmp")
-            n_steps = int(math.ceil(run.check_time / CHECK_DT))
-            chunk = max(1, n_steps // 20)
-            ke_max = ke_mean_max = 0.0
-            done = 0
-            while done < n_steps:
-                lmp.command(f"run {chunk} pre no post no")
-                done += chunk
-                ke_max = max(ke_max, float(lmp.extract_compute("ke_max", 0, 0)))
-                ke_mean_max = max(ke_mean_max, float(lmp.extract_compute("ke_total", 0, 0)) / run.n_grains)
-            stress_after = _stress(lmp)
-            version = str(lmp.version())
-        finally:
-            lmp.close()
-    wall_seconds = time.perf_counter() - start
+    (workdir / JOB_FILE).write_text(json.dumps({"run": run.as_dict(), "ftol": ftol, "loose_ftol": loose_ftol}))
+    for stale in (OUTCOME_ARRAYS, OUTCOME_JSON, FAILURE_JSON):
+        (workdir / stale).unlink(missing_ok=True)
+    ranks = max(1, int(mpi_ranks))
+    # The driver (_drive, below) runs on every rank: `python -m grainsound.packing_protocol` started
+    # through the one launch path (lammps_shim.mpi_argv: serial, srun under SLURM, else mpiexec).
+    argv = lammps_shim.mpi_argv([sys.executable, "-m", "grainsound.packing_protocol", JOB_FILE], ranks)
+    returncode, output = run_program(argv, workdir, _driver_environment(), workdir / "log.lammps",
+                                     on_line=progress)
+    if (workdir / FAILURE_JSON).exists():
+        failure = json.loads((workdir / FAILURE_JSON).read_text())
+        raise (PackingFailed if failure["kind"] == "PackingFailed" else RuntimeError)(failure["message"])
+    if returncode != 0 or not (workdir / OUTCOME_JSON).exists():
+        log = workdir / "log.lammps"
+        error = _first_error(log.read_text(errors="replace") if log.exists() else "") or _first_error(output)
+        tail = " | ".join(output.strip().splitlines()[-5:])
+        raise RuntimeError(f"{run.run_id}: the packing driver on {ranks} rank(s) exited with code {returncode}: "
+                           f"{error or tail or 'no output'}")
+    result = json.loads((workdir / OUTCOME_JSON).read_text())
+    with np.load(workdir / OUTCOME_ARRAYS) as arrays:
+        arrays = {key: arrays[key] for key in arrays.files}
+    stress_after = arrays["stress_after"]
+    ke_max, ke_mean_max = result["ke_max"], result["ke_mean_max"]
     after = stress_after[:dim] / pt - 1.0
     progress(f"[{run.run_id}] static check: KE per grain ≤ {ke_mean_max:.2e} κd² (one grain ≤ {ke_max:.2e}), "
              f"σ_ii/P - 1 after "
@@ -272,13 +212,162 @@ def build_packing(run: PackingRun, workdir: Path, templates: dict[str, Path], pr
     if np.abs(after).max() >= run.pressure_tolerance:
         raise PackingFailed(f"{run.run_id}: stress drifted to σ_ii/P - 1 = {after.tolist()} without barostat")
     return PackingOutcome(
-        run=run, positions=positions, diameters=2.0 * radius, masses=masses, types=types, walls=walls,
-        box_lo=boxlo, box_lengths=boxhi - boxlo, stress_lammps=stress_lammps, stress_after_check=stress_after,
-        ke_max_per_grain=ke_max, ke_mean_per_grain_max=ke_mean_max, fmax_lammps=fmax_final, cycles=cycles,
-        wall_seconds=wall_seconds, lammps_version=version, decks=decks, ftol=ftol, ftol_loose=loose_ftol,
-        deck_pressure=deck_pressure)
+        run=run, positions=arrays["positions"], diameters=2.0 * arrays["radius"], masses=arrays["masses"],
+        types=arrays["types"], walls=arrays["walls"], box_lo=arrays["box_lo"],
+        box_lengths=arrays["box_hi"] - arrays["box_lo"], stress_lammps=arrays["stress_lammps"],
+        stress_after_check=stress_after, ke_max_per_grain=ke_max, ke_mean_per_grain_max=ke_mean_max,
+        fmax_lammps=result["fmax"], cycles=result["cycles"], wall_seconds=result["wall_seconds"],
+        lammps_version=result["version"], decks=decks, ftol=ftol, ftol_loose=loose_ftol,
+        deck_pressure=result["deck_pressure"], mpi_ranks=result["world_size"])
+
+
+def _driver_environment() -> dict:
+    """The environment of the driver's ranks: the wheel's (one OpenMP thread per rank, libmpi on the
+    loader path) and a ``PYTHONPATH`` that imports this very copy of grainsound and analysis."""
+    env = lammps_shim.lmp_binary()[1]
+    root = str(Path(__file__).resolve().parent.parent)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH", "")) if p)
+    return env
+
+
+def _first_error(text: str) -> str | None:
+    for line in text.splitlines():
+        if line.startswith("ERROR") or line.startswith("Exception: ERROR"):
+            return line.strip().removeprefix("Exception: ")
+    return None
+
+
+def _gathered(lmp, name: str, dtype: int, count: int) -> np.ndarray:
+    """Per-atom ``name`` of every atom on every rank, in atom-id order (``gather_atoms``: collective,
+    needs the atom map; each rank contributes its own atoms, so the result is exact, not a sum of
+    round-offs)."""
+    data = np.ctypeslib.as_array(lmp.gather_atoms(name, dtype, count)).copy()
+    return data.reshape(-1, count) if count > 1 else data
+
+
+def _protocol(lmp, run: PackingRun, ftol: float, loose_ftol: float, say) -> tuple[dict, dict]:
+    """Stages 2 and 3 in a started LAMMPS instance (the same on every MPI rank); ``(scalars, arrays)``.
+
+    Every rank takes every decision from the same numbers: global computes and thermo keywords
+    are reduced over all ranks (MPI_Allreduce gives each rank the same result, which LAMMPS's own
+    barostats rely on too) and per-atom data are gathered, so every rank issues the same commands.
+    """
+    dim = run.dimension
+    pt = run.pressure_target
+    cycles: list[dict] = []
+    start = time.perf_counter()
+    lmp.file("packing.lmp")  # compresses to near the target and writes compressed.data
+    deck_pressure = float(_stress(lmp, dim).mean())
+    say(f"[{run.run_id}] deck: P/P_target - 1 = {deck_pressure / pt - 1.0:+.2e}")
+    controller = PressureController(pt, dim)
+    converged = False
+    close = False  # within 5x the tolerance: from then on, the tight force tolerance
+    for cycle in range(run.max_cycles):
+        cycle_ftol = ftol if close else loose_ftol
+        lmp.command(f"minimize 0.0 {cycle_ftol!r} {MAX_ITERATIONS} {10 * MAX_ITERATIONS}")
+        sigma = _stress(lmp, dim)
+        fmax = float(lmp.get_thermo("fmax"))
+        residual = sigma / pt - 1.0
+        lo, hi = _box(lmp, dim)
+        e = np.log(hi - lo)
+        cycles.append({"cycle": cycle, "stress": sigma.tolist(), "fmax": fmax,
+                       "log_lengths": e.tolist()})
+        say(f"[{run.run_id}] cycle {cycle:2d}: σ_ii/P_target - 1 = "
+            + " ".join(f"{r:+.2e}" for r in residual) + f"  (fmax {fmax:.1e})")
+        if np.abs(residual).max() < run.pressure_tolerance and fmax <= 10 * ftol:
+            converged = True
+            break
+        if not close and np.abs(residual).max() < 5 * run.pressure_tolerance:
+            close = True
+            continue  # same box, tighter forces, then judge again
+        if close and fmax > 10 * ftol:
+            raise PackingFailed(
+                f"{run.run_id}: the minimiser stopped at a largest force {fmax:.3g} κd, above "
+                f"10 × ftol = {10 * ftol:.3g} (max iterations); the packing is not force-balanced")
+        step = controller.propose(e, sigma)
+        scale = np.exp(step)
+        axes = "xyz"[:dim]
+        lmp.command("change_box all " + " ".join(
+            f"{a} scale {float(s)!r}" for a, s in zip(axes, scale)) + " remap")
+    if not converged:
+        raise PackingFailed(
+            f"{run.run_id}: pressure not within {run.pressure_tolerance:g} of P̂ = {pt:g} after "
+            f"{run.max_cycles} cycles; last σ_ii/P - 1 = {residual.tolist()}")
+    # `run 0` sets up (re-neighbours), which wraps every grain into the box exactly as
+    # write_data will, so the wall flags below see the coordinates the data file gets.
+    lmp.command("run 0 post no")
+    positions = _gathered(lmp, "x", 1, 3)[:, :dim]
+    radius = _gathered(lmp, "radius", 1, 1)
+    masses = _gathered(lmp, "rmass", 1, 1)
+    types = _gathered(lmp, "type", 0, 1)
+    boxlo, boxhi = _box(lmp, dim)
+    stress_lammps = _stress(lmp)
+    fmax_final = float(lmp.get_thermo("fmax"))
+
+    walls = wall_flags(positions[:, 0], boxlo[0], boxhi[0], run.wall_thickness)
+    s = run.n_species_types
+    new_types = types + np.where(walls == -1, s, np.where(walls == 1, 2 * s, 0))
+    # write the data file with the wall types (arrays are in id order, as scatter_atoms
+    # expects), then restore the bulk types for the static check
+    lmp.scatter_atoms("type", 0, 1, _int_array(new_types))
+    lmp.command("write_data packing.data nocoeff")
+    lmp.scatter_atoms("type", 0, 1, _int_array(types))
+
+    lmp.file("packing_check.lmp")
+    n_steps = int(math.ceil(run.check_time / CHECK_DT))
+    chunk = max(1, n_steps // 20)
+    ke_max = ke_mean_max = 0.0
+    done = 0
+    while done < n_steps:
+        lmp.command(f"run {chunk} pre no post no")
+        done += chunk
+        ke_max = max(ke_max, float(lmp.extract_compute("ke_max", 0, 0)))
+        ke_mean_max = max(ke_mean_max, float(lmp.extract_compute("ke_total", 0, 0)) / run.n_grains)
+    stress_after = _stress(lmp)
+    scalars = {"deck_pressure": deck_pressure, "cycles": cycles, "fmax": fmax_final, "ke_max": ke_max,
+               "ke_mean_max": ke_mean_max, "version": str(lmp.version()),
+               "wall_seconds": time.perf_counter() - start,
+               "world_size": int(lmp.extract_setting("world_size"))}
+    arrays = {"positions": positions, "radius": radius, "masses": masses, "types": types, "walls": walls,
+              "box_lo": boxlo, "box_hi": boxhi, "stress_lammps": stress_lammps, "stress_after": stress_after}
+    return scalars, arrays
+
+
+def _drive(job_file: str) -> int:
+    """The driver's entry on each MPI rank (``python -m grainsound.packing_protocol job.json``).
+
+    Runs :func:`_protocol` in the job's folder; rank 0 alone writes the outcome (or the failure)
+    and prints the progress lines, which :func:`build_packing` reads.  Returns the exit code.
+    """
+    job = json.loads(Path(job_file).read_text())
+    run = spec_from_dict(PackingRun, job["run"])
+    lmp = lammps_shim.new_instance(["-screen", "none", "-nocite", "-log", "log.lammps"])
+    rank = int(lmp.extract_setting("world_rank"))
+
+    def say(line: str) -> None:
+        if rank == 0:
+            print(line, flush=True)
+
+    code = 0
+    try:
+        scalars, arrays = _protocol(lmp, run, job["ftol"], job["loose_ftol"], say)
+        if rank == 0:
+            np.savez(OUTCOME_ARRAYS, **arrays)
+            Path(OUTCOME_JSON).write_text(json.dumps(scalars))  # last: its presence means success
+    except Exception as exc:  # noqa: BLE001 - handed to build_packing, which raises it again
+        code = 1
+        if rank == 0:
+            Path(FAILURE_JSON).write_text(json.dumps({"kind": type(exc).__name__, "message": str(exc)}))
+    finally:
+        lmp.close()
+        lmp.finalize()
+    return code
 
 
 def _int_array(values: np.ndarray):
     values = np.ascontiguousarray(values, dtype=np.int32)
     return (ctypes.c_int * len(values))(*values.tolist())
+
+
+if __name__ == "__main__":
+    sys.exit(_drive(sys.argv[1]))

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from grainsound.lammps_shim import lmp_argv, lmp_binary
 
-__all__ = ["RunFailed", "RunInfo", "run_deck", "run_and_record", "COMPLETE_MARKER", "atomic_write_text"]
+__all__ = ["RunFailed", "RunInfo", "run_program", "run_deck", "run_and_record", "COMPLETE_MARKER", "atomic_write_text"]
 
 COMPLETE_MARKER = "GRAINSOUND_RUN_COMPLETE"
 
@@ -80,6 +80,36 @@ def _loop_stats(log_text: str) -> tuple[float, int, int]:
     return loop_seconds, steps, atoms
 
 
+def run_program(argv: list[str], cwd: Path, env: dict, log_path: Path, on_line=None) -> tuple[int, str]:
+    """Run ``argv`` (serial, ``srun`` or ``mpiexec``) in ``cwd`` so that it dies with this process.
+
+    The program runs in its own session; SIGTERM/SIGINT received here are forwarded to its whole
+    process group (every MPI rank) and raise :class:`RunFailed`, and Linux kills it if this
+    process dies.  Returns the exit code and the combined stdout/stderr; each output line is
+    also passed to ``on_line`` as it arrives, if given.
+    """
+    logging.getLogger("grainsound").info("LAMMPS command: %s", shlex.join(argv))  # serial, srun or mpiexec
+    proc = subprocess.Popen(argv, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            start_new_session=True, preexec_fn=_die_with_parent, text=True, errors="replace")
+
+    def _forward(signum, _frame):  # a killed job must also stop its LAMMPS
+        os.killpg(proc.pid, signum)
+        raise RunFailed(f"interrupted by signal {signum}; log: {log_path}")
+
+    old = {sig: signal.signal(sig, _forward) for sig in (signal.SIGTERM, signal.SIGINT)}
+    lines = []
+    try:
+        for line in proc.stdout:
+            lines.append(line)
+            if on_line is not None:
+                on_line(line.rstrip("\n"))
+        proc.wait()
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+    return proc.returncode, "".join(lines)
+
+
 def run_deck(deck: Path, outputs: list[str], destination: Path, log_path: Path,
              mpi_ranks: int = 1, inputs: dict[str, Path] | None = None) -> RunInfo:
     """Run ``deck`` and move the named ``outputs`` into ``destination``.
@@ -116,26 +146,13 @@ def run_deck(deck: Path, outputs: list[str], destination: Path, log_path: Path,
     log_path = Path(log_path).resolve()
     log_path.parent.mkdir(parents=True, exist_ok=True)
     argv = lmp_argv(mpi_ranks) + ["-in", "in.lmp", "-log", str(log_path), "-screen", "none", "-nocite"]
-    logging.getLogger("grainsound").info("LAMMPS command: %s", shlex.join(argv))  # serial, srun or mpiexec
     start = time.perf_counter()
-    proc = subprocess.Popen(argv, cwd=scratch, env=lmp_binary()[1], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            start_new_session=True, preexec_fn=_die_with_parent)
-
-    def _forward(signum, _frame):  # a killed job must also stop its LAMMPS
-        os.killpg(proc.pid, signum)
-        raise RunFailed(f"interrupted by signal {signum}; log: {log_path}")
-
-    old = {sig: signal.signal(sig, _forward) for sig in (signal.SIGTERM, signal.SIGINT)}
-    try:
-        stdout, _ = proc.communicate()
-    finally:
-        for sig, handler in old.items():
-            signal.signal(sig, handler)
+    returncode, stdout = run_program(argv, scratch, lmp_binary()[1], log_path)
     wall = time.perf_counter() - start
     log_text = log_path.read_text(encoding="utf-8", errors="replace") if log_path.exists() else ""
-    if proc.returncode != 0 or COMPLETE_MARKER not in log_text:
-        error = _first_error(log_text) or _first_error(stdout.decode(errors="replace")) or (
-            f"LAMMPS exited with code {proc.returncode} before the end of the deck")
+    if returncode != 0 or COMPLETE_MARKER not in log_text:
+        error = _first_error(log_text) or _first_error(stdout) or (
+            f"LAMMPS exited with code {returncode} before the end of the deck")
         raise RunFailed(f"LAMMPS run failed: {error}\n  log: {log_path}\n  scratch kept: {scratch}")
     for name in outputs:
         if not (scratch / name).exists():

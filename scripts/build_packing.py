@@ -1,6 +1,7 @@
 """Snakemake script: build one jammed packing (grainsound.packing_jobs.run_packing_job).
 
-The deck templates are the rule's declared inputs, so an edited copy is the one used.
+The deck templates are the rule's declared inputs, so an edited copy is the one used; the LAMMPS
+driver runs on the rule's threads as MPI ranks.
 """
 import logging
 import sys
@@ -15,4 +16,4 @@ _snakelog.setup(snakemake)  # noqa: F821
 log = logging.getLogger("grainsound.packing")
 templates = {"packing": Path(snakemake.input.deck), "check": Path(snakemake.input.check_deck)}  # noqa: F821
 run_packing_job(snakemake.params.packing, Path(snakemake.output.h5), Path(snakemake.output.data),  # noqa: F821
-                Path(snakemake.log.lammps), templates, progress=log.info)  # noqa: F821
+                Path(snakemake.log.lammps), templates, progress=log.info, mpi_ranks=snakemake.threads)  # noqa: F821

@@ -24,9 +24,13 @@ rule build_packing:
         lammps=paths.PACKING_LAMMPS_LOG,
     benchmark:
         paths.rule_benchmark("packing", "packing_id")
-    # in-process serial LAMMPS (MPI for packings: issue 13), so one core whatever mpi_ranks says
-    threads: 1
+    # the LAMMPS driver on `threads` MPI ranks (srun under SLURM, mpiexec locally), as run_chain
+    threads: lammps_threads
     resources:
+        mpi_ranks=lammps_threads,
+        tasks=lammps_threads,
+        cpus_per_task=1,
+        mpi=lammps_mpi_launcher,
         runtime=lammps_runtime,
         mem_mb=lammps_mem_mb,
     conda:

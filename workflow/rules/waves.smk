@@ -58,8 +58,12 @@ rule run_waves:
     benchmark:
         paths.rule_benchmark("run_waves", "waves_id")
     threads: lammps_threads
+    # one SLURM task per rank, one core per task, ranks started by srun (as run_chain)
     resources:
         mpi_ranks=lammps_threads,
+        tasks=lammps_threads,
+        cpus_per_task=1,
+        mpi=lammps_mpi_launcher,
         runtime=lammps_runtime,
         mem_mb=lammps_mem_mb,
     conda:

@@ -1,0 +1,117 @@
+"""MPI (issue 13): a packing built on 2 ranks meets the same checks as on 1 rank, and a wave run on
+1 and 2 ranks gives the same α̂ and k̂.  The chain's 1-vs-2-rank agreement is in test_execution.py.
+
+The ranks are started as every LAMMPS run is (``lammps_shim.mpi_argv``: the wheel's mpiexec here);
+timings are not tested (docs/performance.md, scripts/benchmark_scaling.py).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from analysis.results import load_packing, load_waves_run
+from grainsound.packing_jobs import run_packing_job
+from grainsound.packing_protocol import STATIC_KE_PER_GRAIN
+from grainsound.specs import PackingRun, WavesRun
+from grainsound.waves_jobs import run_point
+from tests.conftest import PACKING_TEMPLATES, TEMPLATES
+
+pytestmark = pytest.mark.lammps
+
+#: Small enough for seconds, large enough that 2 ranks each own a slab several contact lengths wide.
+N_GRAINS = {2: 200, 3: 200}
+
+
+def _build(folder: Path, dim: int, ranks: int, n_grains: int, pressure: float = 1e-2, width: float | None = None):
+    run = PackingRun(name="mpi", dimension=dim, n_grains=n_grains, pressure_target=pressure, seed=1,
+                     width_factor=width or (10.0 if dim == 2 else 4.0))
+    folder.mkdir(parents=True, exist_ok=True)
+    lines: list[str] = []
+    run_packing_job(run.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
+                    PACKING_TEMPLATES, progress=lines.append, mpi_ranks=ranks)
+    return load_packing(folder / "packing.h5"), folder, lines
+
+
+def _contact_pairs(packing) -> set:
+    return {tuple(sorted(map(int, pair))) for pair in packing.contacts["pairs"]}
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_a_packing_on_two_ranks_passes_the_same_checks(tmp_path, dim):
+    """A packing built on 2 ranks (atoms gathered by id) meets every check the 1-rank one does:
+    - the LAMMPS log says "on 2 procs" and the outcome records 2 ranks;
+    - pressure: every σ_ii and the virial P̂ within 1 % of the target (the job's own check is 0.2 %),
+      also after the free run without barostat;
+    - static: KE per grain below the thesis's 1e-20 κd²; force balance below 1e-6 of the mean
+      contact force (FORCE_BALANCE_LIMIT);
+    - the same contact network and rattlers as on 1 rank.  Two ranks only reorder force sums, a
+      round-off change; FIRE converges both to the same minimum, so a contact could differ only
+      if an overlap sat within round-off of zero.  Measured (N = 200, P̂ = 1e-2): z 4.4800 (2D) and
+      7.2200 (3D) on both; P̂ 0.01001832177 vs 0.01001832361 (2D), 0.01000307685 on both (3D);
+      KE per grain 6.4e-25 (2D), 5.6e-24 / 4.7e-24 (3D); positions within 4e-4 d (2D, the rattlers,
+      which no force holds) and 5e-8 d (3D).
+    """
+    n = N_GRAINS[dim]
+    one, _, _ = _build(tmp_path / "r1", dim, 1, n)
+    two, folder, lines = _build(tmp_path / "r2", dim, 2, n)
+    assert " on 2 procs for " in (folder / "log.lammps").read_text()
+    assert two.protocol["mpi_ranks"] == 2 and one.protocol["mpi_ranks"] == 1
+    assert any("cycle" in line for line in lines)  # rank 0's progress reaches the job's log
+    for pk in (one, two):
+        assert np.abs(np.diag(pk.stress) / 1e-2 - 1).max() < 0.01
+        assert abs(pk.stats["pressure"] / 1e-2 - 1) < 0.01
+        assert abs(pk.check["pressure_after_check"] / 1e-2 - 1) < 0.01
+        assert pk.check["ke_mean_per_grain_max"] < STATIC_KE_PER_GRAIN
+        assert pk.stats["max_force_residual"] < 1e-6
+        assert len(pk.grains["positions"]) == n
+    assert _contact_pairs(two) == _contact_pairs(one)
+    assert two.stats["z"] == one.stats["z"]
+    np.testing.assert_array_equal(two.grains["rattler"], one.grains["rattler"])
+    np.testing.assert_array_equal(two.grains["walls"], one.grains["walls"])
+    # the same grains, in id order (gathered, not rank-local): species and masses match exactly
+    np.testing.assert_array_equal(two.grains["diameters"], one.grains["diameters"])
+    print(f"\nD={dim} N={n}: P̂ {one.stats['pressure']:.10g} / {two.stats['pressure']:.10g}, "
+          f"z {one.stats['z']:.4f} / {two.stats['z']:.4f}, KE {one.check['ke_mean_per_grain_max']:.2e} / "
+          f"{two.check['ke_mean_per_grain_max']:.2e}, max |Δx| "
+          f"{np.abs(one.grains['positions'] - two.grains['positions']).max():.2e} d")
+
+
+def test_a_failure_on_two_ranks_is_reported_once_with_its_reason(tmp_path):
+    """A protocol failure on 2 ranks raises the same PackingFailed as on 1 rank (rank 0 reports it)."""
+    from grainsound.packing_protocol import PackingFailed
+
+    run = PackingRun(name="t", dimension=2, n_grains=N_GRAINS[2], pressure_target=1e-4, seed=1, max_cycles=2)
+    with pytest.raises(PackingFailed, match=r"pressure not within 0.002 of P̂ = 0.0001 after 2 cycles"):
+        run_packing_job(run.as_dict(), tmp_path / "packing.h5", tmp_path / "packing.data", tmp_path / "log.lammps",
+                        PACKING_TEMPLATES, progress=lambda m: None, mpi_ranks=2)
+    assert not (tmp_path / "packing.h5").exists() and not (tmp_path / "packing.data").exists()
+
+
+def test_a_wave_run_on_one_and_two_ranks_gives_the_same_fit(tmp_path):
+    """The same wave run (a tiny waves_demo: 200 discs, W = 4, P̂ = 0.1, ω̂ = γ̂ = 1) on one packing,
+    on 1 and 2 ranks: the extracted k̂ and α̂ agree within 1e-6 relative (issue 13, item 5).
+
+    Two ranks only reorder the force sums: a round-off change (~1e-16) in a linear, damped system
+    that the lock-in fit carries through unamplified, so 1e-6 is far above what they can differ
+    by and far below the fits' own uncertainties (k̂_err, α̂_err ≈ 3e-2 here).  Measured: k̂ 0.8238385382 vs
+    0.8238385399 (2.1e-9), α̂ 0.4629796153 vs 0.4629796138 (3.3e-9)."""
+    packing, folder, _ = _build(tmp_path / "packing", 2, 1, 200, pressure=0.1, width=4.0)
+    run = WavesRun(name="mpi", packing_id="d2_p0.1_s1", dimension=2, pressure=0.1, seed=1, omega_hat=1.0,
+                   gamma_hat=1.0, amplitude=1e-6, tolerance=1e-2, ramp_periods=2, lockin_periods=4,
+                   absorber_length=8.0, absorber_strength=1.0)
+    fits = {}
+    for ranks in (1, 2):
+        out = run_point(run, tmp_path / f"waves_r{ranks}", TEMPLATES / "waves.lmp", folder / "packing.h5",
+                        folder / "packing.data", mpi_ranks=ranks)
+        log = (out.parent / "log.lammps").read_text()
+        assert f" on {ranks} procs for " in log
+        result = load_waves_run(out)
+        assert result.health["valid"]
+        fits[ranks] = result.fit
+    for key in ("k_hat", "alpha_hat"):
+        assert abs(fits[2][key] / fits[1][key] - 1) < 1e-6, (key, fits[1][key], fits[2][key])
+    print(f"\nk̂ {fits[1]['k_hat']!r} / {fits[2]['k_hat']!r}, α̂ {fits[1]['alpha_hat']!r} / {fits[2]['alpha_hat']!r} "
+          f"(±{fits[1]['k_hat_err']:.1e}, ±{fits[1]['alpha_hat_err']:.1e})")
