@@ -19,6 +19,7 @@ sweep:
   omega_hat: [0.2, 0.5, 1.0]
   gamma_hat: [0.1, 1.0, 10.0]
 resources:                 # how jobs run, not what they compute: changing these reruns nothing
-  mpi_ranks: 1             # >1 runs `mpiexec -n N lmp`; the job reserves N cores (helps for long chains only)
+  mpi_ranks: auto          # ranks per LAMMPS job: auto = 1 per 4000 grains (<= max_mpi_ranks), or an integer
+  max_mpi_ranks: 8         # the most ranks `auto` chooses; locally also never more than --cores
   runtime_minutes: 120     # wall-time request per LAMMPS job (cluster profiles)
   mem_mb: 2000             # memory request per LAMMPS job

@@ -1,5 +1,6 @@
-"""MPI (issue 13): a packing built on 2 ranks meets the same checks as on 1 rank, and a wave run on
-1 and 2 ranks gives the same α̂ and k̂.  The chain's 1-vs-2-rank agreement is in test_execution.py.
+"""MPI (issue 13): a packing built on 2 ranks meets the same checks as on 1 rank, a wave run on
+1 and 2 ranks gives the same α̂ and k̂, and the rank count follows the system size unless the config
+sets it.  The chain's 1-vs-2-rank agreement is in test_execution.py.
 
 The ranks are started as every LAMMPS run is (``lammps_shim.mpi_argv``: the wheel's mpiexec here);
 timings are not tested (docs/performance.md, scripts/benchmark_scaling.py).
@@ -7,19 +8,21 @@ timings are not tested (docs/performance.md, scripts/benchmark_scaling.py).
 
 from __future__ import annotations
 
+import re
+import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from analysis.results import load_packing, load_waves_run
+from grainsound.config import ConfigError, validate_config
+from grainsound.execution import GRAINS_PER_RANK, auto_ranks, mpi_ranks
 from grainsound.packing_jobs import run_packing_job
 from grainsound.packing_protocol import STATIC_KE_PER_GRAIN
 from grainsound.specs import PackingRun, WavesRun
 from grainsound.waves_jobs import run_point
-from tests.conftest import PACKING_TEMPLATES, TEMPLATES
-
-pytestmark = pytest.mark.lammps
+from tests.conftest import PACKING_TEMPLATES, PROJECT, SNAKEMAKE, TEMPLATES
 
 #: Small enough for seconds, large enough that 2 ranks each own a slab several contact lengths wide.
 N_GRAINS = {2: 200, 3: 200}
@@ -39,6 +42,7 @@ def _contact_pairs(packing) -> set:
     return {tuple(sorted(map(int, pair))) for pair in packing.contacts["pairs"]}
 
 
+@pytest.mark.lammps
 @pytest.mark.parametrize("dim", [2, 3])
 def test_a_packing_on_two_ranks_passes_the_same_checks(tmp_path, dim):
     """A packing built on 2 ranks (atoms gathered by id) meets every check the 1-rank one does:
@@ -79,6 +83,7 @@ def test_a_packing_on_two_ranks_passes_the_same_checks(tmp_path, dim):
           f"{np.abs(one.grains['positions'] - two.grains['positions']).max():.2e} d")
 
 
+@pytest.mark.lammps
 def test_a_failure_on_two_ranks_is_reported_once_with_its_reason(tmp_path):
     """A protocol failure on 2 ranks raises the same PackingFailed as on 1 rank (rank 0 reports it)."""
     from grainsound.packing_protocol import PackingFailed
@@ -90,6 +95,7 @@ def test_a_failure_on_two_ranks_is_reported_once_with_its_reason(tmp_path):
     assert not (tmp_path / "packing.h5").exists() and not (tmp_path / "packing.data").exists()
 
 
+@pytest.mark.lammps
 def test_a_wave_run_on_one_and_two_ranks_gives_the_same_fit(tmp_path):
     """The same wave run (a tiny waves_demo: 200 discs, W = 4, P̂ = 0.1, ω̂ = γ̂ = 1) on one packing,
     on 1 and 2 ranks: the extracted k̂ and α̂ agree within 1e-6 relative (issue 13, item 5).
@@ -115,3 +121,64 @@ def test_a_wave_run_on_one_and_two_ranks_gives_the_same_fit(tmp_path):
         assert abs(fits[2][key] / fits[1][key] - 1) < 1e-6, (key, fits[1][key], fits[2][key])
     print(f"\nk̂ {fits[1]['k_hat']!r} / {fits[2]['k_hat']!r}, α̂ {fits[1]['alpha_hat']!r} / {fits[2]['alpha_hat']!r} "
           f"(±{fits[1]['k_hat_err']:.1e}, ±{fits[1]['alpha_hat_err']:.1e})")
+
+
+# ---- the rank count: `auto` (the default) from the grain count, an explicit integer wins
+
+
+def test_auto_rank_count_follows_the_grain_count():
+    """One rank per GRAINS_PER_RANK grains, at least 1, at most max_mpi_ranks; an integer is used as is."""
+    assert GRAINS_PER_RANK == 4000
+    assert [auto_ranks(n, 8) for n in (1, 400, 3000, 7999, 8000, 10_000, 40_000, 10**6)] == [1, 1, 1, 1, 2, 2, 8, 8]
+    assert auto_ranks(10**6, 3) == 3 and auto_ranks(10_000, 1) == 1
+    assert mpi_ranks({"mpi_ranks": "auto", "max_mpi_ranks": 8}, 10_000) == 2
+    assert mpi_ranks({"mpi_ranks": 3, "max_mpi_ranks": 1}, 100) == 3  # explicit: not capped, not sized
+
+
+def test_rank_settings_are_validated_naming_the_key():
+    base = {"name": "r", "system": "chain", "n_grains": 200, "sweep": {"omega_hat": [1.0], "gamma_hat": [1.0]}}
+    assert validate_config(base)["resources"]["mpi_ranks"] == "auto"  # the default
+    assert validate_config({**base, "resources": {"mpi_ranks": 4}})["resources"]["mpi_ranks"] == 4
+    for bad in ("many", 0, 1025, 2.5, True):
+        with pytest.raises(ConfigError, match=r"resources\.mpi_ranks"):
+            validate_config({**base, "resources": {"mpi_ranks": bad}})
+    with pytest.raises(ConfigError, match=r"resources\.max_mpi_ranks"):
+        validate_config({**base, "resources": {"max_mpi_ranks": 0}})
+
+
+BIG_WAVES = """
+name: bigwaves
+system: waves
+dimension: 2
+n_grains: 10000
+sweep: {pressure: [0.01], seed: [1], omega_hat: [0.5], gamma_hat: [1.0]}
+"""
+
+
+def _dry_threads(tmp_path: Path, extra: str = "", cores: int = 8) -> dict[str, str]:
+    """The dry run's job blocks for build_packing and run_waves: {rule: block}."""
+    tmp_path.mkdir(parents=True, exist_ok=True)
+    (tmp_path / "big.yaml").write_text(BIG_WAVES + extra)
+    proc = subprocess.run(SNAKEMAKE + ["-n", "--cores", str(cores), "--snakefile", str(PROJECT / "Snakefile"),
+                                       "--directory", str(tmp_path), "--configfile", str(tmp_path / "big.yaml")],
+                          cwd=PROJECT, capture_output=True, text=True, timeout=300)
+    text = proc.stdout + proc.stderr
+    assert proc.returncode == 0, text[-3000:]
+    blocks = {}
+    for block in re.split(r"\n\n|\n(?=\[)", text):  # a job's block ends at a blank line or a [timestamp]
+        match = re.search(r"^(?:local)?rule (build_packing|run_waves):", block, re.M)
+        if match:
+            blocks[match.group(1)] = block
+    assert set(blocks) == {"build_packing", "run_waves"}, text[-3000:]
+    return blocks
+
+
+def test_dry_run_shows_the_rank_count_chosen_from_the_system_size(tmp_path):
+    """A 10,000-grain waves sweep: `auto` gives its packing build and its wave run 2 ranks (threads 2,
+    2 SLURM tasks started by srun); max_mpi_ranks: 1 caps that, an explicit mpi_ranks: 3 wins."""
+    for rule, block in _dry_threads(tmp_path / "auto").items():
+        assert "threads: 2" in block and "mpi_ranks=2" in block and "tasks=2" in block and "mpi=srun" in block, block
+    for rule, block in _dry_threads(tmp_path / "capped", "resources: {max_mpi_ranks: 1}\n").items():
+        assert "threads:" not in block and "mpi_ranks=1" in block and "mpi=" not in block, block  # 1 is not shown
+    for rule, block in _dry_threads(tmp_path / "explicit", "resources: {mpi_ranks: 3, max_mpi_ranks: 1}\n").items():
+        assert "threads: 3" in block and "mpi_ranks=3" in block, block

@@ -4,6 +4,8 @@ from grainsound import chain as chain_system
 
 # every validated value of each run: its identity (execution settings are not in it)
 CHAIN_RUNS = SpecTable(chain_system.expand(config), "run_id")
+# how each run executes (threads/tasks from resources.mpi_ranks or its grain count)
+CHAIN_JOBS = LammpsJobs(config["resources"], CHAIN_RUNS)
 
 
 wildcard_constraints:
@@ -45,16 +47,16 @@ rule run_chain:
         lammps=paths.LAMMPS_LOG,
     benchmark:
         paths.BENCHMARKS.replace("{rule}", "run")
-    threads: lammps_threads
+    threads: CHAIN_JOBS.threads
     # mpi_ranks for the local scheduler and the logs; tasks/cpus_per_task/mpi for the slurm executor:
     # one SLURM task per rank, one core per task (not threads × ranks).
     resources:
-        mpi_ranks=lammps_threads,
-        tasks=lammps_threads,
+        mpi_ranks=CHAIN_JOBS.threads,
+        tasks=CHAIN_JOBS.threads,
         cpus_per_task=1,
-        mpi=lammps_mpi_launcher,
-        runtime=lammps_runtime,
-        mem_mb=lammps_mem_mb,
+        mpi=CHAIN_JOBS.mpi,
+        runtime=CHAIN_JOBS.runtime,
+        mem_mb=CHAIN_JOBS.mem_mb,
     conda:
         "../envs/grainsound.yaml"
     script:

@@ -6,6 +6,7 @@ from pathlib import Path
 
 from grainsound import paths
 from grainsound.config import ConfigError, load_schema, validate_config
+from grainsound.execution import LammpsJobs
 from grainsound.results_guard import quarantine_incomplete
 from grainsound.systems import SpecTable, get_system
 
@@ -20,30 +21,9 @@ SYSTEM = get_system(config["system"])
 TEMPLATES = Path(workflow.basedir) / "lammps_inputs"
 
 
-# How a LAMMPS job is executed is not what it is: these reach threads:/resources:, never params.
-def lammps_threads(wildcards):
-    """Cores a chain run reserves: one per MPI rank (resources.mpi_ranks)."""
-    return config["resources"]["mpi_ranks"]
-
-
-def lammps_mpi_launcher(wildcards):
-    """The SLURM executor's ``mpi`` resource: "srun" for a multi-rank run, unset (None) for a serial one.
-
-    With ``mpi`` set, the slurm plugin submits ``--ntasks=<tasks>`` and runs the job's script in the
-    batch step itself, where ``grainsound.lammps_shim.lmp_argv`` starts ``srun -n <ranks>``; without
-    it (serial), the plugin wraps the job in ``srun -n1`` as for any one-task job. Ignored locally.
-    """
-    return "srun" if config["resources"]["mpi_ranks"] > 1 else None
-
-
-def lammps_runtime(wildcards):
-    """Wall-time request of a LAMMPS job in minutes (resources.runtime_minutes)."""
-    return config["resources"]["runtime_minutes"]
-
-
-def lammps_mem_mb(wildcards):
-    """Memory request of a LAMMPS job (resources.mem_mb)."""
-    return config["resources"]["mem_mb"]
+# How a LAMMPS job is executed is not what it is: each system's rules take threads:/resources: from
+# a grainsound.execution.LammpsJobs over its runs (rank count from resources.mpi_ranks, or `auto`
+# from the job's grain count), never from params.
 
 
 def all_targets():

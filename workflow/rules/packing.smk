@@ -4,6 +4,8 @@ from grainsound import packing as packing_system
 
 # every validated value of each packing: its identity
 PACKINGS = SpecTable(packing_system.expand(config), "packing_id")
+# how each build executes (threads/tasks from resources.mpi_ranks or its grain count)
+PACKING_JOBS = LammpsJobs(config["resources"], PACKINGS)
 
 
 wildcard_constraints:
@@ -25,14 +27,14 @@ rule build_packing:
     benchmark:
         paths.rule_benchmark("packing", "packing_id")
     # the LAMMPS driver on `threads` MPI ranks (srun under SLURM, mpiexec locally), as run_chain
-    threads: lammps_threads
+    threads: PACKING_JOBS.threads
     resources:
-        mpi_ranks=lammps_threads,
-        tasks=lammps_threads,
+        mpi_ranks=PACKING_JOBS.threads,
+        tasks=PACKING_JOBS.threads,
         cpus_per_task=1,
-        mpi=lammps_mpi_launcher,
-        runtime=lammps_runtime,
-        mem_mb=lammps_mem_mb,
+        mpi=PACKING_JOBS.mpi,
+        runtime=PACKING_JOBS.runtime,
+        mem_mb=PACKING_JOBS.mem_mb,
     conda:
         "../envs/grainsound.yaml"
     script:

@@ -6,6 +6,8 @@ from grainsound import waves as waves_system
 
 # every validated value of each run: its identity (execution settings are not in it)
 WAVES_RUNS = SpecTable(waves_system.expand(config), "waves_id")
+# how each run executes (threads/tasks from resources.mpi_ranks or its packing's grain count)
+WAVES_JOBS = LammpsJobs(config["resources"], WAVES_RUNS, n_grains=config["n_grains"])
 
 
 wildcard_constraints:
@@ -57,15 +59,15 @@ rule run_waves:
         lammps=paths.WAVES_LAMMPS_LOG,
     benchmark:
         paths.rule_benchmark("run_waves", "waves_id")
-    threads: lammps_threads
+    threads: WAVES_JOBS.threads
     # one SLURM task per rank, one core per task, ranks started by srun (as run_chain)
     resources:
-        mpi_ranks=lammps_threads,
-        tasks=lammps_threads,
+        mpi_ranks=WAVES_JOBS.threads,
+        tasks=WAVES_JOBS.threads,
         cpus_per_task=1,
-        mpi=lammps_mpi_launcher,
-        runtime=lammps_runtime,
-        mem_mb=lammps_mem_mb,
+        mpi=WAVES_JOBS.mpi,
+        runtime=WAVES_JOBS.runtime,
+        mem_mb=WAVES_JOBS.mem_mb,
     conda:
         "../envs/grainsound.yaml"
     script:

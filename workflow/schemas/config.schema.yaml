@@ -316,15 +316,24 @@ properties:
     default: {}
     properties:
       mpi_ranks:
-        type: integer
+        type: [integer, string]
         description: >
-          MPI ranks per LAMMPS chain run (1 = serial). The job reserves this many cores
-          (threads), so `--cores 2` with 2 ranks runs one job at a time; under the slurm
-          profile it is one SLURM job of this many tasks × 1 CPU, the ranks started by `srun`
-          (docs/cluster.md). Packings run serial in-process whatever this says.
+          MPI ranks per LAMMPS job (chain runs, packing builds, wave runs; 1 = serial), or `auto`:
+          one rank per 4000 grains of the job's system, at least 1 and at most `max_mpi_ranks`
+          (grainsound/execution.py; a 10,000-grain packing gets 2). The job reserves this many
+          cores (threads; locally never more than --cores), so `--cores 2` with 2 ranks runs one
+          job at a time; under the slurm profile it is one SLURM job of this many tasks × 1 CPU,
+          the ranks started by `srun` (docs/cluster.md).
         minimum: 1
         maximum: 1024
-        default: 1
+        pattern: "^auto$"
+        default: auto
+      max_mpi_ranks:
+        type: integer
+        description: The largest rank count that `mpi_ranks = auto` chooses (an explicit mpi_ranks is not capped).
+        minimum: 1
+        maximum: 1024
+        default: 8
       runtime_minutes:
         type: integer
         description: Wall-time limit requested per LAMMPS job (Snakemake resource `runtime`, minutes).
