@@ -83,6 +83,21 @@ class LammpsJobs:
         """
         return "srun" if self.threads(wildcards) > 1 else None
 
+    def tasks(self, wildcards) -> int | None:
+        """SLURM tasks of a multi-rank job (one per rank); None (unset) for a serial one.
+
+        Serial jobs leave ``tasks`` and ``cpus_per_task`` unset so that the plugin asks for one task
+        of ``threads`` CPUs: in a group job (batching, ``group-components``) Snakemake sums the
+        resources of the runs that share it, and a summed ``cpus_per_task`` would be multiplied
+        by the summed tasks.
+        """
+        ranks = self.threads(wildcards)
+        return ranks if ranks > 1 else None
+
+    def cpus_per_task(self, wildcards) -> int | None:
+        """1 CPU per rank of a multi-rank job; None (unset) for a serial one (see :meth:`tasks`)."""
+        return 1 if self.threads(wildcards) > 1 else None
+
     def runtime(self, wildcards) -> int:
         """Wall-time request in minutes (``resources.runtime_minutes``)."""
         return self.resources["runtime_minutes"]

@@ -182,3 +182,40 @@ def test_dry_run_shows_the_rank_count_chosen_from_the_system_size(tmp_path):
         assert "threads:" not in block and "mpi_ranks=1" in block and "mpi=" not in block, block  # 1 is not shown
     for rule, block in _dry_threads(tmp_path / "explicit", "resources: {mpi_ranks: 3, max_mpi_ranks: 1}\n").items():
         assert "threads: 3" in block and "mpi_ranks=3" in block, block
+
+
+# ---- batching: a run's jobs are one group, and the slurm profile puts k runs in one SLURM job
+
+EIGHT_RUNS = """
+name: eight
+n_grains: 120
+sweep:
+  omega_hat: [0.5, 1.0]
+  gamma_hat: [1.0, 2.0, 5.0, 10.0]
+"""
+
+
+@pytest.mark.parametrize("k, jobs", [(3, 3), (20, 1)])
+def test_slurm_dry_run_batches_n_runs_into_ceil_n_over_k_jobs(tmp_path, k, jobs):
+    """8 chain runs under the slurm profile with group-components chain_run=k: ⌈8/k⌉ group jobs, each
+    holding whole runs (render, run, extract); aggregate and figures stay their own jobs."""
+    (tmp_path / "eight.yaml").write_text(EIGHT_RUNS)
+    proc = subprocess.run(SNAKEMAKE + ["-n", "--profile", str(PROJECT / "workflow/profiles/slurm"),
+                                       "--slurm-no-account", "--snakefile", str(PROJECT / "Snakefile"),
+                                       "--directory", str(tmp_path), "--configfile", str(tmp_path / "eight.yaml"),
+                                       "--group-components", f"chain_run={k}"],
+                          cwd=PROJECT, capture_output=True, text=True, timeout=300)
+    text = proc.stdout + proc.stderr
+    assert proc.returncode == 0, text[-3000:]
+    groups = re.split(r"Group job chain_run \(jobs in lexicogr\. order\):", text)[1:]
+    assert len(groups) == jobs, text[-3000:]
+    runs_per_group = []
+    for group in groups:
+        rules = re.findall(r"^\s+rule (render_chain_deck|run_chain|extract_chain):", group, re.M)
+        runs = set(re.findall(r"^\s+wildcards: name=eight, run_id=(\S+)", group, re.M))
+        assert sorted(set(rules)) == ["extract_chain", "render_chain_deck", "run_chain"]
+        assert len(rules) == 3 * len(runs)  # whole runs only
+        runs_per_group.append(len(runs))
+    assert sum(runs_per_group) == 8 and max(runs_per_group) <= k, runs_per_group
+    # the light rules outside the groups are single jobs
+    assert re.search(r"^rule aggregate_sweep:", text, re.M) and re.search(r"^rule sweep_figures:", text, re.M)

@@ -161,17 +161,19 @@ def slurm_sweeps(cluster, tmp_path_factory) -> dict[str, Path]:
             if proc.poll() is None:
                 proc.kill()
                 proc.wait()
-    TIMINGS["slurm sweeps (tiny: 8 jobs, 2-rank: 4 jobs, concurrent)"] = time.monotonic() - began
+    TIMINGS["slurm sweeps (tiny: 3 jobs, 2-rank: 2 jobs, concurrent)"] = time.monotonic() - began
     for name, proc in procs.items():
         assert proc.returncode == 0, f"{name}:\n{outputs[name][-4000:]}\n{cluster.logs()}"
     return {name: work for name, (work, _) in sweeps.items()}
 
 
 def _slurm_logs(work: Path) -> dict[str, list[Path]]:
-    """The SLURM job logs by rule (.snakemake/slurm_logs/rule_<rule>/<wildcards>/<SLURM job id>.log)."""
+    """The SLURM job logs by rule or group (.snakemake/slurm_logs/{rule,group}_<name>/[<wildcards>/]<job id>.log)."""
     logs: dict[str, list[Path]] = {}
-    for path in (work / ".snakemake" / "slurm_logs").glob("rule_*/*/*.log"):
-        logs.setdefault(path.parent.parent.name.removeprefix("rule_"), []).append(path)
+    root = work / ".snakemake" / "slurm_logs"
+    for path in root.rglob("*.log"):
+        kind = path.relative_to(root).parts[0]
+        logs.setdefault(kind.removeprefix("rule_").removeprefix("group_"), []).append(path)
     return logs
 
 
@@ -179,10 +181,12 @@ def _slurm_logs(work: Path) -> dict[str, list[Path]]:
 @pytest.mark.slurm
 def test_tiny_sweep_through_the_slurm_profile_equals_a_local_run(cluster, slurm_sweeps, tmp_path):
     slurm = slurm_sweeps["tiny"]
-    # every job of the sweep was a SLURM job: one log per job, named by its SLURM job id
+    # every job of the sweep was a SLURM job: one log per job, named by its SLURM job id. Batching:
+    # each run's render/run/extract are one group (`group: chain_run`), and the profile's
+    # group-components chain_run=20 puts both runs' groups into one SLURM job (⌈2/20⌉ = 1).
     logs = _slurm_logs(slurm)
     assert {rule: len(paths) for rule, paths in logs.items()} == {
-        "render_chain_deck": 2, "run_chain": 2, "extract_chain": 2, "aggregate_sweep": 1, "sweep_figures": 1}
+        "chain_run": 1, "aggregate_sweep": 1, "sweep_figures": 1}
     assert all(path.stem.isdigit() for paths in logs.values() for path in paths)
     local = _workdir(tmp_path, "local", TINY)
     proc, seconds = _snakemake(local, "--profile", "workflow/profiles/local")
@@ -207,12 +211,14 @@ def test_a_two_rank_run_is_one_two_task_job_started_by_srun(cluster, slurm_sweep
     script_log = (slurm / "results/ranks/logs/run/continuous_w1.5_g10.log").read_text()
     command = next(line for line in script_log.splitlines() if "LAMMPS command:" in line)
     assert "/srun -n 2 --mpi=pmi2 " in command, command
-    # the job was one SLURM job of 2 tasks × 1 CPU, its memory and time from the config's resources:
+    # the run's group (render, run, extract) was one SLURM job of 2 tasks × 1 CPU, its memory the
+    # config's resources.mem_mb (the largest of the group's steps, which run in series) and its time
+    # limit their sum: render 30 + run 120 (resources.runtime_minutes) + extract 30 min = 3 h.
     # (the controller keeps a finished job MinJobAge seconds; the log is named by the job id)
-    (job_log,) = _slurm_logs(slurm)["run_chain"]
+    (job_log,) = _slurm_logs(slurm)["chain_run"]
     job = subprocess.run(["scontrol", "show", "job", job_log.stem], env=cluster.env, capture_output=True,
                          text=True, timeout=30).stdout
-    for needle in ("JobState=COMPLETED", "NumTasks=2", "CPUs/Task=1", "mem=2000M", "TimeLimit=02:00:00"):
+    for needle in ("JobState=COMPLETED", "NumTasks=2", "CPUs/Task=1", "mem=2000M", "TimeLimit=03:00:00"):
         assert needle in job, job
     local = _workdir(tmp_path, "local", TWO_RANKS)
     proc, seconds = _snakemake(local, "--profile", "workflow/profiles/local", "results/ranks/summary.csv")

@@ -24,6 +24,9 @@ rule render_chain_deck:
         paths.LOGS.replace("{rule}", "render"),
     benchmark:
         paths.BENCHMARKS.replace("{rule}", "render")
+    # one run's jobs are one cluster job; the slurm profile's group-components batches runs
+    group:
+        "chain_run"
     conda:
         "../envs/grainsound.yaml"
     script:
@@ -49,14 +52,16 @@ rule run_chain:
         paths.BENCHMARKS.replace("{rule}", "run")
     threads: CHAIN_JOBS.threads
     # mpi_ranks for the local scheduler and the logs; tasks/cpus_per_task/mpi for the slurm executor:
-    # one SLURM task per rank, one core per task (not threads × ranks).
+    # one SLURM task per rank, one core per task (not threads × ranks); a serial run leaves them unset.
     resources:
         mpi_ranks=CHAIN_JOBS.threads,
-        tasks=CHAIN_JOBS.threads,
-        cpus_per_task=1,
+        tasks=CHAIN_JOBS.tasks,
+        cpus_per_task=CHAIN_JOBS.cpus_per_task,
         mpi=CHAIN_JOBS.mpi,
         runtime=CHAIN_JOBS.runtime,
         mem_mb=CHAIN_JOBS.mem_mb,
+    group:
+        "chain_run"
     conda:
         "../envs/grainsound.yaml"
     script:
@@ -79,6 +84,8 @@ rule extract_chain:
         paths.LOGS.replace("{rule}", "extract"),
     benchmark:
         paths.BENCHMARKS.replace("{rule}", "extract")
+    group:
+        "chain_run"
     conda:
         "../envs/grainsound.yaml"
     script:
@@ -95,6 +102,8 @@ rule solve_chain_linear:
         paths.LOGS.replace("{rule}", "solve_linear"),
     benchmark:
         paths.BENCHMARKS.replace("{rule}", "solve_linear")
+    group:
+        "chain_run"
     conda:
         "../envs/grainsound.yaml"
     script:

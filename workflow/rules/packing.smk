@@ -30,8 +30,8 @@ rule build_packing:
     threads: PACKING_JOBS.threads
     resources:
         mpi_ranks=PACKING_JOBS.threads,
-        tasks=PACKING_JOBS.threads,
-        cpus_per_task=1,
+        tasks=PACKING_JOBS.tasks,
+        cpus_per_task=PACKING_JOBS.cpus_per_task,
         mpi=PACKING_JOBS.mpi,
         runtime=PACKING_JOBS.runtime,
         mem_mb=PACKING_JOBS.mem_mb,

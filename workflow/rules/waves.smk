@@ -37,6 +37,9 @@ rule render_waves_deck:
         paths.rule_log("render_waves", "waves_id"),
     benchmark:
         paths.rule_benchmark("render_waves", "waves_id")
+    # one run's jobs are one cluster job; the slurm profile's group-components batches runs
+    group:
+        "waves_run"
     conda:
         "../envs/grainsound.yaml"
     script:
@@ -63,11 +66,13 @@ rule run_waves:
     # one SLURM task per rank, one core per task, ranks started by srun (as run_chain)
     resources:
         mpi_ranks=WAVES_JOBS.threads,
-        tasks=WAVES_JOBS.threads,
-        cpus_per_task=1,
+        tasks=WAVES_JOBS.tasks,
+        cpus_per_task=WAVES_JOBS.cpus_per_task,
         mpi=WAVES_JOBS.mpi,
         runtime=WAVES_JOBS.runtime,
         mem_mb=WAVES_JOBS.mem_mb,
+    group:
+        "waves_run"
     conda:
         "../envs/grainsound.yaml"
     script:
@@ -90,6 +95,8 @@ rule extract_waves:
         paths.rule_log("extract_waves", "waves_id"),
     benchmark:
         paths.rule_benchmark("extract_waves", "waves_id")
+    group:
+        "waves_run"
     conda:
         "../envs/grainsound.yaml"
     script:
@@ -108,6 +115,8 @@ rule solve_waves_linear:
         paths.rule_log("solve_waves_linear", "waves_id"),
     benchmark:
         paths.rule_benchmark("solve_waves_linear", "waves_id")
+    group:
+        "waves_run"
     conda:
         "../envs/grainsound.yaml"
     script:

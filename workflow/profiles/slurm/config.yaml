@@ -11,6 +11,12 @@ latency-wait: 60        # seconds to wait for outputs that a shared file system 
 retries: 1              # resubmit a failed job once (node failure, preemption)
 printshellcmds: true
 show-failed-logs: true  # print a failed job's script log (its error and the LAMMPS log path)
+# Batching: the render/run/extract jobs of one run form a group (`group:` in chain.smk/waves.smk),
+# and each SLURM job runs this many runs' groups side by side (their cores, memory add up; the
+# runtime is the longest run's): N runs become ceil(N/k) SLURM jobs. Keep k at 1 for long MPI runs.
+group-components:
+  - chain_run=20
+  - waves_run=10
 # Rules that do not set them (render, extract, aggregate, figures: all light, one core).
 # The LAMMPS rules take runtime, mem_mb and tasks (= MPI ranks, one core each) from the config's
 # `resources:` block (workflow/rules/common.smk), so no `set-resources` constants here: a
