@@ -49,7 +49,7 @@ from grainsound.decks import render_deck
 from grainsound.packing import initial_configuration, wall_flags
 from grainsound.packing_data import write_initial_data
 from grainsound.pressure_control import PressureController
-from grainsound.runner import run_program
+from grainsound.runner import first_error, run_program
 from grainsound.specs import PackingRun, spec_from_dict
 
 __all__ = ["PackingFailed", "PackingOutcome", "build_packing", "STATIC_KE_PER_GRAIN", "MAX_ITERATIONS",
@@ -193,7 +193,7 @@ def build_packing(run: PackingRun, workdir: Path, templates: dict[str, Path], pr
         raise (PackingFailed if failure["kind"] == "PackingFailed" else RuntimeError)(failure["message"])
     if returncode != 0 or not (workdir / OUTCOME_JSON).exists():
         log = workdir / "log.lammps"
-        error = _first_error(log.read_text(errors="replace") if log.exists() else "") or _first_error(output)
+        error = first_error(log.read_text(errors="replace") if log.exists() else "") or first_error(output)
         tail = " | ".join(output.strip().splitlines()[-5:])
         raise RuntimeError(f"{run.run_id}: the packing driver on {ranks} rank(s) exited with code {returncode}: "
                            f"{error or tail or 'no output'}")
@@ -228,13 +228,6 @@ def _driver_environment() -> dict:
     root = str(Path(__file__).resolve().parent.parent)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH", "")) if p)
     return env
-
-
-def _first_error(text: str) -> str | None:
-    for line in text.splitlines():
-        if line.startswith("ERROR") or line.startswith("Exception: ERROR"):
-            return line.strip().removeprefix("Exception: ")
-    return None
 
 
 def _gathered(lmp, name: str, dtype: int, count: int) -> np.ndarray:

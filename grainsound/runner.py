@@ -21,7 +21,7 @@ from pathlib import Path
 
 from grainsound.lammps_shim import lmp_argv, lmp_binary
 
-__all__ = ["RunFailed", "RunInfo", "run_program", "run_deck", "run_and_record", "COMPLETE_MARKER", "atomic_write_text"]
+__all__ = ["RunFailed", "RunInfo", "run_program", "first_error", "run_deck", "run_and_record", "COMPLETE_MARKER", "atomic_write_text"]
 
 COMPLETE_MARKER = "GRAINSOUND_RUN_COMPLETE"
 
@@ -62,10 +62,12 @@ def _die_with_parent() -> None:
         pass
 
 
-def _first_error(log_text: str) -> str | None:
-    for line in log_text.splitlines():
-        if line.startswith("ERROR"):
-            return line.strip()
+def first_error(text: str) -> str | None:
+    """The first LAMMPS ``ERROR`` line of a log or of a program's output (a Python traceback's
+    ``Exception: ERROR ...`` line included), or None."""
+    for line in text.splitlines():
+        if line.startswith("ERROR") or line.startswith("Exception: ERROR"):
+            return line.strip().removeprefix("Exception: ")
     return None
 
 
@@ -151,7 +153,7 @@ def run_deck(deck: Path, outputs: list[str], destination: Path, log_path: Path,
     wall = time.perf_counter() - start
     log_text = log_path.read_text(encoding="utf-8", errors="replace") if log_path.exists() else ""
     if returncode != 0 or COMPLETE_MARKER not in log_text:
-        error = _first_error(log_text) or _first_error(stdout) or (
+        error = first_error(log_text) or first_error(stdout) or (
             f"LAMMPS exited with code {returncode} before the end of the deck")
         raise RunFailed(f"LAMMPS run failed: {error}\n  log: {log_path}\n  scratch kept: {scratch}")
     for name in outputs:

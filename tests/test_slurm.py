@@ -75,6 +75,11 @@ def test_lmp_argv_uses_srun_inside_a_slurm_allocation(fake_srun):
     assert outside == [os.path.join(os.path.dirname(sys.executable), "mpiexec"), "-n", "2", exe]
     # an allocation without srun on the PATH falls back to mpiexec as well
     assert lammps_shim.lmp_argv(2, {"SLURM_JOB_ID": "42", "PATH": "/nonexistent"}) == outside
+    # the packing protocol's Python driver takes the same path (mpi_argv): one launcher for both
+    driver = [sys.executable, "-m", "grainsound.packing_protocol", "job.json"]
+    assert lammps_shim.mpi_argv(driver, 2, inside) == [str(fake_srun), "-n", "2", "--mpi=pmi2", *driver]
+    assert lammps_shim.mpi_argv(driver, 2, {"PATH": str(fake_srun.parent)}) == outside[:3] + driver
+    assert lammps_shim.mpi_argv(driver, 1, inside) == driver
 
 
 # ---- a real cluster
