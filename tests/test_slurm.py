@@ -172,13 +172,19 @@ def slurm_sweeps(cluster, tmp_path_factory) -> dict[str, Path]:
     return {name: work for name, (work, _) in sweeps.items()}
 
 
+#: The workflow's job groups (``group:`` in workflow/rules/chain.smk and waves.smk).
+GROUPS = ("chain_run", "waves_run")
+
+
 def _slurm_logs(work: Path) -> dict[str, list[Path]]:
     """The SLURM job logs by rule or group (.snakemake/slurm_logs/{rule,group}_<name>/[<wildcards>/]<job id>.log)."""
     logs: dict[str, list[Path]] = {}
     root = work / ".snakemake" / "slurm_logs"
     for path in root.rglob("*.log"):
         kind = path.relative_to(root).parts[0]
-        logs.setdefault(kind.removeprefix("rule_").removeprefix("group_"), []).append(path)
+        if kind.startswith("group_"):  # group_<group id>_<its rules>, e.g. group_chain_run_extract_chain_...
+            kind = next(group for group in GROUPS if kind.removeprefix("group_").startswith(group))
+        logs.setdefault(kind.removeprefix("rule_"), []).append(path)
     return logs
 
 
