@@ -165,8 +165,9 @@ def _dry_threads(tmp_path: Path, extra: str = "", cores: int = 8) -> dict[str, s
     text = proc.stdout + proc.stderr
     assert proc.returncode == 0, text[-3000:]
     blocks = {}
-    for block in re.split(r"\n\n|\n(?=\[)", text):  # a job's block ends at a blank line or a [timestamp]
-        match = re.search(r"^(?:local)?rule (build_packing|run_waves):", block, re.M)
+    # a job's block ends at a blank line or a [timestamp] (indented inside a group job's listing)
+    for block in re.split(r"\n\n|\n(?=\s*\[)", text):
+        match = re.search(r"^\s*(?:local)?rule (build_packing|run_waves):", block, re.M)
         if match:
             blocks[match.group(1)] = block
     assert set(blocks) == {"build_packing", "run_waves"}, text[-3000:]
