@@ -150,7 +150,9 @@ def mpi_argv(program: list[str], mpi_ranks: int = 1, environ: dict | None = None
     - inside a SLURM allocation (``SLURM_JOB_ID`` set, ``srun`` on the PATH): ``srun -n <ranks>
       --mpi=pmi2`` starts the ranks as one job step, so SLURM places, accounts for and cleans up
       every rank (the job was submitted with ``--ntasks=<ranks>``, see ``workflow/rules/chain.smk``).
-      Without ``--mpi=pmi2`` each rank would start as its own one-rank program.
+      Without ``--mpi=pmi2`` each rank would start as its own one-rank program.  ``--exact`` gives
+      the step only the CPUs it asks for, so the runs of one group job (batching) can start their
+      steps side by side in the job's allocation instead of waiting for each other's CPUs.
     - otherwise: the ``mpiexec`` (Hydra) the ``mpich`` wheel installs next to Python.
 
     ``environ`` is the environment to decide from (default: ``os.environ``).
@@ -164,7 +166,7 @@ def mpi_argv(program: list[str], mpi_ranks: int = 1, environ: dict | None = None
     ranks = str(int(mpi_ranks))
     srun = shutil.which("srun", path=environ.get("PATH")) if environ.get("SLURM_JOB_ID") else None
     if srun:
-        return [srun, "-n", ranks, f"--mpi={environ.get('GRAINSOUND_SRUN_MPI') or SRUN_MPI}", *program]
+        return [srun, "-n", ranks, f"--mpi={environ.get('GRAINSOUND_SRUN_MPI') or SRUN_MPI}", "--exact", *program]
     mpiexec = os.path.join(os.path.dirname(sys.executable), "mpiexec")
     if not os.path.exists(mpiexec):
         raise LammpsUnavailable("mpi_ranks > 1 needs `mpiexec` from the mpich wheel next to Python.")

@@ -64,7 +64,7 @@ def fake_srun(tmp_path) -> Path:
 def test_lmp_argv_uses_srun_inside_a_slurm_allocation(fake_srun):
     exe, _ = lammps_shim.lmp_binary()
     inside = {"SLURM_JOB_ID": "42", "PATH": str(fake_srun.parent)}
-    assert lammps_shim.lmp_argv(2, inside) == [str(fake_srun), "-n", "2", "--mpi=pmi2", exe]
+    assert lammps_shim.lmp_argv(2, inside) == [str(fake_srun), "-n", "2", "--mpi=pmi2", "--exact", exe]
     assert lammps_shim.lmp_argv(4, {**inside, "GRAINSOUND_SRUN_MPI": "pmix"})[:4] == \
         [str(fake_srun), "-n", "4", "--mpi=pmix"]
     # serial: the binary alone, inside an allocation or not
@@ -77,7 +77,7 @@ def test_lmp_argv_uses_srun_inside_a_slurm_allocation(fake_srun):
     assert lammps_shim.lmp_argv(2, {"SLURM_JOB_ID": "42", "PATH": "/nonexistent"}) == outside
     # the packing protocol's Python driver takes the same path (mpi_argv): one launcher for both
     driver = [sys.executable, "-m", "grainsound.packing_protocol", "job.json"]
-    assert lammps_shim.mpi_argv(driver, 2, inside) == [str(fake_srun), "-n", "2", "--mpi=pmi2", *driver]
+    assert lammps_shim.mpi_argv(driver, 2, inside) == [str(fake_srun), "-n", "2", "--mpi=pmi2", "--exact", *driver]
     assert lammps_shim.mpi_argv(driver, 2, {"PATH": str(fake_srun.parent)}) == outside[:3] + driver
     assert lammps_shim.mpi_argv(driver, 1, inside) == driver
 
