@@ -64,7 +64,7 @@ def fake_srun(tmp_path) -> Path:
 def test_lmp_argv_uses_srun_inside_a_slurm_allocation(fake_srun):
     exe, _ = lammps_shim.lmp_binary()
     inside = {"SLURM_JOB_ID": "42", "PATH": str(fake_srun.parent)}
-    assert lammps_shim.lmp_argv(2, inside) == [str(fake_srun), "-n", "2", "--mpi=pmi2", exe]
+    assert lammps_shim.lmp_argv(2, inside) == [str(fake_srun), "-n", "2", "--mpi=pmi2", "--exact", exe]
     assert lammps_shim.lmp_argv(4, {**inside, "GRAINSOUND_SRUN_MPI": "pmix"})[:4] == \
         [str(fake_srun), "-n", "4", "--mpi=pmix"]
     # serial: the binary alone, inside an allocation or not
@@ -75,6 +75,11 @@ def test_lmp_argv_uses_srun_inside_a_slurm_allocation(fake_srun):
     assert outside == [os.path.join(os.path.dirname(sys.executable), "mpiexec"), "-n", "2", exe]
     # an allocation without srun on the PATH falls back to mpiexec as well
     assert lammps_shim.lmp_argv(2, {"SLURM_JOB_ID": "42", "PATH": "/nonexistent"}) == outside
+    # the packing protocol's Python driver takes the same path (mpi_argv): one launcher for both
+    driver = [sys.executable, "-m", "grainsound.packing_protocol", "job.json"]
+    assert lammps_shim.mpi_argv(driver, 2, inside) == [str(fake_srun), "-n", "2", "--mpi=pmi2", "--exact", *driver]
+    assert lammps_shim.mpi_argv(driver, 2, {"PATH": str(fake_srun.parent)}) == outside[:3] + driver
+    assert lammps_shim.mpi_argv(driver, 1, inside) == driver
 
 
 # ---- a real cluster
@@ -161,17 +166,25 @@ def slurm_sweeps(cluster, tmp_path_factory) -> dict[str, Path]:
             if proc.poll() is None:
                 proc.kill()
                 proc.wait()
-    TIMINGS["slurm sweeps (tiny: 8 jobs, 2-rank: 4 jobs, concurrent)"] = time.monotonic() - began
+    TIMINGS["slurm sweeps (tiny: 3 jobs, 2-rank: 2 jobs, concurrent)"] = time.monotonic() - began
     for name, proc in procs.items():
         assert proc.returncode == 0, f"{name}:\n{outputs[name][-4000:]}\n{cluster.logs()}"
     return {name: work for name, (work, _) in sweeps.items()}
 
 
+#: The workflow's job groups (``group:`` in workflow/rules/chain.smk and waves.smk).
+GROUPS = ("chain_run", "waves_run")
+
+
 def _slurm_logs(work: Path) -> dict[str, list[Path]]:
-    """The SLURM job logs by rule (.snakemake/slurm_logs/rule_<rule>/<wildcards>/<SLURM job id>.log)."""
+    """The SLURM job logs by rule or group (.snakemake/slurm_logs/{rule,group}_<name>/[<wildcards>/]<job id>.log)."""
     logs: dict[str, list[Path]] = {}
-    for path in (work / ".snakemake" / "slurm_logs").glob("rule_*/*/*.log"):
-        logs.setdefault(path.parent.parent.name.removeprefix("rule_"), []).append(path)
+    root = work / ".snakemake" / "slurm_logs"
+    for path in root.rglob("*.log"):
+        kind = path.relative_to(root).parts[0]
+        if kind.startswith("group_"):  # group_<group id>_<its rules>, e.g. group_chain_run_extract_chain_...
+            kind = next(group for group in GROUPS if kind.removeprefix("group_").startswith(group))
+        logs.setdefault(kind.removeprefix("rule_"), []).append(path)
     return logs
 
 
@@ -179,10 +192,12 @@ def _slurm_logs(work: Path) -> dict[str, list[Path]]:
 @pytest.mark.slurm
 def test_tiny_sweep_through_the_slurm_profile_equals_a_local_run(cluster, slurm_sweeps, tmp_path):
     slurm = slurm_sweeps["tiny"]
-    # every job of the sweep was a SLURM job: one log per job, named by its SLURM job id
+    # every job of the sweep was a SLURM job: one log per job, named by its SLURM job id. Batching:
+    # each run's render/run/extract are one group (`group: chain_run`), and the profile's
+    # group-components chain_run=20 puts both runs' groups into one SLURM job (⌈2/20⌉ = 1).
     logs = _slurm_logs(slurm)
     assert {rule: len(paths) for rule, paths in logs.items()} == {
-        "render_chain_deck": 2, "run_chain": 2, "extract_chain": 2, "aggregate_sweep": 1, "sweep_figures": 1}
+        "chain_run": 1, "aggregate_sweep": 1, "sweep_figures": 1}
     assert all(path.stem.isdigit() for paths in logs.values() for path in paths)
     local = _workdir(tmp_path, "local", TINY)
     proc, seconds = _snakemake(local, "--profile", "workflow/profiles/local")
@@ -207,12 +222,14 @@ def test_a_two_rank_run_is_one_two_task_job_started_by_srun(cluster, slurm_sweep
     script_log = (slurm / "results/ranks/logs/run/continuous_w1.5_g10.log").read_text()
     command = next(line for line in script_log.splitlines() if "LAMMPS command:" in line)
     assert "/srun -n 2 --mpi=pmi2 " in command, command
-    # the job was one SLURM job of 2 tasks × 1 CPU, its memory and time from the config's resources:
+    # the run's group (render, run, extract) was one SLURM job of 2 tasks × 1 CPU, its memory the
+    # config's resources.mem_mb (the largest of the group's steps, which run in series) and its time
+    # limit their sum: render 30 + run 120 (resources.runtime_minutes) + extract 30 min = 3 h.
     # (the controller keeps a finished job MinJobAge seconds; the log is named by the job id)
-    (job_log,) = _slurm_logs(slurm)["run_chain"]
+    (job_log,) = _slurm_logs(slurm)["chain_run"]
     job = subprocess.run(["scontrol", "show", "job", job_log.stem], env=cluster.env, capture_output=True,
                          text=True, timeout=30).stdout
-    for needle in ("JobState=COMPLETED", "NumTasks=2", "CPUs/Task=1", "mem=2000M", "TimeLimit=02:00:00"):
+    for needle in ("JobState=COMPLETED", "NumTasks=2", "CPUs/Task=1", "mem=2000M", "TimeLimit=03:00:00"):
         assert needle in job, job
     local = _workdir(tmp_path, "local", TWO_RANKS)
     proc, seconds = _snakemake(local, "--profile", "workflow/profiles/local", "results/ranks/summary.csv")

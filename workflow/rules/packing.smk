@@ -4,6 +4,8 @@ from grainsound import packing as packing_system
 
 # every validated value of each packing: its identity
 PACKINGS = SpecTable(packing_system.expand(config), "packing_id")
+# how each build executes (threads/tasks from resources.mpi_ranks or its grain count)
+PACKING_JOBS = LammpsJobs(config["resources"], PACKINGS)
 
 
 wildcard_constraints:
@@ -24,11 +26,15 @@ rule build_packing:
         lammps=paths.PACKING_LAMMPS_LOG,
     benchmark:
         paths.rule_benchmark("packing", "packing_id")
-    # in-process serial LAMMPS (MPI for packings: issue 13), so one core whatever mpi_ranks says
-    threads: 1
+    # the LAMMPS driver on `threads` MPI ranks (srun under SLURM, mpiexec locally), as run_chain
+    threads: PACKING_JOBS.threads
     resources:
-        runtime=lammps_runtime,
-        mem_mb=lammps_mem_mb,
+        mpi_ranks=PACKING_JOBS.threads,
+        tasks=PACKING_JOBS.tasks,
+        cpus_per_task=PACKING_JOBS.cpus_per_task,
+        mpi=PACKING_JOBS.mpi,
+        runtime=PACKING_JOBS.runtime,
+        mem_mb=PACKING_JOBS.mem_mb,
     conda:
         "../envs/grainsound.yaml"
     script:

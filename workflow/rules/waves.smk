@@ -8,6 +8,8 @@ from grainsound import waves as waves_system
 WAVES_RUNS = SpecTable(waves_system.expand(config), "waves_id")
 # the sweep whose folder holds the packings: this one, or packings_from (reused, never rebuilt)
 PACKING_SWEEP = waves_system.packing_sweep(config)
+# how each run executes (threads/tasks from resources.mpi_ranks or its packing's grain count)
+WAVES_JOBS = LammpsJobs(config["resources"], WAVES_RUNS, n_grains=config["n_grains"])
 
 
 wildcard_constraints:
@@ -37,6 +39,9 @@ rule render_waves_deck:
         paths.rule_log("render_waves", "waves_id"),
     benchmark:
         paths.rule_benchmark("render_waves", "waves_id")
+    # one run's jobs are one cluster job; the slurm profile's group-components batches runs
+    group:
+        "waves_run"
     conda:
         "../envs/grainsound.yaml"
     script:
@@ -62,11 +67,17 @@ rule run_waves:
         lammps=paths.WAVES_LAMMPS_LOG,
     benchmark:
         paths.rule_benchmark("run_waves", "waves_id")
-    threads: lammps_threads
+    threads: WAVES_JOBS.threads
+    # one SLURM task per rank, one core per task, ranks started by srun (as run_chain)
     resources:
-        mpi_ranks=lammps_threads,
-        runtime=lammps_runtime,
-        mem_mb=lammps_mem_mb,
+        mpi_ranks=WAVES_JOBS.threads,
+        tasks=WAVES_JOBS.tasks,
+        cpus_per_task=WAVES_JOBS.cpus_per_task,
+        mpi=WAVES_JOBS.mpi,
+        runtime=WAVES_JOBS.runtime,
+        mem_mb=WAVES_JOBS.mem_mb,
+    group:
+        "waves_run"
     conda:
         "../envs/grainsound.yaml"
     script:
@@ -90,6 +101,8 @@ rule extract_waves:
         paths.rule_log("extract_waves", "waves_id"),
     benchmark:
         paths.rule_benchmark("extract_waves", "waves_id")
+    group:
+        "waves_run"
     conda:
         "../envs/grainsound.yaml"
     script:
@@ -108,6 +121,8 @@ rule solve_waves_linear:
         paths.rule_log("solve_waves_linear", "waves_id"),
     benchmark:
         paths.rule_benchmark("solve_waves_linear", "waves_id")
+    group:
+        "waves_run"
     conda:
         "../envs/grainsound.yaml"
     script:
