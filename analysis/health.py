@@ -217,7 +217,8 @@ def energy_balance(initial: np.ndarray, final: np.ndarray, energy: dict, dt: flo
     energy : dict
         ``energy.txt``: drive_work, dashpot_loss, u_next_0, u_next.
     dt, gamma, kappa, mass : float
-        Timestep and contact constants of the run.
+        Timestep and the contact constants the deck integrated (with the corrected dashpot, the
+        rendered κ̂', γ̂', not the physical ones: the identity is that of the simulated system).
     samples, stride, steps_per_period
         Sampled sums (``stride`` > 1): the ``health.txt`` rows, the stride k and the period P in
         steps.  W's preload share κδ0 Σ_n (u^{n+1} − u^{n−1})/2 telescopes to
@@ -292,8 +293,11 @@ def assess(folder: str | Path, signal: ChainSignal, fit_scalars: dict, parameter
     final = read_dump_frame(folder / "final.dump")
     stride = int(plan.get("health_every", 1))
     samples = read_health_samples(folder / "health.txt") if stride > 1 else None
+    # The balance checks the simulation, so it uses the coefficients LAMMPS integrated (the deck's
+    # κ̂', γ̂' of a corrected run; plans written before the correction carry neither: κ = 1, γ̂).
+    gamma_deck = plan.get("gamma_deck", parameters["gamma_hat"])
     balance = energy_balance(read_dump_frame(folder / "initial.dump"), final, energy, plan["dt_hat"],
-                             parameters["gamma_hat"], samples=samples, stride=stride,
+                             gamma_deck, kappa=plan.get("kappa_deck", 1.0), samples=samples, stride=stride,
                              steps_per_period=int(plan["steps_per_period"]), overlap=parameters["overlap"])
     for key, value in balance.items():
         setattr(health, key, value)

@@ -360,7 +360,8 @@ def time_discrete_factors(omega_hat: float, dt_hat: float | None) -> tuple[float
     if not dt > 0:
         raise ValueError("dt_hat must be positive")
     big_omega = 2.0 / dt * math.sin(w * dt / 2.0)
-    return big_omega**2, (1.0 - np.exp(1j * w * dt)) / dt
+    # (1 − e^{iθ}) = 2 sin²(θ/2) − i sin θ, without the cancellation of 1 − cos θ at small θ
+    return big_omega**2, complex(2.0 * math.sin(w * dt / 2.0) ** 2, -math.sin(w * dt)) / dt
 
 
 @dataclass(frozen=True)

@@ -29,6 +29,8 @@ __all__ = [
     "phase_speed_hat",
     "group_speed_hat_lattice",
     "crossover_omega_hat",
+    "q_hat_lattice_verlet",
+    "corrected_contact",
     "LATTICE_CUTOFF_OMEGA_HAT",
 ]
 
@@ -128,37 +130,84 @@ def crossover_omega_hat(gamma_hat):
     return 1.0 / g
 
 
-def q_hat_lattice_verlet(omega_hat, gamma_hat, dt_hat):
+def q_hat_lattice_verlet(omega_hat, gamma_hat, dt_hat, kappa_hat=1.0):
     """Exact wavenumber of the chain *as integrated by LAMMPS* (velocity Verlet).
 
     LAMMPS' velocity Verlet evaluates the dashpot with the half-step velocity
-    v_{n-1/2} = (u_n - u_{n-1})/Δt, so the time-discrete chain obeys
+    v_{n-1/2} = (u_n - u_{n-1})/Δt, so the time-discrete chain with deck
+    coefficients κ̂ (``kappa_hat``, units of κ) and γ̂ obeys
 
-        4 sin²(q̂/2) = Ω̂² / (1 + γ̂ ŝ),
+        4 sin²(q̂/2) = Ω̂² / (κ̂ + γ̂ ŝ),
         Ω̂ = (2/Δt̂) sin(ω̂Δt̂/2),   ŝ = (1 - exp(iω̂Δt̂)) / Δt̂.
 
-    As Δt̂ → 0, Ω̂ → ω̂ and ŝ → −iω̂, recovering :func:`q_hat_lattice`.  The
-    leading error is first order, a relative change of about ω̂Δt̂/2 in the
-    dashpot term, plus the second-order (ω̂Δt̂)²/24 of undamped Verlet.  The
-    timestep rule (:mod:`grainsound.timestep`) uses this relation to bound the
-    integrator error; the validation tests use it to separate integrator error
-    from extraction error.
+    As Δt̂ → 0, Ω̂ → ω̂ and ŝ → −iω̂, recovering :func:`q_hat_lattice` (κ̂ = 1).  With the
+    deck's own coefficients (κ̂ = 1, γ̂ the physical one) the leading error is first order, a
+    relative change of about ω̂Δt̂/2 in the dashpot term, plus the second-order (ω̂Δt̂)²/24 of
+    undamped Verlet.  With the coefficients of :func:`corrected_contact` the relation equals
+    :func:`q_hat_lattice` at the drive frequency exactly.  The timestep rule
+    (:mod:`grainsound.timestep`) uses this relation to bound the integrator error; the
+    validation tests use it to separate integrator error from extraction error.
 
     Parameters
     ----------
     omega_hat, gamma_hat : array_like
-        ω̂ and γ̂.
+        ω̂ and the deck's γ̂ (units √(κm)).
     dt_hat : float
         Timestep Δt̂ = Δt √(κ/m).
+    kappa_hat : float
+        The deck's contact stiffness in units of κ (1 unless the dashpot is corrected).
     """
     w, g = _as_arrays(omega_hat, gamma_hat)
     dt = float(dt_hat)
     if not dt > 0:
         raise ValueError("dt_hat must be positive")
     big_omega = 2.0 / dt * np.sin(w * dt / 2.0)
-    s = (1.0 - np.exp(1j * w * dt)) / dt
-    z = big_omega / (2.0 * np.sqrt(1.0 + g * s))
+    # ŝ = (1 − e^{iθ})/Δt̂ written as (2 sin²(θ/2) − i sin θ)/Δt̂: no cancellation at small θ
+    s = (2.0 * np.sin(w * dt / 2.0) ** 2 - 1j * np.sin(w * dt)) / dt
+    z = big_omega / (2.0 * np.sqrt(kappa_hat + g * s))
     z = np.where(np.imag(z) == 0, np.real(z) + 0j, z)
     half = np.arcsin(z)
     half = np.where(np.imag(half) < 0, np.conj(half), half)
     return 2.0 * half
+
+
+def corrected_contact(omega_hat, gamma_hat, dt_hat):
+    """Deck coefficients (κ̂', γ̂') that make velocity Verlet exact at the drive frequency.
+
+    Per contact the time-discrete steady state at ω̂ obeys −Ω̂² u = −(κ̂' + γ̂'ŝ) L u
+    (:func:`q_hat_lattice_verlet`), the continuous one −ω̂² u = −(1 − iω̂γ̂) L u.  Both are the
+    same equation if κ̂' + γ̂'ŝ = (Ω̂²/ω̂²)(1 − iω̂γ̂); with θ = ω̂Δt̂, Re ŝ = (1 − cos θ)/Δt̂ and
+    Im ŝ = −sin θ/Δt̂ this is
+
+        γ̂' = γ̂ (Ω̂²/ω̂²) θ / sin θ,      κ̂' = Ω̂²/ω̂² − γ̂' (1 − cos θ)/Δt̂,
+
+    both real, so they go straight into ``pair_coeff ... hooke κ̂' γ̂'``.  For small θ,
+    γ̂' ≈ γ̂(1 + θ²/12) and κ̂' ≈ 1 − θ²/12 − ω̂γ̂ θ/2: the first-order dashpot error is moved
+    into a slightly softer spring.  Exact for any network whose stiffness is κ L (a chain, a
+    square lattice); a pre-stressed packing keeps a residual, see docs/timestep.md.
+
+    Parameters
+    ----------
+    omega_hat : float
+        Drive frequency ω̂ > 0; θ = ω̂Δt̂ must be below π.
+    gamma_hat : float
+        Physical dashpot γ̂ ≥ 0.
+    dt_hat : float
+        Timestep Δt̂ > 0.
+
+    Returns
+    -------
+    (float, float)
+        κ̂' (units of κ) and γ̂' (units of √(κm)).  κ̂' may be ≤ 0 at a coarse Δt̂; the
+        timestep rule never picks such a step (it is unstable).
+    """
+    w, g, dt = float(omega_hat), float(gamma_hat), float(dt_hat)
+    theta = w * dt
+    if not (w > 0 and dt > 0 and g >= 0 and theta < np.pi):
+        raise ValueError(f"corrected_contact needs ω̂ > 0, γ̂ ≥ 0, Δt̂ > 0 and ω̂Δt̂ < π, "
+                         f"got ω̂={w}, γ̂={g}, Δt̂={dt}")
+    ratio = (np.sin(theta / 2.0) / (theta / 2.0)) ** 2          # Ω̂²/ω̂²
+    gamma_c = g * ratio * theta / np.sin(theta)
+    # 1 − cos θ = 2 sin²(θ/2): no cancellation at small θ
+    kappa_c = ratio - gamma_c * 2.0 * np.sin(theta / 2.0) ** 2 / dt
+    return float(kappa_c), float(gamma_c)

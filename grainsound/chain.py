@@ -86,6 +86,7 @@ def expand(config: dict) -> list[ChainRun]:
             pulse_peak_factor=float(drive["pulse_peak_factor"]),
             samples_per_period=int(drive["samples_per_period"]),
             tolerance=float(config["timestep"]["tolerance"]), engine=config["engine"],
+            dashpot_correction=bool(config["timestep"].get("dashpot_correction", True)),
         )
         if run.run_id in seen:
             raise ConfigError(f"sweep: ω̂={omega_hat}, γ̂={gamma_hat} appears twice (run {run.run_id})")
@@ -166,7 +167,8 @@ class ChainPlan:
         t = self.timestep
         return {"dt_hat": t.dt_hat, "steps_per_period": t.steps_per_period, "sample_every": t.sample_every,
                 "samples_per_period": t.samples_per_period, "integrator_error": t.error_estimate,
-                "limited_by": t.limited_by, "n_periods": self.n_periods, "n_steps": self.n_steps,
+                "limited_by": t.limited_by, "dashpot_correction": t.dashpot_correction,
+                "kappa_deck": t.kappa_deck, "gamma_deck": t.gamma_deck, "n_periods": self.n_periods, "n_steps": self.n_steps,
                 "sample_start": self.sample_start, "thermo_every": self.thermo_every,
                 "duration": self.duration, "n_grains": self.n_grains, "n_grains_reason": self.n_grains_reason,
                 "health_every": self.health_every}
@@ -212,7 +214,9 @@ FIRST_GRAIN_MARGIN = 10
 
 def plan_chain_run(run: ChainRun) -> ChainPlan:
     """Timestep and schedule for ``run``; raise :class:`ConfigError` if N is too small."""
-    tplan = plan_timestep(run.omega_hat, run.gamma_hat, run.tolerance, run.samples_per_period)
+    # The correction is exact at the drive frequency only: a pulse (broadband) runs uncorrected.
+    tplan = plan_timestep(run.omega_hat, run.gamma_hat, run.tolerance, run.samples_per_period,
+                          corrected=run.dashpot_correction and run.mode == "continuous")
     period = 2 * math.pi / run.omega_hat
     n_grains, reason = sized_chain(run)
     budget = n_grains - 1.0
@@ -248,13 +252,17 @@ def plan_chain_run(run: ChainRun) -> ChainPlan:
 
 
 def deck_variables(run: ChainRun, plan: ChainPlan | None = None) -> dict:
-    """The value of every ``index`` variable of ``lammps_inputs/chain.lmp`` for this run."""
+    """The value of every ``index`` variable of ``lammps_inputs/chain.lmp`` for this run.
+
+    ``kappa`` and ``gamma`` are the deck's coefficients κ̂', γ̂' (the corrected ones unless
+    ``dashpot_correction`` is off or the drive is a pulse); the physical γ̂ is the run's.
+    """
     plan = plan_chain_run(run) if plan is None else plan
     return {
         "n_grains": plan.n_grains,
         "overlap": run.overlap,
-        "kappa": 1.0,
-        "gamma": run.gamma_hat,
+        "kappa": plan.timestep.kappa_deck,
+        "gamma": plan.timestep.gamma_deck,
         "mass": 1.0,
         "omega": run.omega_hat,
         "amplitude": run.amplitude,

@@ -91,7 +91,8 @@ def extract_run(params: Path, run_json: Path, deck: Path, result: Path) -> None:
         fit = WaveFit(method=fit.method, status="invalid: non-finite fit", profile=fit.profile)
     w, g = run["omega_hat"], run["gamma_hat"]
     lat, cont = complex(q_hat_lattice(w, g)), complex(q_hat_continuum(w, g))
-    verlet = complex(q_hat_lattice_verlet(w, g, plan["dt_hat"]))
+    # the time-discrete chain with the coefficients the deck integrated (corrected: the exact lattice)
+    verlet = complex(q_hat_lattice_verlet(w, plan.get("gamma_deck", g), plan["dt_hat"], plan.get("kappa_deck", 1.0)))
     theory = {"k_hat_lattice": lat.real, "alpha_hat_lattice": lat.imag, "k_hat_continuum": cont.real,
               "alpha_hat_continuum": cont.imag, "k_hat_verlet": verlet.real, "alpha_hat_verlet": verlet.imag}
     write_run(result, signal=signal, fit=fit, parameters=run, plan=plan,

@@ -50,6 +50,9 @@ class ChainRun:
     engine : str
         ``lammps`` (the time-domain simulation) or ``linear`` (the frequency-domain solve of the
         same chain, ``analysis.linear_response``).
+    dashpot_correction : bool
+        Render the corrected κ̂', γ̂' that make the integrator exact at ω̂ (continuous drive;
+        ``grainsound.timestep``, ``timestep.dashpot_correction``).
     """
 
     name: str
@@ -66,6 +69,7 @@ class ChainRun:
     samples_per_period: int
     tolerance: float
     engine: str = "lammps"
+    dashpot_correction: bool = True
 
     @property
     def run_id(self) -> str:
@@ -196,6 +200,9 @@ class WavesRun:
     engine : str
         ``lammps`` (the time-domain MD, ``lammps_inputs/waves.lmp``) or ``linear`` (the packing's
         exact steady state, ``grainsound.waves_jobs.solve_linear_run``).
+    dashpot_correction : bool
+        Render the corrected κ̂', γ̂' (``grainsound.timestep``; exact at ω̂ up to the pre-stress
+        residual of docs/timestep.md).
     """
 
     name: str
@@ -217,6 +224,7 @@ class WavesRun:
     slab_width: float = 1.0
     slab_average: str = "median"
     engine: str = "lammps"
+    dashpot_correction: bool = True
 
     @property
     def run_id(self) -> str:

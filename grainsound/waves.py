@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -30,12 +30,13 @@ from grainsound import paths
 from grainsound.packing import check as check_packing
 from grainsound.packing import complete_config, initial_configuration, packings_of
 from grainsound.specs import ConfigError, PackingRun, WavesRun
-from grainsound.timestep import STABILITY_SAFETY, TimestepPlan, integrator_error, plan_timestep, stability_limit
+from grainsound.timestep import (DT_HAT_CEILING, STABILITY_SAFETY, TimestepPlan, deck_coefficients, integrator_error,
+                                 jury_limit, timestep_from_limit)
 
 __all__ = ["SYSTEM", "ENGINES", "complete_config", "expand", "check_config", "check_against_packing", "targets", "result_files",
            "run_results", "figure_runs", "figure_files", "absorber_damping",
            "PackingBounds", "packing_bounds", "WavesPlan", "plan_waves_run", "deck_variables",
-           "AMPLITUDE_OVERLAP_FRACTION", "MIN_FIT_LENGTH", "WALL_SKIP"]
+           "prestress_residual", "AMPLITUDE_OVERLAP_FRACTION", "MIN_FIT_LENGTH", "WALL_SKIP"]
 
 SYSTEM = "waves"
 #: Engines a waves run may use: LAMMPS (waves.lmp) or the frequency-domain solve of the same packing.
@@ -68,6 +69,7 @@ def expand(config: dict) -> list[WavesRun]:
             gamma_hat=float(gamma_hat), mode=drive["mode"], amplitude=float(drive["amplitude"]),
             ramp_periods=int(drive["ramp_periods"]), lockin_periods=int(drive["lockin_periods"]),
             samples_per_period=int(drive["samples_per_period"]), tolerance=float(config["timestep"]["tolerance"]),
+            dashpot_correction=bool(config["timestep"].get("dashpot_correction", True)),
             absorber_length=float(block["absorber_length"]), absorber_strength=float(block["absorber_strength"]),
             absorber_slabs=int(block["absorber_slabs"]), slab_width=float(block["slab_width"]),
             slab_average=str(block["slab_average"]),
@@ -292,8 +294,9 @@ class WavesPlan:
         t = self.timestep
         out = {"dt_hat": t.dt_hat, "steps_per_period": t.steps_per_period, "sample_every": t.sample_every,
                "samples_per_period": t.samples_per_period, "integrator_error": t.error_estimate,
-               "limited_by": t.limited_by, "n_periods": self.n_periods, "n_steps": self.n_steps,
-               "sample_start": self.sample_start, "thermo_every": self.thermo_every,
+               "limited_by": t.limited_by, "dashpot_correction": t.dashpot_correction,
+               "kappa_deck": t.kappa_deck, "gamma_deck": t.gamma_deck, "n_periods": self.n_periods,
+               "n_steps": self.n_steps, "sample_start": self.sample_start, "thermo_every": self.thermo_every,
                "duration": self.duration, "settle_time": self.settle_time,
                "fit_length_target": self.fit_length_target,
                "reflection_free_length": self.reflection_free_length}
@@ -301,28 +304,54 @@ class WavesPlan:
         return out
 
 
+def prestress_residual(omega_hat: float, gamma_hat: float, dt_hat: float, prestress_ratio: float) -> float:
+    """Estimated relative error of k̂ and α̂ that the corrected dashpot leaves in a packing.
+
+    The deck's κ̂' scales the normal springs and, through the fixed overlaps, the geometric term
+    G (block −(f/r)(I − n nᵀ), f = κ̂'δ) alike, while the correction needs only the normal part
+    to absorb γ̂' Re ŝ: the time-discrete operator is the exact one times Ω̂²/ω̂² plus
+    −γ̂' Re ŝ · G/κ, Re ŝ = (1 − cos ω̂Δt̂)/Δt̂ ≈ ω̂²Δt̂/2.  With G/κ of relative size
+    ``prestress_ratio`` (δ/ℓ of the contacts) against the modulus |1 − iω̂γ̂|, q̂ ∝ modulus^(−1/2)
+    moves by half of it.  First order in Δt̂, but times δ/ℓ ~ P̂: the uncorrected error × δ/ℓ.
+    """
+    _, gamma = deck_coefficients(omega_hat, gamma_hat, dt_hat, corrected=True)
+    re_s = 2.0 * math.sin(0.5 * omega_hat * dt_hat) ** 2 / dt_hat
+    return 0.5 * gamma * re_s * prestress_ratio / abs(1.0 - 1j * omega_hat * gamma_hat)
+
+
 def _packing_timestep(run: WavesRun, bounds: PackingBounds) -> TimestepPlan:
-    """The chain's Δt̂ (accuracy at ω̂, ``grainsound.timestep``) capped by the packing's stability.
+    """The chain's rule (``grainsound.timestep``) on the packing's stability and pre-stress.
 
     A mode of M^(-1/2) L M^(-1/2) with eigenvalue μ obeys ü + γμu̇ + κμu = 0 (springs and
-    dashpots share the contact geometry).  The chain's top mode has μ = 4 and is stable for
-    Δt̂ < 1/(γ̂ + √(γ̂² + 1)); with μ = 4s², rescaling time by s maps the mode onto the chain's with
-    γ̂ → sγ̂, so the packing is stable for Δt̂ < stability_limit(sγ̂)/s; we keep the chain's factor
-    ``STABILITY_SAFETY`` and take s from the Gershgorin bound (never below 1).
+    dashpots share the contact geometry).  The chain's top mode has μ = 4; with μ = 4s² the
+    Jury condition of :func:`grainsound.timestep.jury_limit` is s²(κ̂'Δt̂² + 2γ̂'Δt̂) < 1 (uncorrected:
+    Δt̂ < stability_limit(sγ̂)/s); we keep the chain's factor ``STABILITY_SAFETY`` and take s from
+    the Gershgorin bound (never below 1).  Accuracy: the chain's integrator error plus, when the
+    dashpot is corrected, :func:`prestress_residual` with δ/ℓ ≤ the mean overlap (ℓ ≳ d_small).
     """
-    chain = plan_timestep(run.omega_hat, run.gamma_hat, run.tolerance, run.samples_per_period)
+    w, g, corrected = run.omega_hat, run.gamma_hat, bool(run.dashpot_correction)
     s = max(1.0, bounds.stiffness_scale)
-    dt_stab = STABILITY_SAFETY * stability_limit(s * run.gamma_hat) / s
-    if chain.dt_hat <= dt_stab:
-        return chain
-    period = 2.0 * math.pi / run.omega_hat
-    sample_every = max(1, math.ceil(period / dt_stab / run.samples_per_period))
-    steps = sample_every * run.samples_per_period
-    dt = period / steps
-    return TimestepPlan(dt_hat=dt, steps_per_period=steps, sample_every=sample_every,
-                        samples_per_period=run.samples_per_period,
-                        error_estimate=integrator_error(run.omega_hat, run.gamma_hat, dt),
-                        limited_by="packing stability")
+    ratio = bounds.mean_overlap
+
+    def error(dt: float) -> float:
+        err = integrator_error(w, g, dt, corrected)
+        return err + prestress_residual(w, g, dt, ratio) if corrected else err
+
+    candidates = {"packing stability": STABILITY_SAFETY * jury_limit(w, g, corrected, scale=s),
+                  "ceiling": DT_HAT_CEILING}
+    hi = min(candidates.values())
+    if error(hi) > run.tolerance:
+        lo = hi * 1e-6
+        for _ in range(80):
+            mid = math.sqrt(lo * hi)
+            if error(mid) > run.tolerance:
+                hi = mid
+            else:
+                lo = mid
+        candidates["accuracy"] = lo
+    limited_by = min(candidates, key=candidates.get)
+    plan = timestep_from_limit(w, g, candidates[limited_by], limited_by, run.samples_per_period, corrected)
+    return replace(plan, error_estimate=error(plan.dt_hat))
 
 
 def plan_waves_run(run: WavesRun, bounds: PackingBounds) -> WavesPlan:
@@ -373,8 +402,8 @@ def deck_variables(run: WavesRun, plan: WavesPlan) -> dict:
     return {
         "dimension": run.dimension,
         "n_species": plan.bounds.n_species,
-        "kappa": 1.0,
-        "gamma": run.gamma_hat,
+        "kappa": plan.timestep.kappa_deck,   # κ̂', γ̂': the corrected coefficients (or 1, γ̂)
+        "gamma": plan.timestep.gamma_deck,
         "omega": run.omega_hat,
         "amplitude": run.amplitude,
         "ramp_periods": run.ramp_periods,

@@ -137,7 +137,9 @@ def extract_run(params: Path, run_json: Path, deck: Path, packing_h5: Path, resu
     theory = {}
     if packing.protocol.get("lattice"):
         a = float(packing.protocol["spacing"])  # q̂ is per spacing a; α̂, k̂ here are per d
-        qv = complex(q_hat_lattice_verlet(run["omega_hat"], run["gamma_hat"], plan["dt_hat"]))
+        # the time-discrete lattice with the coefficients the deck integrated (κ̂', γ̂' when corrected)
+        qv = complex(q_hat_lattice_verlet(run["omega_hat"], plan.get("gamma_deck", run["gamma_hat"]), plan["dt_hat"],
+                                          plan.get("kappa_deck", 1.0)))
         ql = complex(q_hat_lattice(run["omega_hat"], run["gamma_hat"]))
         theory = {"spacing": a, "k_hat_verlet": qv.real / a, "alpha_hat_verlet": qv.imag / a,
                   "k_hat_lattice": ql.real / a, "alpha_hat_lattice": ql.imag / a}

@@ -120,6 +120,14 @@ properties:
         minimum: 1.0e-6
         maximum: 1.0e-2
         default: 1.0e-3
+      dashpot_correction:
+        type: boolean
+        description: >-
+          Continuous drive: render the corrected contact coefficients κ', γ' for which velocity
+          Verlet with the half-step-velocity dashpot is exact at the drive frequency (the true κ, γ
+          stay in params.json and the results); false renders κ, γ as they are (first-order error,
+          a smaller Δt̂). Pulses always run uncorrected. See docs/timestep.md.
+        default: true
   sweep:
     type: object
     description: Values to sweep; every combination is one run.
