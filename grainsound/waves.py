@@ -50,6 +50,11 @@ MIN_FIT_LENGTH = 5.0
 WALL_SKIP = 2.0
 #: Extra periods between the end of the ramp and the lock-in (as the chain's two settling periods).
 SETTLE_PERIODS = 2
+#: Corrected dashpot, pre-stress residual (:func:`prestress_residual`): the wave's transverse against
+#: longitudinal relative contact motion.  The slab-fitted residual of the time-discrete solve against
+#: the continuous one on the 600-disc P̂ = 10⁻² packing is 0.8–4.2 × the estimate without it
+#: (tests/test_waves_vs_linear.py); 10 keeps the estimate an upper bound with margin.
+PRESTRESS_FACTOR = 10.0
 #: The affine estimate of the longitudinal speed over-estimates the relaxed one (non-affine
 #: relaxation lowers the modulus); half of it is the lower bound used for the transit time.
 C_LOW_FRACTION = 0.5
@@ -312,11 +317,14 @@ def prestress_residual(omega_hat: float, gamma_hat: float, dt_hat: float, prestr
     to absorb γ̂' Re ŝ: the time-discrete operator is the exact one times Ω̂²/ω̂² plus
     −γ̂' Re ŝ · G/κ, Re ŝ = (1 − cos ω̂Δt̂)/Δt̂ ≈ ω̂²Δt̂/2.  With G/κ of relative size
     ``prestress_ratio`` (δ/ℓ of the contacts) against the modulus |1 − iω̂γ̂|, q̂ ∝ modulus^(−1/2)
-    moves by half of it.  First order in Δt̂, but times δ/ℓ ~ P̂: the uncorrected error × δ/ℓ.
+    moves by half of it.  G acts on the transverse relative motion of the contacts, which a
+    disordered packing's (non-affine) wave field has more of than an affine strain, hence the
+    factor ``PRESTRESS_FACTOR``.  First order in Δt̂, but times δ/ℓ ~ P̂: the uncorrected error
+    × δ/ℓ, a few 10⁻⁵ at Δt̂ = 0.05 and P̂ = 10⁻² (tests/test_waves_vs_linear.py).
     """
     _, gamma = deck_coefficients(omega_hat, gamma_hat, dt_hat, corrected=True)
     re_s = 2.0 * math.sin(0.5 * omega_hat * dt_hat) ** 2 / dt_hat
-    return 0.5 * gamma * re_s * prestress_ratio / abs(1.0 - 1j * omega_hat * gamma_hat)
+    return PRESTRESS_FACTOR * 0.5 * gamma * re_s * prestress_ratio / abs(1.0 - 1j * omega_hat * gamma_hat)
 
 
 def _packing_timestep(run: WavesRun, bounds: PackingBounds) -> TimestepPlan:

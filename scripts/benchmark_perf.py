@@ -9,9 +9,10 @@
    (every run N = 2500 grains for N − 1 time units, health summed every step); running it takes
    > 25 min, so it is extrapolated from its atom-steps and the atom-step rate of that deck, measured
    in this run (N = 2500, every-step sums; ``--before-steps`` steps).
-2. **Health overhead**: the production deck at N = 2500, ω̂ = 1.3, γ̂ = 0.7 (21 760 steps), run with
+2. **Health overhead**: the production deck at N = 2500, ω̂ = 1.3, γ̂ = 0.7 (≥ 21 760 steps), run with
    no health section at all, with the sums every step (the old deck) and every frame stride
-   (k = 85, the new default); CPU seconds (user + sys of LAMMPS), the best of ``--repeat``.
+   (k = 85 with the uncorrected dashpot, 4 with the corrected one: the stride is the frame stride,
+   32 per period); CPU seconds (user + sys of LAMMPS), the best of ``--repeat``.
 
 3. **Sampled sums against every-step sums** (``--compare-sums``): the same production run rendered
    twice, health every step and every frame stride; W and D as analysis.health assembles them
@@ -55,8 +56,9 @@ def _runs(config: dict):
 
 
 def old_atom_steps(run) -> int:
-    """Atom-steps of ``run`` under the old schedule: N = n_grains for N − 1 time units."""
-    tplan = plan_timestep(run.omega_hat, run.gamma_hat, run.tolerance, run.samples_per_period)
+    """Atom-steps of ``run`` under the old schedule: N = n_grains for N − 1 time units, the
+    uncorrected dashpot's Δt̂."""
+    tplan = plan_timestep(run.omega_hat, run.gamma_hat, run.tolerance, run.samples_per_period, corrected=False)
     n_periods = math.floor((run.n_grains - 1.0) / (2 * math.pi / run.omega_hat) + 1e-9)
     return run.n_grains * n_periods * tplan.steps_per_period
 
@@ -96,8 +98,10 @@ def _cpu_seconds(deck: Path) -> tuple[float, float]:
 
 def health_overhead(tmp: Path, repeat: int) -> dict:
     run = dataclasses.replace(validation_run(1.3, 0.7), n_grains=2500)
-    stride = plan_chain_run(run).health_every
-    n_steps = 256 * stride  # 8 drive periods
+    plan = plan_chain_run(run)
+    stride = plan.health_every
+    per = plan.timestep.steps_per_period
+    n_steps = per * max(8, math.ceil(21760 / per))  # ≥ 8 drive periods and ≥ 21 760 steps (timing noise)
     cases = {"no health section": None, "sums every step (old)": 1, f"sums every k = {stride} steps (new)": stride}
     out = {}
     for label, k in cases.items():
@@ -134,8 +138,8 @@ def compare_sums(tmp: Path, points) -> list[dict]:
             subprocess.run([binary, "-in", "in.lmp", "-log", "none", "-screen", "none", "-nocite"], cwd=folder,
                            env=env, check=True)
             out[k] = energy_balance(read_dump_frame(folder / "initial.dump"), read_dump_frame(folder / "final.dump"),
-                                    read_energy(folder / "energy.txt"), plan["dt_hat"], g,
-                                    samples=read_health_samples(folder / "health.txt"), stride=k,
+                                    read_energy(folder / "energy.txt"), plan["dt_hat"], plan["gamma_deck"],
+                                    kappa=plan["kappa_deck"], samples=read_health_samples(folder / "health.txt"), stride=k,
                                     steps_per_period=plan["steps_per_period"], overlap=run.overlap)
         k = plan["health_every"]
         row = {"omega_hat": w, "gamma_hat": g, "n_grains": plan["n_grains"], "k": k,

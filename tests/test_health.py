@@ -28,7 +28,7 @@ BALANCE_CASES = [make_run(1.0, 1.0, n_grains=120), make_run(0.5, 0.0, n_grains=1
 def _every_step(omega, gamma, amplitude=1e-4):
     """A short pulse run recorded at every step from step 0 (tolerance 10⁻² keeps it small)."""
     tol = 1e-2
-    per_period = plan_timestep(omega, gamma, tol, 8).steps_per_period
+    per_period = plan_timestep(omega, gamma, tol, 8, corrected=False).steps_per_period  # a pulse: uncorrected
     run = make_run(omega, gamma, mode="pulse", n_grains=60, amplitude=amplitude)
     return dataclasses.replace(run, pulse_cycles=1.0, pulse_peak_factor=2.0, samples_per_period=per_period,
                                tolerance=tol)

@@ -129,7 +129,8 @@ def test_square_lattice_is_the_time_discrete_chain(tmp_path, omega_hat, gamma_ha
     z_col = {c: g["amplitude"][inside & (cols == c)] for c in np.unique(cols[inside])}
     for zc in z_col.values():  # the rows move identically (bitwise symmetric problem)
         assert np.ptp(np.abs(zc)) <= 1e-12 * np.abs(zc).max()
-    q = complex(q_hat_lattice_verlet(omega_hat, gamma_hat, result.plan["dt_hat"]))
+    plan = result.plan  # the deck's coefficients (corrected dashpot: κ̂', γ̂')
+    q = complex(q_hat_lattice_verlet(omega_hat, plan["gamma_deck"], plan["dt_hat"], plan["kappa_deck"]))
     c = sorted(z_col)
     ratios = np.array([z_col[b][0] / z_col[a][0] for a, b in zip(c[:-1], c[1:])])
     np.testing.assert_allclose(np.log(ratios), 1j * q, rtol=0, atol=1e-5 * abs(q))

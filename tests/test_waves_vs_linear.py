@@ -1,7 +1,11 @@
 """The two engines validate each other (issues 10 and 11): on the same 2D packing, a continuously
 driven LAMMPS run (lammps_inputs/waves.lmp) and the time-discrete linear solve of that packing's
-linearised equations (analysis.linear_response with the run's Δt̂ and the deck's absorber) agree
-grain by grain and in the slab-fitted α̂ and k̂."""
+linearised equations (analysis.linear_response with the run's Δt̂, the deck's coefficients κ̂', γ̂'
+and the deck's absorber) agree grain by grain and in the slab-fitted α̂ and k̂.
+
+With the corrected dashpot (issue 12, the default) the run also matches the *continuous-time*
+solve with the true κ = 1, γ̂, up to the pre-stress residual that the time-discrete solve predicts
+(docs/timestep.md)."""
 
 from __future__ import annotations
 
@@ -36,7 +40,6 @@ def packing(tmp_path_factory):
 def compared(packing):
     spec, folder = packing
     pk = load_packing(folder / "packing.h5")
-    system = LinearSystem.from_packing(pk)
     out = {}
     for omega_hat, gamma_hat in POINTS:
         run = WavesRun(name="t", packing_id=spec.run_id, dimension=2, pressure=spec.pressure_target,
@@ -50,8 +53,15 @@ def compared(packing):
         # the drive's own lock-in amplitude (u_wall = A sin ω̂t̂ ⇒ Z_wall = iA) normalises the field
         z_wall = np.mean(z[walls == -1])
         eta = absorber_damping(run, pk.grains["positions"][:, 0], walls)
-        solve = driven_response(system, omega_hat, gamma_hat, dt_hat=result.plan["dt_hat"], eta=eta)
-        out[(omega_hat, gamma_hat)] = (result, z / z_wall, solve.x_amplitude, grains["used"], run)
+        plan = result.plan
+        # what LAMMPS integrated: κ̂' scales the springs and (fixed overlaps) the preload forces
+        deck = LinearSystem.from_packing(pk, kappa=plan["kappa_deck"])
+        solve = driven_response(deck, omega_hat, plan["gamma_deck"], dt_hat=plan["dt_hat"], eta=eta)
+        exact = driven_response(LinearSystem.from_packing(pk), omega_hat, gamma_hat, eta=eta)
+        uncorrected = driven_response(LinearSystem.from_packing(pk), omega_hat, gamma_hat, dt_hat=plan["dt_hat"],
+                                      eta=eta)
+        out[(omega_hat, gamma_hat)] = (result, z / z_wall, solve.x_amplitude, grains["used"], run,
+                                       exact.x_amplitude, uncorrected.x_amplitude)
     return out
 
 
@@ -62,7 +72,7 @@ def test_grain_by_grain_within_one_percent(compared, omega_hat, gamma_hat):
     departure from a steady linear response: the ramp's transient left in the lock-in (the
     extraction admits 1e-3 unsteadiness per slab) and the O(A/δ) geometric nonlinearity of the
     contacts (A/δ̄ ≈ 1e-3 here).  The issue's bound is 1 %; the measured value is printed."""
-    result, z_lmp, z_lin, used, _ = compared[(omega_hat, gamma_hat)]
+    result, z_lmp, z_lin, used, *_ = compared[(omega_hat, gamma_hat)]
     assert used.sum() > 50
     err = np.linalg.norm(z_lmp[used] - z_lin[used]) / np.linalg.norm(z_lin[used])
     print(f"ω̂={omega_hat} γ̂={gamma_hat}: relative L2 {err:.3e} over {used.sum()} grains")
@@ -72,7 +82,7 @@ def test_grain_by_grain_within_one_percent(compared, omega_hat, gamma_hat):
 @pytest.mark.parametrize("omega_hat,gamma_hat", POINTS)
 def test_slab_fits_agree_within_half_a_percent(compared, omega_hat, gamma_hat):
     """The same extraction (analysis.waves.fit_slabs, same window and slabs) on both fields."""
-    result, z_lmp, z_lin, used, run = compared[(omega_hat, gamma_hat)]
+    result, z_lmp, z_lin, used, run, *_ = compared[(omega_hat, gamma_hat)]
     f = result.fit
     assert f["status"] == "ok"
     x0 = result.grains()["x0"]
@@ -84,6 +94,39 @@ def test_slab_fits_agree_within_half_a_percent(compared, omega_hat, gamma_hat):
     assert lmp.alpha_hat == pytest.approx(lin.alpha_hat, rel=5e-3)
     # and the pipeline's own fit of the LAMMPS run is that same fit (normalisation aside)
     assert f["k_hat"] == pytest.approx(lmp.k_hat, rel=1e-9)
+
+
+@pytest.mark.parametrize("omega_hat,gamma_hat", POINTS)
+def test_corrected_run_matches_the_continuous_solve(compared, omega_hat, gamma_hat):
+    """(issue 12 item 2, on a packing) The corrected LAMMPS run against the CONTINUOUS-time solve
+    with the true coefficients, slab-fitted on the run's window.  The time-discrete solve with the
+    deck's κ̂', γ̂' predicts the residual: the pre-stress term −γ̂' Re ŝ · G (G ∝ f/r is scaled with
+    κ̂', the correction needs it unscaled) plus the absorber's half-step viscous force (uncorrected;
+    it only touches the reflection).  Checks: (1) the run is closer to the continuous solve than
+    the uncorrected scheme at the same Δt̂ would be, by ≥ 5× in k̂ and α̂ (measured in the output);
+    (2) its distance from the continuous solve is the predicted residual to within the run's own
+    departure from the time-discrete solve (the 5e-3 slab tolerance above, measured ~1e-4);
+    (3) the planner's estimate of the residual (grainsound.waves.prestress_residual, the plan's
+    integrator_error) bounds the predicted residual."""
+    result, z_lmp, z_disc, used, run, z_exact, z_raw = compared[(omega_hat, gamma_hat)]
+    f, plan = result.fit, result.plan
+    assert plan["dashpot_correction"]
+    x0 = result.grains()["x0"]
+    fits = {name: fit_slabs(x0, z, used, run.slab_width, f["fit_x_min"], f["fit_x_max"], omega_hat=omega_hat)
+            for name, z in (("lammps", z_lmp), ("discrete", z_disc), ("exact", z_exact), ("raw", z_raw))}
+    ex = fits["exact"]
+
+    def rel(name):
+        return (fits[name].k_hat / ex.k_hat - 1.0, fits[name].alpha_hat / ex.alpha_hat - 1.0)
+
+    (k_l, a_l), (k_d, a_d), (k_r, a_r) = rel("lammps"), rel("discrete"), rel("raw")
+    print(f"ω̂={omega_hat} γ̂={gamma_hat} Δt̂={plan['dt_hat']:.4g} κ̂'={plan['kappa_deck']:.6f}: vs continuous, "
+          f"LAMMPS k̂ {k_l:.2e} α̂ {a_l:.2e}; predicted (time-discrete, deck) k̂ {k_d:.2e} α̂ {a_d:.2e}; "
+          f"uncorrected scheme k̂ {k_r:.2e} α̂ {a_r:.2e}; planner bound {plan['integrator_error']:.2e}")
+    assert max(abs(k_d), abs(a_d)) <= plan["integrator_error"]
+    assert abs(k_l - k_d) <= 5e-3 and abs(a_l - a_d) <= 5e-3
+    assert max(abs(k_d), abs(a_d)) * 5 <= max(abs(k_r), abs(a_r))
+    assert abs(k_l) <= 1e-3 + abs(k_d) and abs(a_l) <= 5e-3 + abs(a_d)
 
 
 def test_linear_engine_through_the_pipeline_has_the_lammps_columns(tmp_path):
