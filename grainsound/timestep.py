@@ -21,8 +21,9 @@ that satisfies both of
 **Corrected dashpot** (the default, ``timestep.dashpot_correction``): the deck gets
 κ̂', γ̂' of :func:`analysis.theory.corrected_contact`, for which the time-discrete chain's
 response at the drive frequency *is* the exact lattice's (to round-off, ~10⁻¹⁵).  The
-accuracy condition then never binds for a chain, and Δt̂ is set by stability and by the
-ceiling ``DT_HAT_CEILING``.  Without the correction (κ̂' = 1, γ̂' = γ̂) the error is first
+accuracy condition then never binds for a chain, and Δt̂ is set by stability, by the ceiling
+``DT_HAT_CEILING_CORRECTED`` (0.2 instead of 0.05) and by the frames (a period holds at least
+``samples_per_period`` steps).  Without the correction (κ̂' = 1, γ̂' = γ̂) the error is first
 order, ≈ ω̂Δt̂/2 · ω̂γ̂/|1 − iω̂γ̂| + (ω̂Δt̂)²/24, so for the default 10⁻³ a weakly damped
 chain needs ~60 steps per period and a strongly damped one ~3000.  The correction holds at
 the drive frequency only, so a pulse (broadband) runs uncorrected.
@@ -42,12 +43,17 @@ import numpy as np
 
 from analysis.theory import corrected_contact, q_hat_lattice, q_hat_lattice_verlet
 
-__all__ = ["TimestepPlan", "stability_limit", "deck_coefficients", "jury_limit", "integrator_error",
+__all__ = ["TimestepPlan", "DT_HAT_CEILING", "DT_HAT_CEILING_CORRECTED", "stability_limit", "deck_coefficients", "jury_limit", "integrator_error",
            "plan_timestep", "timestep_from_limit"]
 
 STABILITY_SAFETY = 0.5
 #: Never coarser than this, whatever the drive: resolves the band edge ω̂ = 2 with > 60 steps.
 DT_HAT_CEILING = 0.05
+#: The ceiling with the corrected dashpot.  The drive frequency is then exact at any Δt̂; what the
+#: ceiling still bounds is the start-up transient near the band edge ω̂ = 2 (> 15 steps per period;
+#: its Verlet phase error (ω̂Δt̂)²/24 ≤ 0.7 %, in a part of the record the steadiness test excludes).
+#: Measured: at 0.2 the perf-sweep points are within 2·10⁻⁶ of the exact lattice (docs/timestep.md).
+DT_HAT_CEILING_CORRECTED = 0.2
 
 
 def stability_limit(gamma_hat: float) -> float:
@@ -180,7 +186,7 @@ def plan_timestep(omega_hat: float, gamma_hat: float, tolerance: float = 1e-3,
         raise ValueError(f"omega_hat must be positive, got {omega_hat}")
     candidates = {
         "stability": STABILITY_SAFETY * jury_limit(omega_hat, gamma_hat, corrected),
-        "ceiling": DT_HAT_CEILING,
+        "ceiling": DT_HAT_CEILING_CORRECTED if corrected else DT_HAT_CEILING,
     }
     # The error grows monotonically with Δt̂ over the range of interest; bisect in log Δt̂.
     hi = min(candidates.values())

@@ -30,7 +30,7 @@ from grainsound import paths
 from grainsound.packing import check as check_packing
 from grainsound.packing import complete_config, initial_configuration, packings_of
 from grainsound.specs import ConfigError, PackingRun, WavesRun
-from grainsound.timestep import (DT_HAT_CEILING, STABILITY_SAFETY, TimestepPlan, deck_coefficients, integrator_error,
+from grainsound.timestep import (DT_HAT_CEILING, DT_HAT_CEILING_CORRECTED, STABILITY_SAFETY, TimestepPlan, deck_coefficients, integrator_error,
                                  jury_limit, timestep_from_limit)
 
 __all__ = ["SYSTEM", "ENGINES", "complete_config", "expand", "check_config", "check_against_packing", "targets", "result_files",
@@ -346,7 +346,7 @@ def _packing_timestep(run: WavesRun, bounds: PackingBounds) -> TimestepPlan:
         return err + prestress_residual(w, g, dt, ratio) if corrected else err
 
     candidates = {"packing stability": STABILITY_SAFETY * jury_limit(w, g, corrected, scale=s),
-                  "ceiling": DT_HAT_CEILING}
+                  "ceiling": DT_HAT_CEILING_CORRECTED if corrected else DT_HAT_CEILING}
     hi = min(candidates.values())
     if error(hi) > run.tolerance:
         lo = hi * 1e-6

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from grainsound.timestep import plan_timestep, stability_limit
+from grainsound.timestep import jury_limit, plan_timestep, stability_limit
 
 GAMMAS = [0.0, 0.01, 1.0, 2.0, 40.0, 550.0]
 
@@ -41,7 +41,8 @@ def test_plan_is_stable_accurate_and_commensurate(omega, gamma):
     if gamma == 0 and omega >= 2:
         pytest.skip("no propagating wave")
     plan = plan_timestep(omega, gamma, tolerance=1e-3, samples_per_period=32)
-    assert plan.dt_hat <= 0.5 * stability_limit(gamma) * (1 + 1e-12)
+    # the limit with the deck's (corrected) coefficients; uncorrected it is stability_limit(γ̂)
+    assert plan.dt_hat <= 0.5 * jury_limit(omega, gamma, plan.dashpot_correction) * (1 + 1e-12)
     assert plan.error_estimate <= 1e-3
     assert plan.steps_per_period == plan.sample_every * 32
     assert plan.dt_hat * plan.steps_per_period == pytest.approx(2 * np.pi / omega, rel=1e-12)
