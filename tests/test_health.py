@@ -132,7 +132,10 @@ def test_non_finite_signal_gives_an_invalid_row_with_no_numbers(results, tmp_pat
 #: Continuous drive, sampled health (stride > 1), undamped, amplitude just large enough that the
 #: driven contact opens for a few steps between samples (a reviewer's counterexample: with γ̂ = 0
 #: an opening leaves the energy balance intact, so only the every-step count can flag it).
-MARGINAL = dataclasses.replace(make_run(1.0, 0.0, n_grains=150, amplitude=0.092), name="marginal")
+#: Uncorrected dashpot: its finer step (128 per period) keeps a health stride of 4; the corrected one
+#: runs ω̂ = 1 at 32 steps per period, i.e. every step, which is not the path under test.
+MARGINAL = dataclasses.replace(make_run(1.0, 0.0, n_grains=150, amplitude=0.092), name="marginal",
+                               dashpot_correction=False)
 
 
 def test_an_opening_between_health_samples_is_still_counted(tmp_path):
