@@ -11,8 +11,8 @@
    in this run (N = 2500, every-step sums; ``--before-steps`` steps).
 2. **Health overhead**: the production deck at N = 2500, ω̂ = 1.3, γ̂ = 0.7 (≥ 21 760 steps), run with
    no health section at all, with the sums every step (the old deck) and every frame stride
-   (k = 85 with the uncorrected dashpot, 4 with the corrected one: the stride is the frame stride,
-   32 per period); CPU seconds (user + sys of LAMMPS), the best of ``--repeat``.
+   (the frame stride: k = 85 with the uncorrected dashpot, k = 1 with the corrected one, whose
+   period is 32 steps); CPU seconds (user + sys of LAMMPS), the best of ``--repeat``.
 
 3. **Sampled sums against every-step sums** (``--compare-sums``): the same production run rendered
    twice, health every step and every frame stride; W and D as analysis.health assembles them
