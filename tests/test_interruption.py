@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import filecmp
 import signal
 import subprocess
@@ -18,8 +19,9 @@ from tests.conftest import TEMPLATE, make_run, run_point
 pytestmark = pytest.mark.lammps
 
 # 10-30 s of LAMMPS: long enough to interrupt midway.  Weakly damped, so the sized chain is the
-# configured 2000 grains (a strongly damped run would now be sized down to a second or two).
-RUN = make_run(1.0, 0.02, n_grains=2000)
+# configured 2000 grains (a strongly damped run would now be sized down to a second or two).  The
+# uncorrected dashpot's 128 steps per period (the corrected one takes 32) keep it that long.
+RUN = dataclasses.replace(make_run(1.0, 0.02, n_grains=2000), dashpot_correction=False)
 
 
 def _start(folder: Path) -> subprocess.Popen:
