@@ -50,6 +50,9 @@ class ChainRun:
     engine : str
         ``lammps`` (the time-domain simulation) or ``linear`` (the frequency-domain solve of the
         same chain, ``analysis.linear_response``).
+    dashpot_correction : bool
+        Render the corrected κ̂', γ̂' that make the integrator exact at ω̂ (continuous drive;
+        ``grainsound.timestep``, ``timestep.dashpot_correction``).
     """
 
     name: str
@@ -66,6 +69,7 @@ class ChainRun:
     samples_per_period: int
     tolerance: float
     engine: str = "lammps"
+    dashpot_correction: bool = True
 
     @property
     def run_id(self) -> str:
@@ -203,6 +207,9 @@ class WavesRun:
     network : str
         ``contacts`` (Hookean contacts that may open and close) or ``bonds`` (the contact network held
         fixed: an unstressed spring-dashpot bond at every contact, no pre-stress; docs/waves.md).
+    dashpot_correction : bool
+        Render the corrected κ̂', γ̂' (``grainsound.timestep``; exact at ω̂ up to the pre-stress
+        residual of docs/timestep.md).
     """
 
     name: str
@@ -226,6 +233,7 @@ class WavesRun:
     engine: str = "lammps"
     record: str = "lockin"
     network: str = "contacts"
+    dashpot_correction: bool = True
 
     @property
     def run_id(self) -> str:

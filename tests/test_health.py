@@ -28,7 +28,7 @@ BALANCE_CASES = [make_run(1.0, 1.0, n_grains=120), make_run(0.5, 0.0, n_grains=1
 def _every_step(omega, gamma, amplitude=1e-4):
     """A short pulse run recorded at every step from step 0 (tolerance 10⁻² keeps it small)."""
     tol = 1e-2
-    per_period = plan_timestep(omega, gamma, tol, 8).steps_per_period
+    per_period = plan_timestep(omega, gamma, tol, 8, corrected=False).steps_per_period  # a pulse: uncorrected
     run = make_run(omega, gamma, mode="pulse", n_grains=60, amplitude=amplitude)
     return dataclasses.replace(run, pulse_cycles=1.0, pulse_peak_factor=2.0, samples_per_period=per_period,
                                tolerance=tol)
@@ -132,7 +132,10 @@ def test_non_finite_signal_gives_an_invalid_row_with_no_numbers(results, tmp_pat
 #: Continuous drive, sampled health (stride > 1), undamped, amplitude just large enough that the
 #: driven contact opens for a few steps between samples (a reviewer's counterexample: with γ̂ = 0
 #: an opening leaves the energy balance intact, so only the every-step count can flag it).
-MARGINAL = dataclasses.replace(make_run(1.0, 0.0, n_grains=150, amplitude=0.092), name="marginal")
+#: Uncorrected dashpot: its finer step (128 per period) keeps a health stride of 4; the corrected one
+#: runs ω̂ = 1 at 32 steps per period, i.e. every step, which is not the path under test.
+MARGINAL = dataclasses.replace(make_run(1.0, 0.0, n_grains=150, amplitude=0.092), name="marginal",
+                               dashpot_correction=False)
 
 
 def test_an_opening_between_health_samples_is_still_counted(tmp_path):
