@@ -203,12 +203,15 @@ def _energy_balance(folder: Path, run: dict, plan: dict, packing, steps, time, x
     g = packing.grains
     walls = np.asarray(g["walls"])
     network = run.get("network", "contacts")
-    touching = LinearSystem.from_packing(packing, network="bonds")  # every pair with δ > 0: its dashpot acts
-    system = touching if network == "bonds" else LinearSystem.from_packing(packing)
+    # the balance is an identity of the simulated system: the coefficients the deck integrated
+    # (κ̂', γ̂' when the dashpot is corrected, grainsound.timestep), not the physical ones
+    kappa_deck = float(plan.get("kappa_deck", 1.0))
+    touching = LinearSystem.from_packing(packing, network="bonds", kappa=kappa_deck)  # every pair with δ > 0
+    system = touching if network == "bonds" else LinearSystem.from_packing(packing, kappa=kappa_deck)
     eta = absorber_damping(spec_from_dict(WavesRun, run), x0, walls)
     force_steps, wall_force = read_wall_force(folder / "wall_force.txt")
     return waves_energy_balance(time, disp, force_steps, wall_force, steps, omega_hat=run["omega_hat"],
-                                dt_hat=plan["dt_hat"], gamma_hat=run["gamma_hat"],
+                                dt_hat=plan["dt_hat"], gamma_hat=float(plan.get("gamma_deck", run["gamma_hat"])),
                                 masses=np.asarray(g["masses"], float), walls=walls, pairs=touching.network.pairs,
                                 normals=touching.network.normal, eta=eta, stiffness=system.stiffness)
 
