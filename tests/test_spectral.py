@@ -1,0 +1,175 @@
+"""Broadband extraction (issue 12, item 5): q̂(ω̂) = k̂ + iα̂ over a whole band from one pulse record,
+by spectral ratios between positions (analysis.spectral).
+
+References: the exact lattice q_hat_lattice (what the chain is), its time-discrete form
+q_hat_lattice_verlet (what LAMMPS integrates; separates the integrator's error from the
+extraction's), and, without LAMMPS, records synthesised from the exact lattice transfer function."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.conftest import TEMPLATE
+
+from analysis.signals import ChainSignal
+from analysis.spectral import chain_spectral_ratio, light_cone_window_end, slab_series, spectral_ratio
+from analysis.theory import q_hat_lattice, q_hat_lattice_verlet
+from grainsound import chain_jobs
+from grainsound.specs import ChainRun
+
+
+def _synthetic_chain(gamma_hat, n_record=12800, reflect_at=None, grains=np.arange(2, 60), omega0=1.0):
+    """u_j(t̂) of a semi-infinite exact lattice (or one fixed at grain ``reflect_at``) driven at grain 0 by
+    a one-cycle Gaussian pulse: the transfer function e^{iq̂j} (− e^{iq̂(2J−j)} for the fixed end) applied
+    in the frequency domain on a long zero-padded grid, then cut to the first ``n_record`` frames."""
+    period = 2 * math.pi / omega0
+    tau = period
+    s = tau / (2 * math.sqrt(math.log(2)))
+    dt = period / 32
+    n = 1 << 16
+    t = np.arange(n) * dt
+    u0 = 1e-4 * np.sin(omega0 * t) * np.exp(-((t - 3 * tau) ** 2) / (2 * s * s))
+    w = 2 * np.pi * np.fft.rfftfreq(n, dt)
+    q = q_hat_lattice(w, gamma_hat)[:, None]
+    h = np.exp(1j * q * grains[None, :])
+    if reflect_at is not None:
+        h = h - np.exp(1j * q * (2 * reflect_at - grains[None, :]))
+    u = np.fft.irfft(np.fft.rfft(u0)[:, None] * np.conj(h), n=n, axis=0)
+    rng = np.random.default_rng(1)
+    # float64 round-off of positions near x ≈ 50 d (ulp 7e-15)
+    return t[:n_record], u[:n_record] + 7e-15 * rng.standard_normal((n_record, len(grains)))
+
+
+def _errors(fit, q):
+    b = fit.band
+    return (np.abs(fit.k_hat[b] / q[b].real - 1).max(), np.abs(fit.alpha_hat[b] / q[b].imag - 1).max())
+
+
+@pytest.mark.parametrize("gamma_hat", [0.1, 1.0])
+def test_exact_lattice_record_gives_q_over_the_band(gamma_hat):
+    """An exact record: k̂ and α̂ within 0.5 % over the band (the band admits a stated standard error up to
+    MAX_REL_ERR = 0.5 %; that much is reached only at its edges, where the signal nears the noise) and
+    within 1e-5 at the median frequency; the errors agree with the stated uncertainty."""
+    grains = np.arange(2, 60)
+    t, u = _synthetic_chain(gamma_hat, grains=grains)
+    fit = spectral_ratio(t, u, grains.astype(float))
+    lo, hi = fit.band_edges()
+    assert hi / lo > 30, (lo, hi)  # one pulse: well over a decade of band
+    q = q_hat_lattice(fit.omega_hat, gamma_hat)
+    ek, ea = _errors(fit, q)
+    b = fit.band
+    print(f"γ̂={gamma_hat}: band {lo:.3g}–{hi:.3g}, worst k̂ {ek:.2e}, α̂ {ea:.2e}")
+    assert ek < 5e-3 and ea < 5e-3, (ek, ea)
+    assert np.median(np.abs(fit.alpha_hat[b] / q[b].imag - 1)) < 1e-5
+    # the deviation from the truth is within 5 stated standard errors (plus 1e-7 of round-off)
+    assert np.all(np.abs(fit.alpha_hat[b] - q[b].imag) < 5 * fit.alpha_hat_err[b] + 1e-7 * q[b].imag)
+    assert np.all(np.abs(fit.k_hat[b] - q[b].real) < 5 * fit.k_hat_err[b] + 1e-7 * q[b].real)
+    # interpolation onto given frequencies and the direct transform agree with the grid
+    w = np.array([0.3, 0.7, 1.1])
+    k_at, a_at, _, _ = fit.at(w)
+    direct = spectral_ratio(t, u, grains.astype(float), omega_hat=w)
+    np.testing.assert_allclose(k_at, direct.k_hat, rtol=1e-5)
+    np.testing.assert_allclose(a_at, direct.alpha_hat, rtol=1e-4)
+
+
+def test_the_light_cone_window_keeps_the_far_end_reflection_out():
+    """A chain fixed at grain 80: the reflection (−1, returning along 2J − j) enters the record of every
+    receiver.  With the light-cone windows the band is as accurate as without any reflection; with the
+    whole record (negative control) the fit is wrong by more than the 2 % target."""
+    gamma_hat, grains, last = 0.1, np.arange(2, 40), 80
+    t, u = _synthetic_chain(gamma_hat, n_record=32 * 40, reflect_at=last, grains=grains)
+    end = light_cone_window_end(grains, last, 1.0, gamma_hat)
+    assert end.min() < t[-1]  # the reflection does reach the record
+    good = spectral_ratio(t, u, grains.astype(float), window_end=end)
+    q = q_hat_lattice(good.omega_hat, gamma_hat)
+    assert good.band.sum() > 20
+    assert max(_errors(good, q)) < 2e-3
+    bad = spectral_ratio(t, u, grains.astype(float), max_rel_err=np.inf)
+    qb = q_hat_lattice(bad.omega_hat, gamma_hat)
+    assert max(_errors(bad, qb)) > 0.02
+
+
+def test_a_truncated_response_is_masked():
+    """Cut the record while the slow (high-ω̂) part of the pulse is still passing the far receivers: the
+    truncation probe drops them there, and what stays in the band is still right; with the probe off
+    (negative control) the fit over the same receivers is wrong."""
+    gamma_hat, grains = 0.1, np.arange(2, 60)
+    t, u = _synthetic_chain(gamma_hat, n_record=32 * 9, grains=grains)  # 9 periods: the pulse peaks at 3
+    fit = spectral_ratio(t, u, grains.astype(float))
+    assert (fit.reason == "truncation").any() or (fit.n_receivers[fit.band] < len(grains)).any()
+    q = q_hat_lattice(fit.omega_hat, gamma_hat)
+    if fit.band.any():
+        assert max(_errors(fit, q)) < 0.02
+    blind = spectral_ratio(t, u, grains.astype(float), max_truncation=np.inf, max_rel_err=np.inf)
+    assert max(_errors(blind, q_hat_lattice(blind.omega_hat, gamma_hat))) > 0.02
+
+
+def test_bad_input_is_refused():
+    t = np.arange(100) * 0.1
+    with pytest.raises(ValueError, match="displacement"):
+        spectral_ratio(t, np.zeros((100, 3)), [0.0, 1.0])
+    with pytest.raises(ValueError, match="increasing"):
+        spectral_ratio(t, np.zeros((100, 2)), [1.0, 0.0])
+    with pytest.raises(ValueError, match="uniformly"):
+        spectral_ratio(t**2, np.zeros((100, 2)), [0.0, 1.0])
+
+
+def test_slab_series_is_the_coherent_mean():
+    x0 = np.array([0.2, 0.7, 1.1, 1.6, 1.9, 3.5])
+    u = np.arange(12.0).reshape(2, 6)
+    series, xs, count = slab_series(u, x0, np.ones(6, bool), 1.0, 0.0, 3.0)
+    np.testing.assert_allclose(xs, [0.45, 1.5333333333333334])  # the empty slab [2, 3) is skipped
+    np.testing.assert_array_equal(count, [2, 3])
+    np.testing.assert_allclose(series[:, 0], u[:, :2].mean(axis=1))
+
+
+# ------------------------------------------------------------------------------------------
+#  LAMMPS: one pulse run per γ̂ on a short chain
+# ------------------------------------------------------------------------------------------
+#: (ω̂ carrier, γ̂, N): a one-cycle pulse (half-power width one period, peak at 3τ).  At γ̂ = 1 the carrier
+#: is 0.5 so that the accuracy-limited Δt̂ (first-order dashpot) keeps the run to seconds.
+CHAIN_PULSES = [(1.0, 0.1, 160), (0.5, 1.0, 120)]
+
+
+@pytest.fixture(scope="module")
+def chain_pulses(tmp_path_factory):
+    base = tmp_path_factory.mktemp("spectral")
+    out = {}
+    for omega_hat, gamma_hat, n in CHAIN_PULSES:
+        run = ChainRun(name="t", n_grains=n, overlap=0.1, omega_hat=omega_hat, gamma_hat=gamma_hat, mode="pulse",
+                       amplitude=1e-4, ramp_periods=3, lockin_periods=4, pulse_cycles=1.0, pulse_peak_factor=3.0,
+                       samples_per_period=32, tolerance=1e-3)
+        folder = base / run.run_id
+        folder.mkdir()
+        chain_jobs.render_run(run.as_dict(), TEMPLATE, folder / "in.lmp", folder / "params.json")
+        chain_jobs.execute_run(folder / "in.lmp", folder / "params.json", folder / "run.json", folder / "log.lammps")
+        plan = json.loads((folder / "params.json").read_text())["plan"]
+        signal = ChainSignal.from_run_folder(folder, run.as_dict(), plan["dt_hat"], plan["duration"])
+        out[gamma_hat] = (chain_spectral_ratio(signal), plan["dt_hat"])
+    return out
+
+
+@pytest.mark.lammps
+@pytest.mark.parametrize("gamma_hat", [g for _, g, _ in CHAIN_PULSES])
+def test_one_pulse_run_gives_the_lattice_over_its_band(chain_pulses, gamma_hat):
+    """Issue 12 item 5: within 2 % of the exact lattice over the whole band, which spans more than a
+    decade of ω̂ (measured: γ̂ = 0.1, ω̂ 0.039–1.92: k̂ 1.4e-3, α̂ 6.9e-3; γ̂ = 1, ω̂ 0.039–1.16: 4.3e-4,
+    3.1e-3).  Against the time-discrete chain the same fit is within 2e-3 of α̂ and 5e-4 of k̂ (measured
+    1.9e-3 and 6.8e-5 at worst): the rest of the lattice deviation is the integrator's first-order dashpot
+    error at the band's top, where Δt̂ (set at the carrier) is coarsest relative to the period."""
+    fit, dt_hat = chain_pulses[gamma_hat]
+    lo, hi = fit.band_edges()
+    assert hi / lo > 20, (lo, hi)
+    assert fit.band.sum() > 100
+    exact = q_hat_lattice(fit.omega_hat, gamma_hat)
+    ek, ea = _errors(fit, exact)
+    print(f"γ̂={gamma_hat}: band ω̂ {lo:.3g}–{hi:.3g} ({fit.band.sum()} frequencies); vs lattice k̂ {ek:.2e}, α̂ {ea:.2e}")
+    assert ek < 0.02 and ea < 0.02
+    vk, va = _errors(fit, q_hat_lattice_verlet(fit.omega_hat, gamma_hat, dt_hat))
+    print(f"γ̂={gamma_hat}: vs time-discrete chain k̂ {vk:.2e}, α̂ {va:.2e}")
+    assert vk < 5e-4 and va < 2e-3
