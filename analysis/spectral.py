@@ -52,7 +52,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["SpectralRatioFit", "spectral_ratio", "chain_spectral_ratio", "light_cone_window_end", "slab_series",
+__all__ = ["SpectralRatioFit", "spectral_ratio", "chain_spectral_ratio", "packing_spectral_ratio", "light_cone_window_end", "slab_series",
            "MIN_SNR", "MIN_DYNAMIC_RANGE", "MAX_TRUNCATION", "TAPER", "PAD", "MIN_RECEIVERS", "MAX_PHASE_STEP",
            "MAX_REL_ERR"]
 
@@ -178,21 +178,24 @@ def slab_series(displacement: np.ndarray, x0: np.ndarray, mask: np.ndarray, slab
     x : (n_slabs,) array
         Mean initial x of each slab's grains.
     count : (n_slabs,) int array
+    x_lo : (n_slabs,) array
+        Lower edge of each slab.
     """
     u = np.asarray(displacement, float)
     x0 = np.asarray(x0, float)
     ok = np.asarray(mask, bool) & (x0 >= x_min) & (x0 < x_max)
     index = np.floor((x0 - x_min) / slab_width).astype(int)
     n_bins = max(int(math.ceil((x_max - x_min) / slab_width - 1e-9)), 0)
-    cols, xs, counts = [], [], []
+    cols, xs, counts, lo = [], [], [], []
     for b in range(n_bins):
         members = ok & (index == b)
         if members.any():
             cols.append(u[:, members].mean(axis=1))
             xs.append(float(x0[members].mean()))
             counts.append(int(members.sum()))
+            lo.append(x_min + b * slab_width)
     series = np.column_stack(cols) if cols else np.zeros((len(u), 0))
-    return series, np.asarray(xs, float), np.asarray(counts, int)
+    return series, np.asarray(xs, float), np.asarray(counts, int), np.asarray(lo, float)
 
 
 def _taper_windows(time: np.ndarray, end: np.ndarray, taper: float) -> np.ndarray:
@@ -358,3 +361,38 @@ def chain_spectral_ratio(signal, first_grain: int = 2, every: int = 1, **options
         raise ValueError(f"chain of {signal.n_grains} grains: fewer than two reflection-free receivers")
     return spectral_ratio(signal.time, signal.displacement[:, j[keep]], j[keep].astype(float),
                           window_end=end[keep], **options)
+
+
+def packing_spectral_ratio(time, displacement, x0, mask, *, slab_width: float, x_min: float, x_max: float,
+                           reflection_free_length: float = math.inf, x_source: float = 0.0, c_max: float = math.inf,
+                           **options) -> tuple[SpectralRatioFit, np.ndarray]:
+    """:func:`spectral_ratio` of a packing pulse record over slab-averaged receivers.
+
+    Parameters
+    ----------
+    time, displacement : arrays
+        t̂ of the frames (from rest) and the x-displacement of every grain, (n_frames, N).
+    x0, mask : (N,) arrays
+        Initial x of the grains, and those that may enter (bulk non-rattlers).
+    slab_width, x_min, x_max : float
+        The slabs (:func:`slab_series`), in d_small.
+    reflection_free_length, x_source, c_max : float
+        The run plan's R: the right wall's reflection cannot have reached x − x_source < R by the
+        record's end T (∞, the default, with an absorber).  A slab further out, at d > R from the
+        driven face ``x_source``, may see it from T − (d − R)/``c_max`` on (c_max the signal-speed
+        bound), and its window ends there.
+    options
+        Go to :func:`spectral_ratio`.
+
+    Returns
+    -------
+    (SpectralRatioFit, x_lo)
+        The fit over the slabs, and each slab's lower edge.
+    """
+    t = np.asarray(time, float)
+    series, xs, _, lo = slab_series(displacement, x0, mask, slab_width, x_min, x_max)
+    end = np.full(len(xs), t[-1])
+    if math.isfinite(reflection_free_length) and math.isfinite(c_max):
+        beyond = (xs - x_source) - reflection_free_length
+        end = np.where(beyond > 0, t[-1] - beyond / c_max, end)
+    return spectral_ratio(t, series, xs, window_end=end, **options), lo

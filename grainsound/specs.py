@@ -173,7 +173,8 @@ class WavesRun:
     omega_hat, gamma_hat : float
         Drive frequency ω̂ = ω√(m_small/κ) and dashpot γ̂ = γ/√(κ m_small).
     mode : str
-        ``continuous`` (the only mode of this slice).
+        ``continuous`` (sin² ramp, then steady) or ``pulse`` (Gaussian-enveloped carrier at ω̂: one
+        broadband record for :mod:`analysis.spectral`).
     amplitude : float
         Wall displacement amplitude A/d_small.
     ramp_periods, lockin_periods : int
@@ -182,6 +183,8 @@ class WavesRun:
         Recorded frames per drive period.
     tolerance : float
         Integrator error bound on q̂ at ω̂ (``grainsound.timestep``).
+    pulse_cycles, pulse_peak_factor : float
+        Pulse: half-power full width τ in carrier periods, envelope peak at ``pulse_peak_factor``·τ.
     absorber_length : float
         Length (d_small) of the graded viscous layer in front of the right wall; 0 disables it.
     absorber_strength : float
@@ -211,6 +214,8 @@ class WavesRun:
     lockin_periods: int = 4
     samples_per_period: int = 32
     tolerance: float = 1.0e-3
+    pulse_cycles: float = 1.0
+    pulse_peak_factor: float = 3.0
     absorber_length: float = 0.0
     absorber_strength: float = 0.0
     absorber_slabs: int = 8
@@ -220,8 +225,11 @@ class WavesRun:
 
     @property
     def run_id(self) -> str:
-        """Stable folder name, e.g. ``d2_p0.01_s1_w0.5_g1`` (``_<engine>`` appended unless lammps)."""
+        """Stable folder name, e.g. ``d2_p0.01_s1_w0.5_g1`` (``_pulse`` appended for a pulse,
+        ``_<engine>`` unless lammps)."""
         base = f"{self.packing_id}_w{self.omega_hat:.6g}_g{self.gamma_hat:.6g}"
+        if self.mode != "continuous":
+            base = f"{base}_{self.mode}"
         return base if self.engine == "lammps" else f"{base}_{self.engine}"
 
     def as_dict(self) -> dict:

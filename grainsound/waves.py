@@ -32,7 +32,7 @@ from grainsound.packing import complete_config, initial_configuration, packings_
 from grainsound.specs import ConfigError, PackingRun, WavesRun
 from grainsound.timestep import STABILITY_SAFETY, TimestepPlan, integrator_error, plan_timestep, stability_limit
 
-__all__ = ["SYSTEM", "ENGINES", "complete_config", "expand", "check_config", "check_against_packing", "targets", "result_files",
+__all__ = ["SYSTEM", "ENGINES", "MODES", "complete_config", "expand", "check_config", "check_against_packing", "targets", "result_files",
            "run_results", "figure_runs", "figure_files", "absorber_damping",
            "PackingBounds", "packing_bounds", "WavesPlan", "plan_waves_run", "deck_variables",
            "AMPLITUDE_OVERLAP_FRACTION", "MIN_FIT_LENGTH", "WALL_SKIP"]
@@ -40,6 +40,14 @@ __all__ = ["SYSTEM", "ENGINES", "complete_config", "expand", "check_config", "ch
 SYSTEM = "waves"
 #: Engines a waves run may use: LAMMPS (waves.lmp) or the frequency-domain solve of the same packing.
 ENGINES = ("lammps", "linear")
+#: Drive modes of waves.lmp: the ramped sine (lock-in extraction) or a Gaussian-enveloped carrier
+#: (one broadband record, :mod:`analysis.spectral`).
+MODES = ("continuous", "pulse")
+#: Pulse width τ in carrier periods: 1 is broadband (σ_ω/ω̂ ≈ 0.27, about two decades of band on the
+#: chain); above 10 the band is narrower than a continuous sweep's spacing and a pulse saves nothing.
+PULSE_CYCLES_RANGE = (1.0, 10.0)
+#: Envelope peak at t_max = factor·τ: from 2 (the envelope starts at 2^(−8) of its peak) to 6.
+PULSE_PEAK_RANGE = (2.0, 6.0)
 #: Largest relative displacement of neighbouring grains (bounded by 2A) as a fraction of the
 #: packing's mean contact overlap (as for the chain: contacts stay closed and linear).
 AMPLITUDE_OVERLAP_FRACTION = 0.1
@@ -68,6 +76,7 @@ def expand(config: dict) -> list[WavesRun]:
             gamma_hat=float(gamma_hat), mode=drive["mode"], amplitude=float(drive["amplitude"]),
             ramp_periods=int(drive["ramp_periods"]), lockin_periods=int(drive["lockin_periods"]),
             samples_per_period=int(drive["samples_per_period"]), tolerance=float(config["timestep"]["tolerance"]),
+            pulse_cycles=float(drive["pulse_cycles"]), pulse_peak_factor=float(drive["pulse_peak_factor"]),
             absorber_length=float(block["absorber_length"]), absorber_strength=float(block["absorber_strength"]),
             absorber_slabs=int(block["absorber_slabs"]), slab_width=float(block["slab_width"]),
             slab_average=str(block["slab_average"]),
@@ -85,9 +94,19 @@ def check_config(config: dict) -> None:
     """Config-level checks (no packing needed yet); each error names the key and the range."""
     if config.get("system") != SYSTEM:
         return
-    if config["drive"]["mode"] != "continuous":
-        raise ConfigError(f"drive.mode = {config['drive']['mode']!r}: system waves drives continuously only "
-                          "(the pulse is not implemented for packings). Allowed: continuous")
+    drive = config["drive"]
+    if drive["mode"] not in MODES:
+        raise ConfigError(f"drive.mode = {drive['mode']!r} is not available for system waves. "
+                          f"Allowed: {', '.join(MODES)}")
+    if drive["mode"] == "pulse" and config["engine"] == "linear":
+        raise ConfigError("drive.mode = 'pulse' with engine = 'linear': the linear solve is one frequency's "
+                          "steady state, it has no pulse. Allowed: drive.mode = 'continuous' with engine linear "
+                          "(or engine lammps for a pulse)")
+    if drive["mode"] == "pulse":
+        for key, lo, hi in (("pulse_cycles", *PULSE_CYCLES_RANGE), ("pulse_peak_factor", *PULSE_PEAK_RANGE)):
+            if not lo <= float(drive[key]) <= hi:
+                raise ConfigError(f"drive.{key} = {drive[key]}: outside the range of a waves pulse. "
+                                  f"Allowed: {lo} <= {key} <= {hi}")
     if config["engine"] not in ENGINES:
         raise ConfigError(f"engine = {config['engine']!r} is not available for system waves. "
                           f"Allowed: {', '.join(ENGINES)}")
@@ -335,14 +354,31 @@ def plan_waves_run(run: WavesRun, bounds: PackingBounds) -> WavesPlan:
     for T = (2L + c_low t_settle)/(c_low + c_max), which gives the largest window,
     x_fit = c_low (T − t_settle).  With the absorber the window ends at its start (less a margin
     of two diameters) and T follows from the first condition alone.
+
+    A pulse (``mode: pulse``) has t_settle = 2·t_max (the pulse has left the wall) instead of the
+    ramp, settling and lock-in, and is recorded from step 0 (:mod:`analysis.spectral` needs the
+    record from rest).
     """
     check_against_packing(run, bounds)
     tplan = _packing_timestep(run, bounds)
     period = 2.0 * math.pi / run.omega_hat
-    settle = (run.ramp_periods + SETTLE_PERIODS + run.lockin_periods) * period
+    if run.mode == "pulse":
+        # the whole pulse leaves the wall by 2·t_max (its envelope is then 2^(−8 factor²) of the peak);
+        # the record starts at rest (step 0) and must hold the pulse's passage of the window
+        settle = 2.0 * run.pulse_peak_factor * run.pulse_cycles * period
+    else:
+        settle = (run.ramp_periods + SETTLE_PERIODS + run.lockin_periods) * period
     length = bounds.length
     skip = WALL_SKIP * bounds.d_max
-    if run.absorber_length > 0:
+    if run.mode == "pulse":
+        # A pulse's spectral ratios need every receiver's whole passage without any reflection: the
+        # nearest reflector (the absorber's entrance, or the wall) bounds the window as the wall does
+        # for an unabsorbed continuous run (its record would otherwise ring with what the layer sends
+        # back).  Shorter than the continuous plan with an absorber: only the window is crossed.
+        reflector = length - run.absorber_length if run.absorber_length > 0 else length
+        duration = (2.0 * reflector + bounds.c_low * settle) / (bounds.c_low + bounds.c_max)
+        fit_target = bounds.c_low * (duration - settle)
+    elif run.absorber_length > 0:
         fit_target = length - run.absorber_length - 2.0 * bounds.d_max
         duration = settle + fit_target / bounds.c_low
     else:
@@ -351,17 +387,22 @@ def plan_waves_run(run: WavesRun, bounds: PackingBounds) -> WavesPlan:
     if fit_target - skip < MIN_FIT_LENGTH:
         need = settle * bounds.c_low * bounds.c_max / (bounds.c_low + bounds.c_max)
         raise ConfigError(
-            f"packing {run.packing_id} is too short for ω̂ = {run.omega_hat}: the ramp, settling and lock-in "
-            f"last {settle:.4g} time units, and with the speed bounds c_low = {bounds.c_low:.3g}, c_max = "
+            f"packing {run.packing_id} is too short for ω̂ = {run.omega_hat}: the "
+            f"{'pulse' if run.mode == 'pulse' else 'ramp, settling and lock-in'} last(s) {settle:.4g} time units, and with the speed bounds c_low = {bounds.c_low:.3g}, c_max = "
             f"{bounds.c_max:.3g} the reflection-free steady window is {fit_target:.3g} d long, less than "
             f"{MIN_FIT_LENGTH:g} d beyond the wall layer ({skip:.3g} d). Allowed: a channel longer than about "
             f"{length + (MIN_FIT_LENGTH + skip + need - fit_target) / 2:.4g} d (more grains), a larger "
-            "omega_hat, fewer ramp_periods/lockin_periods, or waves.absorber_length > 0")
+            "omega_hat, " + ("fewer pulse_cycles or a smaller pulse_peak_factor, or a shorter waves.absorber_length"
+                             if run.mode == "pulse" else
+                             "fewer ramp_periods/lockin_periods, or waves.absorber_length > 0"))
     n_periods = int(math.ceil(duration / period - 1e-9))
     n_steps = n_periods * tplan.steps_per_period
     duration = n_steps * tplan.dt_hat
-    reflection_free = (math.inf if run.absorber_length > 0 else 2.0 * length - bounds.c_max * duration)
-    sample_start = (n_periods - run.lockin_periods) * tplan.steps_per_period
+    if run.mode == "pulse":
+        reflection_free = 2.0 * reflector - bounds.c_max * duration
+    else:
+        reflection_free = (math.inf if run.absorber_length > 0 else 2.0 * length - bounds.c_max * duration)
+    sample_start = 0 if run.mode == "pulse" else (n_periods - run.lockin_periods) * tplan.steps_per_period
     thermo_every = max(tplan.sample_every, (n_steps // 20) // tplan.sample_every * tplan.sample_every)
     return WavesPlan(timestep=tplan, n_periods=n_periods, n_steps=n_steps, sample_start=sample_start,
                      thermo_every=thermo_every, settle_time=settle, fit_length_target=fit_target,
@@ -377,7 +418,10 @@ def deck_variables(run: WavesRun, plan: WavesPlan) -> dict:
         "gamma": run.gamma_hat,
         "omega": run.omega_hat,
         "amplitude": run.amplitude,
+        "drive_mode": run.mode,
         "ramp_periods": run.ramp_periods,
+        "pulse_cycles": run.pulse_cycles,
+        "pulse_peak_factor": run.pulse_peak_factor,
         "absorber_length": run.absorber_length,
         "absorber_strength": run.absorber_strength,
         "absorber_slabs": run.absorber_slabs,

@@ -122,9 +122,10 @@ def test_bad_input_is_refused():
 def test_slab_series_is_the_coherent_mean():
     x0 = np.array([0.2, 0.7, 1.1, 1.6, 1.9, 3.5])
     u = np.arange(12.0).reshape(2, 6)
-    series, xs, count = slab_series(u, x0, np.ones(6, bool), 1.0, 0.0, 3.0)
+    series, xs, count, lo = slab_series(u, x0, np.ones(6, bool), 1.0, 0.0, 3.0)
     np.testing.assert_allclose(xs, [0.45, 1.5333333333333334])  # the empty slab [2, 3) is skipped
     np.testing.assert_array_equal(count, [2, 3])
+    np.testing.assert_allclose(lo, [0.0, 1.0])
     np.testing.assert_allclose(series[:, 0], u[:, :2].mean(axis=1))
 
 
@@ -173,3 +174,102 @@ def test_one_pulse_run_gives_the_lattice_over_its_band(chain_pulses, gamma_hat):
     vk, va = _errors(fit, q_hat_lattice_verlet(fit.omega_hat, gamma_hat, dt_hat))
     print(f"γ̂={gamma_hat}: vs time-discrete chain k̂ {vk:.2e}, α̂ {va:.2e}")
     assert vk < 5e-4 and va < 2e-3
+
+
+# ------------------------------------------------------------------------------------------
+#  LAMMPS: a pulse through a small 2D packing against the time-discrete linear solve
+# ------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def packing_pulse(tmp_path_factory):
+    """A 600-disc packing (P̂ = 1e-2, ~53 d long) with the 20 d absorber, driven by a one-cycle pulse at
+    ω̂ = 0.5, γ̂ = 1, recorded from rest for 800 time units, long past the ring-down of everything the
+    layer and the wall send back (the record contains the whole response, so its spectra are the full
+    transfer function, which is what the linear solve computes).  Timestep tolerance 1e-2: the
+    reference is the time-discrete solve with the run's Δt̂, so the integrator error cancels exactly."""
+    import dataclasses
+
+    from tests.conftest import PACKING_TEMPLATES, TEMPLATES
+
+    from analysis.results import load_packing
+    from analysis.signals import read_dump_positions
+    from grainsound.decks import render_deck
+    from grainsound.packing_jobs import run_packing_job
+    from grainsound.runner import atomic_write_text
+    from grainsound.specs import PackingRun, WavesRun
+    from grainsound.waves import deck_variables, packing_bounds, plan_waves_run
+    from grainsound.waves_jobs import execute_run
+
+    spec = PackingRun(name="t", dimension=2, n_grains=600, pressure_target=1e-2, seed=3)
+    base = tmp_path_factory.mktemp("packing_pulse")
+    folder = base / spec.run_id
+    run_packing_job(spec.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
+                    PACKING_TEMPLATES, progress=lambda message: None)
+    packing = load_packing(folder / "packing.h5")
+    bounds = packing_bounds(packing)
+    run = WavesRun(name="t", packing_id=spec.run_id, dimension=2, pressure=spec.pressure_target, seed=spec.seed,
+                   omega_hat=0.5, gamma_hat=1.0, mode="pulse", amplitude=1e-5, tolerance=1e-2, absorber_length=20.0,
+                   absorber_strength=1.0, pulse_cycles=1.0, pulse_peak_factor=3.0)
+    # the production plan refuses this channel for a reflection-free pulse window (too short); the
+    # timestep is the one every run on this packing at ω̂ gets, the record is set by hand
+    plan = plan_waves_run(dataclasses.replace(run, mode="continuous"), bounds)
+    n_steps = int(math.ceil(800.0 / (2 * math.pi / run.omega_hat))) * plan.timestep.steps_per_period
+    rf = base / run.run_id
+    rf.mkdir()
+    deck = render_deck((TEMPLATES / "waves.lmp").read_text(), {**deck_variables(run, plan), "n_steps": n_steps,
+                                                               "sample_start": 0})
+    atomic_write_text(rf / "in.lmp", deck)
+    atomic_write_text(rf / "params.json", json.dumps({"run": run.as_dict()}))
+    execute_run(rf / "in.lmp", rf / "params.json", folder / "packing.data", rf / "run.json", rf / "log.lammps")
+    steps, _, x = read_dump_positions(rf / "signal.dump")
+    _, _, x_initial = read_dump_positions(rf / "initial.dump")
+    return packing, bounds, run, plan.timestep.dt_hat, steps * plan.timestep.dt_hat, x - x_initial[0], x_initial[0]
+
+
+@pytest.mark.lammps
+def test_packing_pulse_matches_the_time_discrete_linear_solve(packing_pulse):
+    """Issue 12 item 5 on a 2D packing: the slab-averaged spectral ratios of one pulse record against the
+    linear solve of the same packing (time-discrete with the run's Δt̂, the deck's absorber), both fitted
+    over the same coherent slabs, at five frequencies across the pulse's band.
+
+    Measured (ω̂ = 0.39, 0.53, 0.67, 0.81, 0.94; band 0.25–1.08): per-slab transfer function
+    U_s/U_wall against û_s, relative L2 2.2e-3, 2.7e-4, 4.3e-5, 1.5e-5, 3.3e-4; k̂ within 2.7e-3,
+    1e-5, 1.2e-3, 1e-5, 3e-4 and α̂ within 1.2e-3, 1.9e-3, 2.4e-3, 3e-5, 5e-4.  The residue grows
+    towards low ω̂; it does not depend on the amplitude (identical at A = 1e-6, so it is not the contact
+    nonlinearity) nor on the record length (identical at 400 and 800 time units, so not truncation);
+    the continuous runs of tests/test_waves_vs_linear.py show the same 1e-4 level at ω̂ = 0.5.
+    Bounds: L2 1e-2, k̂ 1 %, α̂ 3 %
+    (α̂ here is small against the slab scatter: the fit's own standard error is 2–4 %)."""
+    from analysis.linear_response import LinearSystem, driven_response
+    from analysis.spectral import packing_spectral_ratio
+    from analysis.waves import fit_slabs, slab_medians
+    from grainsound.waves import WALL_SKIP, absorber_damping
+
+    packing, bounds, run, dt_hat, t, u, x0 = packing_pulse
+    walls = np.asarray(packing.grains["walls"])
+    mask = (walls == 0) & ~np.asarray(packing.grains["rattler"], bool)
+    x_min = bounds.x_left + WALL_SKIP * bounds.d_max
+    x_max = bounds.x_right - run.absorber_length - 2 * bounds.d_max
+    # the disorder's slab scatter is part of k̂'s and α̂'s standard error: admit up to 5 %
+    fit, lo = packing_spectral_ratio(t, u, x0, mask, slab_width=1.0, x_min=x_min, x_max=x_max, max_rel_err=0.05)
+    b_lo, b_hi = fit.band_edges()
+    assert b_hi / b_lo > 2.5, (b_lo, b_hi)
+    system = LinearSystem.from_packing(packing)
+    eta = absorber_damping(run, x0, walls)
+    u_wall = u[:, walls == -1].mean(axis=1)
+    frame = t[1] - t[0]
+    for w in np.linspace(b_lo, b_hi, 7)[1:-1]:
+        i = int(np.argmin(np.abs(fit.omega_hat - w)))
+        w = fit.omega_hat[i]
+        assert fit.band[i]
+        n = fit.n_receivers[i]
+        solve = driven_response(system, w, run.gamma_hat, dt_hat=dt_hat, eta=eta)
+        x_end = lo[n - 1] + 1.0
+        slabs = slab_medians(x0, solve.x_amplitude, mask, 1.0, x_min, x_end, "coherent")
+        transfer = fit.spectrum[i, :n] / (np.sum(u_wall * np.exp(1j * w * t)) * frame)
+        l2 = np.linalg.norm(transfer - slabs["amplitude"]) / np.linalg.norm(slabs["amplitude"])
+        lin = fit_slabs(x0, solve.x_amplitude, mask, 1.0, x_min, x_end, omega_hat=w, clip=0, average="coherent")
+        print(f"ω̂={w:.3f} ({n} slabs): transfer L2 {l2:.1e}; k̂ {fit.k_hat[i]:.5f} vs {lin.k_hat:.5f}, "
+              f"α̂ {fit.alpha_hat[i]:.5f} vs {lin.alpha_hat:.5f}")
+        assert l2 < 1e-2
+        assert fit.k_hat[i] == pytest.approx(lin.k_hat, rel=0.01)
+        assert fit.alpha_hat[i] == pytest.approx(lin.alpha_hat, rel=0.03)

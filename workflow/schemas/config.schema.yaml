@@ -60,8 +60,9 @@ properties:
   drive:
     type: object
     description: >
-      How grain 1 (chain) or the left wall (waves) is driven (thesis §3.3). Waves: continuous only,
-      and the amplitude must stay below 5 % of the packing's mean overlap (checked when the packing exists).
+      How grain 1 (chain) or the left wall (waves) is driven (thesis §3.3). Waves: continuous or pulse
+      (pulse: LAMMPS only, pulse_cycles 1-10, pulse_peak_factor 2-6), and the amplitude must stay below
+      5 % of the packing's mean overlap (checked when the packing exists).
     additionalProperties: false
     default: {}
     properties:
