@@ -79,8 +79,15 @@ def test_too_short_a_channel_is_refused_with_the_remedies(tmp_path):
 
 def test_config_checks_name_the_key():
     base = {"name": "w", "system": "waves", "n_grains": 200, "sweep": {"pressure": [0.01], "seed": [1]}}
-    with pytest.raises(ConfigError, match="drive.mode"):
-        validate_config({**base, "drive": {"mode": "pulse"}})
+    layer = {"absorber_length": 5.0, "absorber_strength": 1.0}
+    with pytest.raises(ConfigError, match="drive.mode = 'pulse' with engine = 'linear'"):
+        validate_config({**base, "engine": "linear", "waves": layer, "drive": {"mode": "pulse"}})
+    with pytest.raises(ConfigError, match="drive.pulse_peak_factor"):
+        validate_config({**base, "drive": {"mode": "pulse", "pulse_cycles": 1, "pulse_peak_factor": 8}})
+    with pytest.raises(ConfigError, match="drive.pulse_cycles"):
+        validate_config({**base, "drive": {"mode": "pulse", "pulse_cycles": 20}})
+    pulse = validate_config({**base, "drive": {"mode": "pulse", "pulse_cycles": 1, "pulse_peak_factor": 3}})
+    assert pulse["drive"]["mode"] == "pulse"
     with pytest.raises(ConfigError, match="absorber_strength"):
         validate_config({**base, "waves": {"absorber_length": 5.0, "absorber_strength": 0.0}})
     with pytest.raises(ConfigError, match="engine"):
