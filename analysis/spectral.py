@@ -52,7 +52,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["SpectralRatioFit", "spectral_ratio", "chain_spectral_ratio", "packing_spectral_ratio", "light_cone_window_end", "slab_series",
+from analysis.waves import ALPHA_ABS_ERR, MAX_ALPHA_REL_ERR, MAX_K_REL_ERR, MIN_SLABS, SlabFit, WavesFit
+
+__all__ = ["SpectralRatioFit", "spectral_ratio", "chain_spectral_ratio", "packing_spectral_ratio", "fit_pulse_waves",
+           "PACKING_MAX_REL_ERR", "light_cone_window_end", "slab_series",
            "MIN_SNR", "MIN_DYNAMIC_RANGE", "MAX_TRUNCATION", "TAPER", "PAD", "MIN_RECEIVERS", "MAX_PHASE_STEP",
            "MAX_REL_ERR"]
 
@@ -396,3 +399,81 @@ def packing_spectral_ratio(time, displacement, x0, mask, *, slab_width: float, x
         beyond = (xs - x_source) - reflection_free_length
         end = np.where(beyond > 0, t[-1] - beyond / c_max, end)
     return spectral_ratio(t, series, xs, window_end=end, **options), lo
+
+
+#: Packings: the band admits k̂ and α̂ known to 5 % (the slab scatter of a disordered packing is part
+#: of the standard error; the chain's 0.5 % would leave no band at 1 d slabs).
+PACKING_MAX_REL_ERR = 5.0e-2
+
+
+def fit_pulse_waves(time, displacement, x0, walls, rattler, omega_hat: float, *, x_left: float, x_right: float,
+                    d_max: float, amplitude: float, slab_width: float = 1.0, wall_skip: float = 2.0,
+                    absorber_length: float = 0.0, reflection_free_length: float = math.inf,
+                    c_max: float = math.inf, max_rel_err: float = PACKING_MAX_REL_ERR):
+    """A packing pulse run in the waves schema: q̂ at the carrier ω̂ plus the whole band.
+
+    The slabs and the window are those of :func:`analysis.waves.fit_field` (from ``wall_skip``
+    d_max past the driven face to two d_max before the right wall or the absorber); the receivers
+    are the slab means (:func:`packing_spectral_ratio`), each window ending where the right wall's
+    reflection could first reach it.  k̂ and α̂ at the carrier are read off the band
+    (:meth:`SpectralRatioFit.at`); the per-grain "amplitude" is the grain's spectrum at the carrier
+    over the wall's, times iA (the lock-in amplitude a continuous drive A sin ω̂t̂ would give), so the
+    figures of a continuous run draw a pulse run too.  The reliability criteria are fit_field's, plus:
+    the carrier is inside the band.
+
+    Returns
+    -------
+    (WavesFit, SpectralRatioFit)
+        The fit at the carrier, its slabs (with the band as ``spectral_*`` arrays), and the band.
+    """
+    t = np.asarray(time, float)
+    u = np.asarray(displacement, float)
+    x0 = np.asarray(x0, float)
+    walls = np.asarray(walls)
+    mask = (walls == 0) & ~np.asarray(rattler, bool)
+    x_min = x_left + wall_skip * d_max
+    limits = {"right_wall": x_right - 2.0 * d_max,
+              "absorber": x_right - absorber_length - 2.0 * d_max if absorber_length > 0 else math.inf,
+              "reflection": x_left + reflection_free_length}
+    x_max = min(limits["right_wall"], limits["absorber"])
+    band, lo = packing_spectral_ratio(t, u, x0, mask, slab_width=slab_width, x_min=x_min, x_max=x_max,
+                                      reflection_free_length=reflection_free_length, x_source=x_left,
+                                      c_max=c_max, max_rel_err=max_rel_err)
+    limits["band_lo"], limits["band_hi"] = band.band_edges()
+    k, a, ke, ae = (float(v[0]) for v in band.at([omega_hat]))
+    frame = t[1] - t[0]
+    phasor = np.exp(1j * omega_hat * t) * frame
+    wall_spectrum = complex(phasor @ u[:, walls == -1].mean(axis=1))
+    z = (phasor @ u) / wall_spectrum * 1j * amplitude
+    i = int(np.argmin(np.abs(band.omega_hat - omega_hat)))
+    n = int(band.n_receivers[i])
+    series_z = band.spectrum[i] / wall_spectrum * 1j * amplitude
+    with np.errstate(divide="ignore"):
+        step = np.angle(series_z[1:] / series_z[:-1])
+    phase = np.concatenate([[np.angle(series_z[0])], np.angle(series_z[0]) + np.cumsum(step)])
+    used = np.arange(len(band.positions)) < n
+    _, _, count, _ = slab_series(u[:1], x0, mask, slab_width, x_min, x_max)
+    slabs = {"x": band.positions, "log_amplitude": np.log(np.abs(series_z)), "phase": phase, "count": count,
+             "x_lo": lo, "used": used, "amplitude_real": series_z.real, "amplitude_imag": series_z.imag,
+             **{f"spectral_{key}": np.asarray(getattr(band, key)) for key in
+                ("omega_hat", "k_hat", "alpha_hat", "k_hat_err", "alpha_hat_err", "band", "n_receivers")}}
+    in_window = mask & (x0 >= x_min) & (x0 < (lo[n - 1] + slab_width if n > 0 else x_min))
+    grains = {"amplitude_real": z.real, "amplitude_imag": z.imag, "x0": x0, "used": in_window,
+              "unsteadiness": np.zeros(len(x0)), "snr": np.full(len(x0), np.nan)}
+    if not math.isfinite(k):
+        reason = (f"carrier ω̂ = {omega_hat:g} outside the pulse's band "
+                  f"[{limits['band_lo']:.3g}, {limits['band_hi']:.3g}] ({band.reason[i]})")
+        return WavesFit(SlabFit(status=reason, slabs=slabs), False, reason, limits, grains), band
+    c_hat = omega_hat / k
+    fit = SlabFit(k_hat=k, k_hat_err=ke, alpha_hat=a, alpha_hat_err=ae, c_hat=c_hat, c_hat_err=c_hat * ke / k,
+                  fit_x_min=float(lo[0]), fit_x_max=float(lo[n - 1] + slab_width), n_fit=int(count[:n].sum()),
+                  n_slabs=n, max_phase_step=float(np.abs(step[: max(n - 1, 0)]).max(initial=0.0)), status="ok",
+                  slabs=slabs)
+    reason = "ok"
+    if n < MIN_SLABS:
+        reason = f"only {n} slabs (need {MIN_SLABS})"
+    elif not (k > 0 and ke < MAX_K_REL_ERR * k):
+        reason = f"k̂ = {k:.4g} ± {ke:.2g}: relative error above {MAX_K_REL_ERR:g}"
+    elif not ae < max(MAX_ALPHA_REL_ERR * abs(a), ALPHA_ABS_ERR):
+        reason = f"α̂ = {a:.4g} ± {ae:.2g}: error too large"
+    return WavesFit(fit, reason == "ok", reason, limits, grains), band

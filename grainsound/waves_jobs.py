@@ -23,6 +23,7 @@ from analysis.results import (WAVES_COLUMNS, WAVES_TIMING_COLUMNS, atomic_write_
                               load_waves_run, provenance, waves_by_pressure, waves_row, waves_timing_row,
                               write_waves_run)
 from analysis.signals import read_dump_positions
+from analysis.spectral import fit_pulse_waves
 from analysis.theory import q_hat_lattice, q_hat_lattice_verlet
 from analysis.waves import fit_field, fit_waves
 from grainsound.decks import render_deck
@@ -104,7 +105,10 @@ def _packing_info(run_id: str, packing, packing_h5: Path, result: Path, system: 
 
 
 def extract_run(params: Path, run_json: Path, deck: Path, packing_h5: Path, result: Path) -> None:
-    """Lock-in amplitudes, slab fit of α̂ and k̂ with errors, health flags → ``result.h5``."""
+    """Lock-in amplitudes, slab fit of α̂ and k̂ with errors, health flags → ``result.h5``.
+
+    A pulse run (``mode: pulse``) goes through :func:`analysis.spectral.fit_pulse_waves` instead: the
+    summary values at the carrier, the whole band in the result's ``fit/slabs/spectral_*`` arrays."""
     payload = json.loads(Path(params).read_text())
     run, plan = payload["run"], payload["plan"]
     folder = Path(run_json).parent
@@ -121,11 +125,19 @@ def extract_run(params: Path, run_json: Path, deck: Path, packing_h5: Path, resu
     displacement = x - x0
     finite_ok = bool(np.isfinite(displacement).all())
     walls, rattler = np.asarray(g["walls"]), np.asarray(g["rattler"], bool)
-    fit = fit_waves(time, np.where(np.isfinite(displacement), displacement, 0.0), x0, walls == 0, rattler,
-                    run["omega_hat"], x_left=plan["packing_x_left"], x_right=plan["packing_x_right"],
-                    d_max=plan["packing_d_max"], slab_width=run["slab_width"], wall_skip=WALL_SKIP,
-                    absorber_length=run["absorber_length"], reflection_free_length=plan["reflection_free_length"],
-                    average=run.get("slab_average", "median"))
+    clean = np.where(np.isfinite(displacement), displacement, 0.0)
+    if run["mode"] == "pulse":
+        # the spectral ratios of coherent slab means over the whole band; summary values at the carrier
+        fit, _ = fit_pulse_waves(time, clean, x0, walls, rattler, run["omega_hat"], x_left=plan["packing_x_left"],
+                                 x_right=plan["packing_x_right"], d_max=plan["packing_d_max"],
+                                 amplitude=run["amplitude"], slab_width=run["slab_width"], wall_skip=WALL_SKIP,
+                                 absorber_length=run["absorber_length"],
+                                 reflection_free_length=plan["reflection_free_length"], c_max=plan["packing_c_max"])
+    else:
+        fit = fit_waves(time, clean, x0, walls == 0, rattler, run["omega_hat"], x_left=plan["packing_x_left"],
+                        x_right=plan["packing_x_right"], d_max=plan["packing_d_max"], slab_width=run["slab_width"],
+                        wall_skip=WALL_SKIP, absorber_length=run["absorber_length"],
+                        reflection_free_length=plan["reflection_free_length"], average=run.get("slab_average", "median"))
     final = _read_final(folder / "final.dump")
     changed = final[:, 7] > 0
     changed_backbone = int((changed & ~rattler).sum())

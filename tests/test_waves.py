@@ -244,3 +244,28 @@ def test_prebuilt_packing_runs_through_the_real_job(tmp_path):
     assert np.isfinite([f["k_hat"], f["alpha_hat"], f["k_hat_err"], f["alpha_hat_err"]]).all()
     assert f["k_hat"] > 0 and f["alpha_hat"] > 0
     assert result.packing["packing_h5"] == f"packings/{packing.run_id}/packing.h5"
+
+
+@pytest.mark.lammps
+def test_square_lattice_pulse_is_the_time_discrete_chain_over_its_band(tmp_path):
+    """drive.mode: pulse through the waves deck, plan and extraction (analysis.spectral.fit_pulse_waves) on
+    the y-periodic square lattice, whose rows are the 1D chain: the spectral ratios of the slab means give
+    q̂_Verlet(ω̂, γ̂, Δt̂)/a.  At the carrier (the summary values): 1e-5 (observed 1e-7, as the continuous
+    drive's 2e-7 above).  Over the band (observed ω̂ 0.016–2.23, two decades from one run): k̂ within 1e-3
+    and α̂ within 1e-2 (observed 6e-5 and 5.8e-3 at the band's edges, where the packing default admits a
+    5 % standard error: PACKING_MAX_REL_ERR)."""
+    data, h5 = write_square_lattice(tmp_path / "packing", 100, 4, SPACING)
+    run = _lattice_run(1.0, 1.0, mode="pulse", pulse_cycles=1.0, pulse_peak_factor=3.0)
+    result = load_waves_run(run_point(run, tmp_path / "run", WAVES_TEMPLATE, h5, data))
+    f, th = result.fit, result.theory
+    assert result.health["valid"] and f["reliable"], f["reliability"]
+    assert result.plan["sample_start"] == 0 and f["n_slabs"] >= 10
+    assert f["k_hat"] == pytest.approx(th["k_hat_verlet"], rel=1e-5)
+    assert f["alpha_hat"] == pytest.approx(th["alpha_hat_verlet"], rel=1e-5)
+    slabs = result.slabs()
+    band = np.asarray(slabs["spectral_band"], bool)
+    w = slabs["spectral_omega_hat"][band]
+    assert w.max() / w.min() > 50
+    q = q_hat_lattice_verlet(w, 1.0, result.plan["dt_hat"]) / SPACING
+    assert np.abs(slabs["spectral_k_hat"][band] / q.real - 1).max() < 1e-3
+    assert np.abs(slabs["spectral_alpha_hat"][band] / q.imag - 1).max() < 1e-2
