@@ -62,9 +62,10 @@ def curve_frequencies(omega_min: float, omega_max: float, n_points: int = 20) ->
     return np.logspace(math.log10(omega_min), math.log10(omega_max), n_points)
 
 
-def _run(omega_hat: float, gamma_hat: float, mode: str, n_grains: int, tolerance: float) -> ChainRun:
+def _run(omega_hat: float, gamma_hat: float, mode: str, n_grains: int, tolerance: float,
+         amplitude: float = 1e-4) -> ChainRun:
     return ChainRun(name="broadband", n_grains=int(n_grains), overlap=0.1, omega_hat=float(omega_hat),
-                    gamma_hat=float(gamma_hat), mode=mode, amplitude=1e-4, ramp_periods=3, lockin_periods=4,
+                    gamma_hat=float(gamma_hat), mode=mode, amplitude=float(amplitude), ramp_periods=3, lockin_periods=4,
                     pulse_cycles=1.0, pulse_peak_factor=3.0, samples_per_period=32, tolerance=float(tolerance))
 
 
@@ -79,13 +80,15 @@ def continuous_runs(omegas, gamma_hat: float, tolerance: float = 1e-3) -> list[C
 
 
 def pulse_runs(omega_min: float, omega_max: float, gamma_hat: float, tolerance: float = 1e-3,
-               decades_per_pulse: float = 1.0) -> list[PulseBand]:
+               decades_per_pulse: float = 1.0, amplitude: float = 1e-4) -> list[PulseBand]:
     """Pulses covering [omega_min, omega_max], ``decades_per_pulse`` each.
 
     Each pulse: carrier ``CARRIER_FRACTION``·ω̂_hi, N = 1 + ``RECORD_PERIODS``·2π/ω̂_lo grains (the
     run lasts N − 1), and the timestep tolerance at the carrier chosen so that the integrator error
     at ω̂_hi is within ``tolerance`` (the chain's plan sets Δt̂ at the carrier;
-    :func:`grainsound.timestep.integrator_error` grows with ω̂).
+    :func:`grainsound.timestep.integrator_error` grows with ω̂).  ``amplitude`` A/d: the chain with
+    closed Hookean contacts is exactly linear, so A only sets the signal against the round-off floor
+    (a larger A lowers the band's bottom, where α̂ ∝ ω̂² is small over the receivers' span).
     """
     n = max(1, int(math.ceil(math.log10(omega_max / omega_min) / decades_per_pulse - 1e-9)))
     edges = np.logspace(math.log10(omega_min), math.log10(omega_max), n + 1)
@@ -95,7 +98,7 @@ def pulse_runs(omega_min: float, omega_max: float, gamma_hat: float, tolerance: 
         grains = int(math.ceil(RECORD_PERIODS * 2 * math.pi / lo)) + 1
         dt_top = plan_timestep(float(hi), gamma_hat, tolerance).dt_hat
         tol = min(tolerance, max(1e-6, integrator_error(carrier, gamma_hat, dt_top)))
-        out.append(PulseBand(run=_run(carrier, gamma_hat, "pulse", grains, tol), omega_lo=float(lo),
+        out.append(PulseBand(run=_run(carrier, gamma_hat, "pulse", grains, tol, amplitude), omega_lo=float(lo),
                              omega_hi=float(hi)))
     return out
 

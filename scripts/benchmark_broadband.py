@@ -86,6 +86,8 @@ def main(argv=None) -> int:
     parser.add_argument("--points", type=int, default=20)
     parser.add_argument("--rate-steps", type=int, default=4000, help="steps of the continuous rate run")
     parser.add_argument("--skip-lowest", action="store_true", help="cost the lowest pulse from its atom-steps")
+    parser.add_argument("--amplitude", type=float, default=1e-4, help="pulse amplitude A/d")
+    parser.add_argument("--only", type=int, default=None, help="run only pulse number ONLY (0 = lowest)")
     args = parser.parse_args(argv)
     g = args.gamma_hat
     omegas = curve_frequencies(args.omega_min, args.omega_max, args.points)
@@ -101,15 +103,15 @@ def main(argv=None) -> int:
     total_cont = float(sum(cont_steps))
     dominant = cont[int(np.argmax(cont_steps))]
 
-    bands = pulse_runs(args.omega_min, args.omega_max, g)
+    bands = pulse_runs(args.omega_min, args.omega_max, g, amplitude=args.amplitude)
     with tempfile.TemporaryDirectory(prefix="broadband_") as tmp:
         tmp = Path(tmp)
         rate_cont = continuous_rate(dominant, tmp / "rate", args.rate_steps)
         print(f"continuous deck rate at N = {plan_chain_run(dominant).n_grains}: {rate_cont:.3g} atom-steps/s; {_load()}")
-        results, worst = [], {"lat_k": 0.0, "lat_a": 0.0, "ver_k": 0.0, "ver_a": 0.0}
+        results, worst, missing, delivered = [], {"lat_k": 0.0, "lat_a": 0.0, "ver_k": 0.0, "ver_a": 0.0}, [], 0
         for i, band in enumerate(bands):
             run = band.run
-            skip = args.skip_lowest and i == 0
+            skip = (args.skip_lowest and i == 0) or (args.only is not None and i != args.only)
             p = plan_chain_run(run)
             print(f"pulse {i}: decade ω̂ {band.omega_lo:.3g}–{band.omega_hi:.3g}, carrier {run.omega_hat:.3g}, "
                   f"N {p.n_grains}, {p.n_steps} steps, Δt̂ {p.timestep.dt_hat:.3g} (tolerance at the carrier "
@@ -133,8 +135,9 @@ def main(argv=None) -> int:
                 print(f"    ω̂ {w:.4g}: k̂ {kk:.6g} ({ek:+.2e} lattice, {vk:+.2e} discrete), α̂ {aa:.6g} "
                       f"({ea:+.2e}, {va:+.2e})")
                 if not np.isfinite(kk):
-                    worst = {key: np.inf for key in worst}
+                    missing.append(float(w))
                     continue
+                delivered += 1
                 worst["lat_k"] = max(worst["lat_k"], abs(ek))
                 worst["lat_a"] = max(worst["lat_a"], abs(ea))
                 worst["ver_k"] = max(worst["ver_k"], abs(vk))
@@ -145,14 +148,16 @@ def main(argv=None) -> int:
                         for r in results)
     total_pulse = float(sum(r["atom_steps"] for r in results))
     cont_seconds = total_cont / rate_cont
-    print(f"worst over the curve points run: vs lattice k̂ {worst['lat_k']:.2e}, α̂ {worst['lat_a']:.2e}; "
+    print(f"curve points delivered by the pulses run: {delivered}; outside their band: "
+          f"{', '.join(format(w, '.4g') for w in missing) or 'none'}")
+    print(f"worst over the delivered points: vs lattice k̂ {worst['lat_k']:.2e}, α̂ {worst['lat_a']:.2e}; "
           f"vs the time-discrete chain k̂ {worst['ver_k']:.2e}, α̂ {worst['ver_a']:.2e}")
     print(f"atom-steps: continuous {total_cont:.3g}, pulses {total_pulse:.3g}: {total_cont / total_pulse:.1f}x fewer")
     print(f"core-hours: continuous {cont_seconds / 3600:.3g} (at {rate_cont:.3g} atom-steps/s), pulses "
           f"{pulse_seconds / 3600:.3g} (measured{', lowest at ' + format(rate_pulse, '.3g') + ' atom-steps/s' if args.skip_lowest else ''}): "
           f"{cont_seconds / pulse_seconds:.1f}x fewer; {_load()}")
-    ok = worst["lat_k"] < 0.01 and worst["lat_a"] < 0.02
-    print("accuracy targets (k̂ 1 %, α̂ 2 %):", "met" if ok else "MISSED")
+    ok = worst["lat_k"] < 0.01 and worst["lat_a"] < 0.02 and not missing
+    print("every point run within the accuracy targets (k̂ 1 %, α̂ 2 %):", "yes" if ok else "NO")
     return 0 if ok else 1
 
 
