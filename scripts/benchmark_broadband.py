@@ -2,6 +2,7 @@
 continuous run per frequency.
 
     PYTHONPATH=$PWD .venv/bin/python scripts/benchmark_broadband.py [--gamma-hat 1] [--skip-lowest]
+        [--amplitude 1e-4] [--only K]
 
 The curve: γ̂ = 1, 20 log-spaced ω̂ from 1.5e-3 to 1.5 (ω̂γ̂ over 3 decades).  Pulses: one per decade
 (:func:`grainsound.broadband.pulse_runs`; why one pulse cannot span 3 decades cheaply is in that
@@ -15,7 +16,10 @@ lower bound on their cost).  Running them takes ≈ 2 core-hours, so their core-
 planned atom-steps over the continuous deck's atom-step rate measured in this run on the dominant
 point (its N, a shortened run).  The pulses' core-hours are their measured LAMMPS loop times
 (``--skip-lowest``: the lowest pulse is not run, and costed from its atom-steps at the rate the
-other pulses reached).  Both ratios (core-hours and atom-steps) are printed, with the load.
+other pulses reached, which is pessimistic: their small N is overhead-bound; ``--only K`` runs
+pulse K alone, costing the others the same way).  Both ratios (core-hours and atom-steps) are
+printed, with the load; the exit status is 0 only if every curve point is delivered within 1 % (k̂)
+and 2 % (α̂) of the exact lattice.
 """
 
 from __future__ import annotations
