@@ -363,7 +363,7 @@ def plan_waves_run(run: WavesRun, bounds: PackingBounds) -> WavesPlan:
     tplan = _packing_timestep(run, bounds)
     period = 2.0 * math.pi / run.omega_hat
     if run.mode == "pulse":
-        # the whole pulse leaves the wall by 2·t_max (its envelope is then 2^(−8 factor²) of the peak);
+        # the whole pulse leaves the wall by 2·t_max (its envelope is then 2^(−2 factor²) of the peak);
         # the record starts at rest (step 0) and must hold the pulse's passage of the window
         settle = 2.0 * run.pulse_peak_factor * run.pulse_cycles * period
     else:
@@ -388,7 +388,8 @@ def plan_waves_run(run: WavesRun, bounds: PackingBounds) -> WavesPlan:
         need = settle * bounds.c_low * bounds.c_max / (bounds.c_low + bounds.c_max)
         raise ConfigError(
             f"packing {run.packing_id} is too short for ω̂ = {run.omega_hat}: the "
-            f"{'pulse' if run.mode == 'pulse' else 'ramp, settling and lock-in'} last(s) {settle:.4g} time units, and with the speed bounds c_low = {bounds.c_low:.3g}, c_max = "
+            f"{'pulse' if run.mode == 'pulse' else 'ramp, settling and lock-in'} last(s) {settle:.4g} time units, "
+            f"and with the speed bounds c_low = {bounds.c_low:.3g}, c_max = "
             f"{bounds.c_max:.3g} the reflection-free steady window is {fit_target:.3g} d long, less than "
             f"{MIN_FIT_LENGTH:g} d beyond the wall layer ({skip:.3g} d). Allowed: a channel longer than about "
             f"{length + (MIN_FIT_LENGTH + skip + need - fit_target) / 2:.4g} d (more grains), a larger "
