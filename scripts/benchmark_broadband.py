@@ -2,7 +2,7 @@
 continuous run per frequency.
 
     PYTHONPATH=$PWD .venv/bin/python scripts/benchmark_broadband.py [--gamma-hat 1] [--skip-lowest]
-        [--amplitude 1e-4] [--only K]
+        [--amplitude 1e-4] [--only K] [--record-factor 1]
 
 The curve: γ̂ = 1, 20 log-spaced ω̂ from 1.5e-3 to 1.5 (ω̂γ̂ over 3 decades).  Pulses: one per decade
 (:func:`grainsound.broadband.pulse_runs`; why one pulse cannot span 3 decades cheaply is in that
@@ -25,8 +25,6 @@ and 2 % (α̂) of the exact lattice.
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import json
 import os
 import sys
 import tempfile
@@ -65,21 +63,28 @@ def continuous_rate(run, folder: Path, steps: int) -> float:
     return info.atom_steps_per_second
 
 
-def run_pulse(band, folder: Path) -> dict:
-    """Run one pulse in full, extract q̂(ω̂), return its cost and its errors at the curve points."""
+def run_pulse(band, folder: Path, record_factor: float = 1.0) -> dict:
+    """Run one pulse in full, extract q̂(ω̂), return its cost and its errors at the curve points.
+
+    ``record_factor`` > 1 runs the deck that many times the plan's N − 1 time units (whole carrier
+    periods): every receiver j keeps its own reflection-free window (it ends at 2(N − 1) − j less the
+    diffusive spread, :func:`analysis.spectral.chain_spectral_ratio`), so the far receivers see the
+    pulse's low-frequency tail instead of a record cut at N − 1."""
     run = band.run
     folder.mkdir(parents=True, exist_ok=True)
-    chain_jobs.render_run(run.as_dict(), TEMPLATE, folder / "in.lmp", folder / "params.json")
-    chain_jobs.execute_run(folder / "in.lmp", folder / "params.json", folder / "run.json", folder / "log.lammps")
-    info = json.loads((folder / "run.json").read_text())
-    plan = json.loads((folder / "params.json").read_text())["plan"]
-    signal = ChainSignal.from_run_folder(folder, run.as_dict(), plan["dt_hat"], plan["duration"])
+    plan = plan_chain_run(run)
+    per = plan.timestep.steps_per_period
+    n_steps = max(plan.n_steps, int(record_factor * plan.n_steps / per) * per)
+    values = {**deck_variables(run, plan), "n_steps": n_steps}
+    (folder / "in.lmp").write_text(render_deck(TEMPLATE.read_text(), values))
+    info = run_and_record(folder / "in.lmp", chain_jobs.RUN_OUTPUTS, folder / "run.json", folder / "log.lammps")
+    dt = plan.timestep.dt_hat
+    signal = ChainSignal.from_run_folder(folder, run.as_dict(), dt, n_steps * dt)
     start = time.perf_counter()
     fit = chain_spectral_ratio(signal)
     extract_seconds = time.perf_counter() - start
-    return {"fit": fit, "dt_hat": plan["dt_hat"], "loop_seconds": info["loop_seconds"],
-            "atom_steps": plan["n_grains"] * plan["n_steps"], "extract_seconds": extract_seconds,
-            "band": fit.band_edges()}
+    return {"fit": fit, "dt_hat": dt, "loop_seconds": info.loop_seconds, "atom_steps": plan.n_grains * n_steps,
+            "extract_seconds": extract_seconds, "band": fit.band_edges()}
 
 
 def main(argv=None) -> int:
@@ -92,6 +97,8 @@ def main(argv=None) -> int:
     parser.add_argument("--skip-lowest", action="store_true", help="cost the lowest pulse from its atom-steps")
     parser.add_argument("--amplitude", type=float, default=1e-4, help="pulse amplitude A/d")
     parser.add_argument("--only", type=int, default=None, help="run only pulse number ONLY (0 = lowest)")
+    parser.add_argument("--record-factor", type=float, default=1.0,
+                        help="pulse records this many times N - 1 time units (windows stay reflection-free)")
     args = parser.parse_args(argv)
     g = args.gamma_hat
     omegas = curve_frequencies(args.omega_min, args.omega_max, args.points)
@@ -119,11 +126,13 @@ def main(argv=None) -> int:
             p = plan_chain_run(run)
             print(f"pulse {i}: decade ω̂ {band.omega_lo:.3g}–{band.omega_hi:.3g}, carrier {run.omega_hat:.3g}, "
                   f"N {p.n_grains}, {p.n_steps} steps, Δt̂ {p.timestep.dt_hat:.3g} (tolerance at the carrier "
-                  f"{run.tolerance:.2g}), {p.n_grains * p.n_steps:.3g} atom-steps{' (not run)' if skip else ''}")
+                  f"{run.tolerance:.2g}), record × {args.record_factor:g}{' (not run)' if skip else ''}")
             if skip:
-                results.append({"atom_steps": p.n_grains * p.n_steps, "loop_seconds": None})
+                per = p.timestep.steps_per_period
+                steps = max(p.n_steps, int(args.record_factor * p.n_steps / per) * per)
+                results.append({"atom_steps": p.n_grains * steps, "loop_seconds": None})
                 continue
-            res = run_pulse(band, tmp / f"pulse{i}")
+            res = run_pulse(band, tmp / f"pulse{i}", args.record_factor)
             results.append(res)
             fit = res["fit"]
             inside = omegas[(omegas >= band.omega_lo * (1 - 1e-9)) & (omegas <= band.omega_hi * (1 + 1e-9))]
