@@ -211,7 +211,8 @@ def packing_pulse(tmp_path_factory):
                    absorber_strength=1.0, pulse_cycles=1.0, pulse_peak_factor=3.0)
     # the production plan refuses this channel for a reflection-free pulse window (too short); the
     # timestep is the one every run on this packing at ω̂ gets, the record is set by hand
-    plan = plan_waves_run(dataclasses.replace(run, mode="continuous"), bounds)
+    # (uncorrected, as every pulse runs: grainsound.waves._packing_timestep)
+    plan = plan_waves_run(dataclasses.replace(run, mode="continuous", dashpot_correction=False), bounds)
     n_steps = int(math.ceil(800.0 / (2 * math.pi / run.omega_hat))) * plan.timestep.steps_per_period
     rf = base / run.run_id
     rf.mkdir()
