@@ -51,7 +51,7 @@ from grainsound.timestep import TimestepPlan, plan_timestep
 
 __all__ = ["SYSTEM", "ChainPlan", "expand", "check", "check_config", "targets", "result_files",
            "plan_chain_run", "deck_variables", "sized_chain", "MIN_PULSE_GRAINS", "AMPLITUDE_OVERLAP_FRACTION",
-           "POSITION_ROUNDOFF", "FLOOR_HEADROOM_EFOLDS", "REFLECTION_MARGIN", "SETTLING_PERIODS"]
+           "POSITION_ROUNDOFF", "FLOOR_HEADROOM_EFOLDS", "REFLECTION_MARGIN", "SETTLING_PERIODS", "CONTACT_MODEL"]
 
 SYSTEM = "chain"
 #: Pulse: it must have fully passed at least this many grains inside the record.
@@ -69,6 +69,10 @@ FLOOR_HEADROOM_EFOLDS = 2.0
 REFLECTION_MARGIN = 1.0e-6
 #: Continuous drive: periods between the ramp and the lock-in (as before: 2).
 SETTLING_PERIODS = 2
+#: The LAMMPS pair style of the chain's contacts.  Every grain has mass m, so ``gran/hooke`` with
+#: γ_n = 2γ/m is the same law as ``granular hooke ... damping velocity`` (same trajectory to rounding,
+#: tests/test_engine.py) and the faster one (docs/performance.md, scripts/benchmark_engine.py).
+CONTACT_MODEL = "gran/hooke"
 
 
 def expand(config: dict) -> list[ChainRun]:
@@ -268,4 +272,5 @@ def deck_variables(run: ChainRun, plan: ChainPlan | None = None) -> dict:
         "sample_every": plan.timestep.sample_every,
         "thermo_every": plan.thermo_every,
         "health_every": plan.health_every,
+        "contact_model": CONTACT_MODEL,
     }

@@ -23,6 +23,7 @@ __all__ = ["DeckError", "WORD_VALUES", "template_variables", "render_deck"]
 WORD_VALUES = {
     "drive_mode": frozenset({"continuous", "pulse"}),
     "initial": frozenset({"random", "data"}),  # packing.lmp: create the grains, or read initial.data
+    "contact_model": frozenset({"granular", "gran/hooke"}),  # chain.lmp: the same law for equal masses
 }
 
 _INDEX_LINE = re.compile(r"^(variable\s+)([A-Za-z_][A-Za-z0-9_]*)(\s+index\s+)(\S+)(.*)$")
