@@ -26,7 +26,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.signal import hilbert
 
-from analysis.signals import ChainSignal, lockin
+from analysis.signals import ChainSignal, lockin_windows
 
 __all__ = ["WaveFit", "ContinuousDriveFit", "PulseDriveFit", "fit_chain", "line_fit"]
 
@@ -193,10 +193,9 @@ class ContinuousDriveFit(_ChainFitBase):
         per_period = int(round((n_frames - 1) / max(n_periods, 1)))
         n_use = n_periods * per_period
         t, u = s.time[:n_use], s.displacement[:n_use]
-        full = lockin(t, u, s.omega_hat)
         half = (n_periods // 2) * per_period
-        first_half = lockin(t[:half], u[:half], s.omega_hat)
-        second_half = lockin(t[half:2 * half], u[half:2 * half], s.omega_hat)
+        full, first_half, second_half = lockin_windows(t, u, s.omega_hat, [slice(0, n_use), slice(0, half),
+                                                                           slice(half, 2 * half)])
         z = full.amplitude
         with np.errstate(divide="ignore", invalid="ignore"):
             unsteady = np.abs(first_half.amplitude - second_half.amplitude) / np.abs(z)

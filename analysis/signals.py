@@ -15,11 +15,30 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-__all__ = ["ChainSignal", "read_dump_positions", "lockin", "LockIn"]
+__all__ = ["ChainSignal", "read_dump_positions", "lockin", "lockin_windows", "LockIn"]
+
+
+#: Lines per block when a dump is parsed: bounds the parser's temporary memory (≈ 20 MB).
+DUMP_BLOCK_LINES = 1 << 18
+
+
+def _count_frames(path: Path) -> int:
+    """Number of ``ITEM: TIMESTEP`` headers in a dump, from a byte scan (no parsing)."""
+    marker, count, tail = b"ITEM: TIMESTEP", 0, b""
+    with open(path, "rb") as fh:
+        while block := fh.read(1 << 24):
+            data = tail + block
+            count += data.count(marker)
+            tail = data[-(len(marker) - 1):]  # a marker split across blocks is counted once, with the next
+    return count
 
 
 def read_dump_positions(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Read a grainsound text dump (``id type x y z``, sorted by id).
+
+    The file is parsed in blocks of :data:`DUMP_BLOCK_LINES` lines straight into the returned
+    array (its frames counted first by a byte scan), so reading holds one copy of the signal plus
+    one block, whatever the dump's size.
 
     Returns
     -------
@@ -28,19 +47,43 @@ def read_dump_positions(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.nd
     x : ndarray of float64, shape (n_frames, n_atoms)
         x coordinates, exactly as LAMMPS held them.
     """
-    table = pd.read_csv(path, sep=" ", header=None, names=["a", "b", "x", "y", "z"], comment="I",
-                        engine="c", skip_blank_lines=True)
-    is_atom = table["z"].notna().to_numpy()
-    singles = table.loc[table["b"].isna(), "a"].to_numpy()
-    steps = singles[0::2].astype(np.int64)      # ITEM: TIMESTEP value, then ITEM: NUMBER OF ATOMS value
-    n_atoms = int(singles[1])
-    atoms = table.loc[is_atom]
-    n_frames = len(atoms) // n_atoms
-    if n_frames != len(steps) or n_frames * n_atoms != len(atoms):
-        raise ValueError(f"{path}: truncated dump ({len(atoms)} atom lines for {len(steps)} frames "
+    path = Path(path)
+    n_headers = _count_frames(path)
+    singles: list[np.ndarray] = []
+    x = None
+    ids: list[np.ndarray] = []
+    filled = n_ids = 0
+    reader = pd.read_csv(path, sep=" ", header=None, names=["a", "b", "x", "y", "z"], usecols=["a", "b", "x"],
+                         comment="I", engine="c", skip_blank_lines=True, chunksize=DUMP_BLOCK_LINES)
+    for block in reader:
+        is_atom = block["x"].notna().to_numpy()
+        singles.append(block.loc[block["b"].isna(), "a"].to_numpy())
+        values = block["x"].to_numpy(dtype=np.float64)[is_atom]
+        if x is None:
+            head = np.concatenate(singles)
+            if len(head) < 2:
+                if len(values):
+                    raise ValueError(f"{path}: atom lines before a complete frame header")
+                continue
+            n_atoms = int(head[1])
+            x = np.empty((n_headers, n_atoms))
+        if n_ids < x.shape[1]:  # the first frame's ids, possibly over several blocks
+            ids.append(block["a"].to_numpy()[is_atom][:x.shape[1] - n_ids].astype(np.int64))
+            n_ids += len(ids[-1])
+        flat = x.reshape(-1)
+        if filled + len(values) > flat.size:
+            raise ValueError(f"{path}: more atom lines than {n_headers} frames of {x.shape[1]} atoms")
+        flat[filled:filled + len(values)] = values
+        filled += len(values)
+    if x is None:
+        raise ValueError(f"{path}: empty dump")
+    head = np.concatenate(singles)
+    steps = head[0::2].astype(np.int64)      # ITEM: TIMESTEP value, then ITEM: NUMBER OF ATOMS value
+    n_atoms = x.shape[1]
+    ids = np.concatenate(ids)
+    if filled != x.size or len(steps) != n_headers or len(ids) != n_atoms:
+        raise ValueError(f"{path}: truncated dump ({filled} atom lines for {len(steps)} frames "
                          f"of {n_atoms} atoms)")
-    ids = atoms["a"].to_numpy()[:n_atoms].astype(np.int64)
-    x = atoms["x"].to_numpy(dtype=np.float64).reshape(n_frames, n_atoms)
     return steps, ids, x
 
 
@@ -86,7 +129,8 @@ class ChainSignal:
         folder = Path(folder)
         _, _, x_initial = read_dump_positions(folder / "initial.dump")
         steps, _, x = read_dump_positions(folder / "signal.dump")
-        return cls(time=steps * dt_hat, displacement=x - x_initial[0], x0=x_initial[0],
+        x -= x_initial[0]  # in place: one copy of the signal
+        return cls(time=steps * dt_hat, displacement=x, x0=x_initial[0],
                    spacing=1.0 - params["overlap"], omega_hat=params["omega_hat"],
                    gamma_hat=params["gamma_hat"], mode=params["mode"], duration=duration)
 
@@ -100,16 +144,60 @@ class LockIn:
     n_samples: int
 
 
+#: Grains per block when the lock-in residuals are formed: bounds the temporary memory to
+#: n_frames × LOCKIN_BLOCK doubles (2.6 MB at 5000 frames), whatever the number of grains.
+LOCKIN_BLOCK = 64
+
+
+def _basis(t: np.ndarray, omega_hat: float) -> np.ndarray:
+    return np.column_stack([np.cos(omega_hat * t), np.sin(omega_hat * t), np.ones_like(t), t - t.mean()])
+
+
 def lockin(time: np.ndarray, u: np.ndarray, omega_hat: float) -> LockIn:
     """Least-squares lock-in at ω̂ with a constant and a linear drift, for all grains at once.
 
     ``time`` must span whole periods sampled uniformly, so that the sinusoid is
     orthogonal to the drift terms and harmonics cannot leak in.
+
+    The fit is the projection c = B⁺u with the pseudo-inverse B⁺ of the (n_frames × 4) basis
+    (the same least-squares solution as ``np.linalg.lstsq(B, u)``, to rounding), and the residual
+    rms is formed per block of :data:`LOCKIN_BLOCK` grains: besides ``u`` itself, which is only
+    read (a view or a memory map is fine), the lock-in holds O(n_frames × block + n_grains) numbers,
+    never a second copy of the signal.
+    """
+    return lockin_windows(time, u, omega_hat, [slice(0, len(time))])[0]
+
+
+def lockin_windows(time: np.ndarray, u: np.ndarray, omega_hat: float, windows: list[slice]) -> list[LockIn]:
+    """:func:`lockin` over several frame windows of one signal in one pass over ``u``.
+
+    ``windows[0]`` gets its residual rms; the others (e.g. the two halves of the steadiness test)
+    only their amplitudes (``residual_rms`` NaN).  All projections of a block of grains are one
+    product with the stacked pseudo-inverses, so the signal is read once, block by block.
     """
     t = np.asarray(time, dtype=float)
-    basis = np.column_stack([np.cos(omega_hat * t), np.sin(omega_hat * t), np.ones_like(t),
-                             t - t.mean()])
-    coef, *_ = np.linalg.lstsq(basis, u, rcond=None)
-    resid = u - basis @ coef
-    return LockIn(amplitude=coef[0] + 1j * coef[1], residual_rms=np.sqrt(np.mean(resid**2, axis=0)),
-                  n_samples=len(t))
+    n_frames, n_grains = u.shape
+    rows, spans = [], []
+    for w in windows:
+        start, stop, _ = w.indices(n_frames)
+        proj = np.zeros((4, n_frames))
+        proj[:, start:stop] = np.linalg.pinv(_basis(t[start:stop], omega_hat))
+        rows.append(proj)
+        spans.append((start, stop))
+    projector = np.vstack(rows)  # (4 × windows, n_frames)
+    s0, e0 = spans[0]
+    basis0 = _basis(t[s0:e0], omega_hat)
+    coef = np.empty((len(projector), n_grains))
+    sumsq = np.empty(n_grains)
+    for start in range(0, n_grains, LOCKIN_BLOCK):
+        block = np.asarray(u[:, start:start + LOCKIN_BLOCK], dtype=float)
+        c = projector @ block
+        coef[:, start:start + block.shape[1]] = c
+        resid = block[s0:e0] - basis0 @ c[:4]
+        sumsq[start:start + block.shape[1]] = np.einsum("ij,ij->j", resid, resid)
+    out = []
+    for i, (start, stop) in enumerate(spans):
+        c = coef[4 * i:4 * i + 4]
+        rms = np.sqrt(sumsq / (e0 - s0)) if i == 0 else np.full(n_grains, np.nan)
+        out.append(LockIn(amplitude=c[0] + 1j * c[1], residual_rms=rms, n_samples=stop - start))
+    return out

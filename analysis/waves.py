@@ -26,7 +26,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from analysis.extract import line_fit
-from analysis.signals import lockin
+from analysis.signals import lockin_windows
 
 __all__ = ["SlabFit", "slab_medians", "fit_slabs", "WavesFit", "fit_waves", "fit_field", "MIN_SLABS", "MAX_UNSTEADINESS",
            "MIN_SNR", "MAX_PHASE_STEP"]
@@ -235,9 +235,8 @@ def _lockins(time: np.ndarray, u: np.ndarray, omega_hat: float):
     per_period = int(round((len(time) - 1) / max(n_periods, 1)))
     n_use = n_periods * per_period
     t, u = time[:n_use], u[:n_use]
-    full = lockin(t, u, omega_hat)
     half = (n_periods // 2) * per_period
-    first, second = lockin(t[:half], u[:half], omega_hat), lockin(t[half:2 * half], u[half:2 * half], omega_hat)
+    full, first, second = lockin_windows(t, u, omega_hat, [slice(0, n_use), slice(0, half), slice(half, 2 * half)])
     z = full.amplitude
     with np.errstate(divide="ignore", invalid="ignore"):
         unsteady = np.abs(first.amplitude - second.amplitude) / np.abs(z)
