@@ -24,6 +24,7 @@ include: "workflow/rules/chain.smk"
 include: "workflow/rules/fit.smk"
 include: "workflow/rules/packing.smk"
 include: "workflow/rules/waves.smk"
+include: "workflow/rules/cost.smk"
 
 
 rule all:

@@ -53,10 +53,10 @@ def read_dump_positions(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.nd
     x = None
     ids: list[np.ndarray] = []
     filled = n_ids = 0
-    reader = pd.read_csv(path, sep=" ", header=None, names=["a", "b", "x", "y", "z"], usecols=["a", "b", "x"],
+    reader = pd.read_csv(path, sep=" ", header=None, names=["a", "b", "x", "y", "z"], usecols=["a", "b", "x", "z"],
                          comment="I", engine="c", skip_blank_lines=True, chunksize=DUMP_BLOCK_LINES)
     for block in reader:
-        is_atom = block["x"].notna().to_numpy()
+        is_atom = block["z"].notna().to_numpy()  # five fields (a NaN x is still an atom line)
         singles.append(block.loc[block["b"].isna(), "a"].to_numpy())
         values = block["x"].to_numpy(dtype=np.float64)[is_atom]
         if x is None:

@@ -16,6 +16,9 @@ FIGURE_NAMES = ("dispersion", "snapshot", "profile")
 LOGS = RESULTS + "/logs/{rule}/{run_id}.log"
 BENCHMARKS = RESULTS + "/benchmarks/{rule}/{run_id}.tsv"
 FIT_JSON = RESULTS + "/fit.json"
+#: the cost model's estimate of the sweep (rule estimate): the printed table and its numbers
+ESTIMATE = RESULTS + "/estimate.txt"
+ESTIMATE_JSON = RESULTS + "/estimate.json"
 FIT_FIGURE = RESULTS + "/figures/fit"
 MODELS_FIGURE = RESULTS + "/figures/models_vs_data"
 PACKING_DIR = RESULTS + "/packings/{packing_id}"

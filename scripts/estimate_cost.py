@@ -1,0 +1,20 @@
+"""Snakemake script (rule ``estimate``): print and write the sweep's cost estimate (grainsound.cost)."""
+import json
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(snakemake.scriptdir)))  # noqa: F821
+import _snakelog  # noqa: E402
+
+from grainsound.cost import by_rule, estimate, format_estimate, load_rates  # noqa: E402
+
+_snakelog.setup(snakemake)  # noqa: F821
+config = snakemake.config  # noqa: F821
+rates = load_rates(snakemake.input.rates)  # noqa: F821
+jobs = estimate(config, rates, results_root=".")
+table = format_estimate(jobs, rates, config["name"])
+Path(snakemake.output.table).write_text(table)  # noqa: F821
+Path(snakemake.output.json).write_text(json.dumps(  # noqa: F821
+    {"rules": by_rule(jobs), "total_cpu_s": sum(j.cpu_s for j in jobs), "total_disk_bytes": sum(j.disk_bytes for j in jobs),
+     "jobs": [j.__dict__ for j in jobs], "calibration": rates["provenance"]}, indent=2) + "\n")
+print(table, end="", flush=True)

@@ -1,0 +1,88 @@
+"""The cost model (issue 12 item 7): ``snakemake estimate`` needs no LAMMPS and follows the plans;
+a tiny sweep's estimate is within 30 % of what its Snakemake benchmark files then measure."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from grainsound.chain import expand, plan_chain_run
+from grainsound.config import load_schema, validate_config
+from grainsound.cost import RATES_FILE, estimate, fit_linear, load_rates, measured
+from tests.conftest import PROJECT, SNAKEMAKE, TINY
+
+
+def _config(text: str) -> dict:
+    base = yaml.safe_load((PROJECT / "config" / "config.yaml").read_text())
+    base.update(yaml.safe_load(text))
+    return validate_config(base, load_schema(PROJECT / "workflow/schemas/config.schema.yaml"))
+
+
+def _snakemake(work: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(SNAKEMAKE + ["--cores", "2", "--snakefile", str(PROJECT / "Snakefile"), "--directory",
+                                       str(work), "--configfile", "tiny.yaml", *args], cwd=work, capture_output=True,
+                          text=True, timeout=900, env={**os.environ, "PYTHONPATH": str(PROJECT)})
+
+
+def test_the_calibration_file_has_its_provenance():
+    rates = load_rates(PROJECT / RATES_FILE)
+    assert "calibrate_cost.py" in rates["provenance"]["command"] and rates["provenance"]["commit"]
+    for rule in ("run_chain", "extract_chain", "run_waves", "extract_waves", "build_packing"):
+        assert rates["jobs"][rule]["rate"] > 0, rule
+    assert rates["jobs"]["run_chain"]["rate"] > 1e6  # atom-steps per CPU second: LAMMPS, not a typo
+
+
+def test_fit_linear_recovers_overhead_and_rate():
+    work = np.array([1e6, 3e6, 1e7, 4e7])
+    overhead, rate = fit_linear(list(work), list(0.8 + work / 5e6))
+    assert overhead == pytest.approx(0.8, rel=1e-9) and rate == pytest.approx(5e6, rel=1e-9)
+    assert fit_linear([5.0, 5.0], [1.0, 3.0]) == (2.0, None)  # no spread in the work: a constant
+
+
+def test_estimate_follows_the_plans():
+    config = _config(TINY)
+    rates = load_rates(PROJECT / RATES_FILE)
+    jobs = estimate(config, rates)
+    runs = [j for j in jobs if j.rule == "run_chain"]
+    assert len(runs) == len(expand(config))
+    for run, job in zip(expand(config), runs):
+        plan = plan_chain_run(run)
+        assert job.work == plan.n_grains * plan.n_steps
+        r = rates["jobs"]["run_chain"]
+        assert job.cpu_s == pytest.approx(r["overhead_s"] + job.work / r["rate"])
+        assert job.disk_bytes > 0
+
+
+def test_snakemake_estimate_runs_without_lammps(tmp_path):
+    (tmp_path / "tiny.yaml").write_text(TINY)
+    proc = _snakemake(tmp_path, "estimate")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "core-h" in proc.stdout and "run_chain" in proc.stdout and "total" in proc.stdout
+    out = json.loads((tmp_path / "results/tiny/estimate.json").read_text())
+    assert out["total_cpu_s"] > 0 and out["total_disk_bytes"] > 0
+    assert not list(tmp_path.rglob("log.lammps")) and not (tmp_path / "results/tiny/runs").exists()
+
+
+@pytest.mark.slow
+def test_tiny_sweep_estimate_is_within_30_percent_of_its_benchmarks(tmp_path):
+    """The estimate, then the sweep; CPU seconds (benchmark cpu_time) summed over the jobs the estimate
+    names, and the bytes of the results folder, within 30 % (the issue's target)."""
+    (tmp_path / "tiny.yaml").write_text(TINY)
+    assert _snakemake(tmp_path, "estimate").returncode == 0
+    proc = _snakemake(tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    est = json.loads((tmp_path / "results/tiny/estimate.json").read_text())
+    got = measured(tmp_path / "results/tiny")
+    rules = [r for r in est["rules"] if not r.startswith("(")]
+    total_e = sum(est["rules"][r]["cpu_s"] for r in rules)
+    total_m = sum(got[r]["cpu_s"] for r in rules)
+    print(f"estimate {total_e:.1f} CPU s, measured {total_m:.1f}; disk {est['total_disk_bytes']:.3g} vs "
+          f"{got['(disk)']['bytes']:.3g} B")
+    assert abs(total_e / total_m - 1) <= 0.3
+    assert abs(est["total_disk_bytes"] / got["(disk)"]["bytes"] - 1) <= 0.3
