@@ -43,7 +43,7 @@ from grainsound.packing import packings_of
 from grainsound.systems import get_system
 
 __all__ = ["JobCost", "load_rates", "sweep_jobs", "estimate", "format_estimate", "measured", "fit_linear",
-           "estimate_inputs", "sweep_identity", "by_rule",
+           "estimate_inputs", "sweep_identity", "by_rule", "fit_rate",
            "RATES_FILE", "LAMMPS_RULES"]
 
 #: The calibration file, relative to the repository root.
@@ -216,6 +216,13 @@ def measured(results_dir: str | Path) -> dict[str, dict]:
 _RULE_OF_BENCHMARK = {"render": "render_chain_deck", "run": "run_chain", "extract": "extract_chain",
                       "aggregate": "aggregate_sweep", "figures": "sweep_figures", "packing": "build_packing",
                       "render_waves": "render_waves_deck", "solve_linear": "solve_chain_linear"}
+
+
+def fit_rate(work: list[float], cpu: list[float], overhead: float) -> tuple[float, float | None]:
+    """``(overhead, rate)`` of cpu = overhead + work/rate with the overhead given (a job's start-up):
+    rate = Σ work / Σ (cpu − overhead); None (no measurable work) if the jobs took no longer."""
+    excess = float(np.sum(np.asarray(cpu, float) - overhead))
+    return float(overhead), (float(np.sum(work)) / excess if excess > 0 else None)
 
 
 def fit_linear(work: list[float], cpu: list[float]) -> tuple[float, float | None]:

@@ -4,8 +4,15 @@
 
 Runs small calibration sweeps (not the demo sweeps the model is checked on) through Snakemake with
 ``--cores 2`` in a scratch folder, reads every job's Snakemake benchmark file (``cpu_time``) and the
-sizes of what the jobs wrote, and fits per rule cpu = overhead + work / rate
-(:func:`grainsound.cost.fit_linear`; work from the same plans the estimate uses) and the disk model.
+sizes of what the jobs wrote, and fits per rule cpu = overhead + work / rate (work from the same plans the estimate uses): the
+overhead of a job with work is the Python job start-up that the system's render job measures (a
+render job does nothing else).  The LAMMPS and extraction rates are measured directly: the sweep's
+largest run is re-run with ``getrusage`` CPU of the LAMMPS process and its extraction re-done in
+this process (``time.process_time``), because the benchmark's ``cpu_time`` of a job of a few seconds
+is sampled and can miss a short child's CPU; the packing build's rate is Σ work / Σ (cpu − overhead)
+(:func:`grainsound.cost.fit_rate`); rules without work cost their mean.  A free two-parameter fit
+was tried first: on sweeps whose jobs are mostly start-up it gave rates 50× off.  The raw
+(work, CPU s) samples are kept in the file.
 The file records its provenance: the command, the date, the commit, the load average and the
 calibration sweeps.  Rates are CPU seconds: under load a job's wall time includes the time it waited
 for a core, its CPU time does not.
@@ -17,20 +24,27 @@ import argparse
 import datetime as dt
 import json
 import os
+import resource
+import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
 import yaml
 from scipy.optimize import nnls
 
-from grainsound import paths
+from grainsound import chain_jobs, paths, waves_jobs
 from grainsound.config import load_schema, validate_config
-from grainsound.cost import _RULE_OF_BENCHMARK, LAMMPS_RULES, RATES_FILE, fit_linear, sweep_jobs
+from grainsound.cost import _RULE_OF_BENCHMARK, LAMMPS_RULES, RATES_FILE, fit_rate, sweep_jobs
+from grainsound.lammps_shim import lmp_binary
 
 ROOT = Path(__file__).resolve().parent.parent
+#: Rules with work (and the system whose Python job start-up is their overhead).
+WORK_RULES = {"run_chain": "chain", "extract_chain": "chain", "build_packing": "waves", "run_waves": "waves",
+              "extract_waves": "waves"}
 #: Calibration sweeps: chains of several lengths and dashpots; waves on 2D packings of two sizes.
 CALIBRATION = {
     "cal_chain": {"name": "cal_chain", "system": "chain", "n_grains": 700,
@@ -76,6 +90,54 @@ def folder_bytes(folder: Path) -> int:
     return sum(p.stat().st_size for p in folder.rglob("*") if p.is_file())
 
 
+def lammps_cpu(deck: Path, inputs: list[Path], folder: Path) -> float:
+    """CPU seconds (user + sys) of one serial LAMMPS run of ``deck`` in a fresh ``folder``."""
+    folder.mkdir(parents=True)
+    shutil.copy(deck, folder / "in.lmp")
+    for extra in inputs:
+        shutil.copy(extra, folder / extra.name)
+    binary, env = lmp_binary()
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    subprocess.run([binary, "-in", "in.lmp", "-log", "none", "-screen", "none", "-nocite"], cwd=folder, env=env,
+                   check=True)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def direct_rates(config: dict, work: Path, jobs: list, scratch: Path) -> dict:
+    """Rates measured on the sweep's largest run and extraction, re-run here with the CPU clock of the
+    process itself: LAMMPS by ``getrusage`` of the child, the extraction in this process.  The Snakemake
+    benchmark's ``cpu_time`` of a short job is a sampled figure that can miss a child's CPU."""
+    system, name = config["system"], config["name"]
+    out = {}
+    runs = [j for j in jobs if j[0].startswith("run_")]
+    rule, job, amount, _ = max(runs, key=lambda j: j[2])
+    if system == "chain":
+        folder = work / paths.RUN_DIR.format(name=name, run_id=job)
+        cpu = lammps_cpu(folder / "in.chain.lmp", [], scratch / f"{job}_lmp")
+    else:
+        folder = work / paths.WAVES_DIR.format(name=name, waves_id=job)
+        pid = json.loads((folder / "params.json").read_text())["run"]["packing_id"]
+        data = work / paths.PACKING_DATA.format(name=name, packing_id=pid)
+        cpu = lammps_cpu(folder / "in.waves.lmp", [data], scratch / f"{job}_lmp")
+    out[rule] = {"rate": amount / cpu, "measured_on": job, "work": amount, "cpu_s": cpu}
+    extracts = [j for j in jobs if j[0].startswith("extract_")]
+    rule, job, amount, _ = max(extracts, key=lambda j: j[2])
+    t0 = time.process_time()
+    if system == "chain":
+        folder = work / paths.RUN_DIR.format(name=name, run_id=job)
+        chain_jobs.extract_run(folder / "params.json", folder / "run.json", folder / "in.chain.lmp",
+                               scratch / f"{job}.h5")
+    else:
+        folder = work / paths.WAVES_DIR.format(name=name, waves_id=job)
+        pid = json.loads((folder / "params.json").read_text())["run"]["packing_id"]
+        waves_jobs.extract_run(folder / "params.json", folder / "run.json", folder / "in.waves.lmp",
+                               work / paths.PACKING_H5.format(name=name, packing_id=pid), scratch / f"{job}.h5")
+    cpu = time.process_time() - t0
+    out[rule] = {"rate": amount / cpu, "measured_on": job, "work": amount, "cpu_s": cpu}
+    return out
+
+
 def run_sweep(config: dict, work: Path) -> Path:
     cfg = work / f"{config['name']}.yaml"
     cfg.write_text(yaml.safe_dump(config))
@@ -93,6 +155,7 @@ def main() -> None:
     samples: dict[str, list[tuple[float, float]]] = {}
     disk_runs = {"chain": [], "waves": []}
     disk_packings, sweep_bytes = [], []
+    direct: dict[str, list[dict]] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for key, extra in CALIBRATION.items():
             config = full_config(extra)
@@ -115,10 +178,22 @@ def main() -> None:
                     disk_packings.append((disk_work["packing"], size))
                     accounted += size
             sweep_bytes.append(folder_bytes(results) - accounted)
+            for rule, entry in direct_rates(config, work, sweep_jobs(config, work), Path(tmp) / f"{key}_direct").items():
+                direct.setdefault(rule, []).append(entry)
     jobs = {}
+    startup = {system: float(np.mean([c for _, c in samples[rule]]))
+               for system, rule in (("chain", "render_chain_deck"), ("waves", "render_waves_deck"))}
     for rule, pairs in samples.items():
-        overhead, rate = fit_linear([p[0] for p in pairs], [p[1] for p in pairs])
-        jobs[rule] = {"overhead_s": overhead, "rate": rate, "samples": len(pairs),
+        measured_directly = None
+        if rule in direct:  # LAMMPS and extraction: the rate of the process itself, the start-up from render
+            overhead = startup[WORK_RULES[rule]]
+            measured_directly = direct[rule]
+            rate = sum(d["work"] for d in direct[rule]) / sum(d["cpu_s"] for d in direct[rule])
+        elif rule in WORK_RULES:
+            overhead, rate = fit_rate([p[0] for p in pairs], [p[1] for p in pairs], startup[WORK_RULES[rule]])
+        else:
+            overhead, rate = float(np.mean([p[1] for p in pairs])), None
+        jobs[rule] = {"overhead_s": overhead, "rate": rate, "samples": pairs, "direct": measured_directly,
                       "work": "atom-steps" if rule in LAMMPS_RULES else "grain-frames" if rule.startswith("extract")
                       else "grains" if rule == "build_packing" else "none"}
     disk = {}
@@ -141,7 +216,7 @@ def main() -> None:
     args.out.write_text(json.dumps(payload, indent=2) + "\n")
     for rule, entry in jobs.items():
         rate = f"{entry['rate']:.3g} {entry['work']}/CPU s" if entry["rate"] else "constant"
-        print(f"  {rule:22s} overhead {entry['overhead_s']:.2f} s, rate {rate} ({entry['samples']} jobs)")
+        print(f"  {rule:22s} overhead {entry['overhead_s']:.2f} s, rate {rate} ({len(entry['samples'])} jobs)")
     print(f"  disk: {json.dumps(disk)}")
     print(f"wrote {args.out}")
 
