@@ -28,8 +28,8 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def snakemake(work: Path, config: Path, *targets: str) -> None:
-    subprocess.run([sys.executable, "-m", "snakemake", "--cores", "2", "--snakefile", str(ROOT / "Snakefile"),
-                    "--directory", str(work), "--configfile", str(config), "--quiet", *targets], check=True,
+    subprocess.run([sys.executable, "-m", "snakemake", *targets, "--cores", "2", "--snakefile", str(ROOT / "Snakefile"),
+                    "--directory", str(work), "--configfile", str(config), "--quiet"], check=True,
                    env={**os.environ, "PYTHONPATH": str(ROOT)})
 
 

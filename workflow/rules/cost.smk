@@ -8,13 +8,13 @@ rule estimate:
     input:
         **cost_model.estimate_inputs(config, workflow.basedir),
     output:
-        table=paths.ESTIMATE,
-        json=paths.ESTIMATE_JSON,
+        table=paths.ESTIMATE.format(name=NAME),
+        json=paths.ESTIMATE_JSON.format(name=NAME),
     params:
         # the sweep's identity: a changed config re-estimates
         runs=cost_model.sweep_identity(config),
     log:
-        paths.rule_log("estimate"),
+        paths.rule_log("estimate").format(name=NAME),
     conda:
         "../envs/grainsound.yaml"
     script:
