@@ -25,8 +25,9 @@ def _config(text: str) -> dict:
 
 
 def _snakemake(work: Path, *args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(SNAKEMAKE + ["--cores", "2", "--snakefile", str(PROJECT / "Snakefile"), "--directory",
-                                       str(work), "--configfile", "tiny.yaml", *args], cwd=work, capture_output=True,
+    # targets first: --configfile takes several values
+    return subprocess.run(SNAKEMAKE + [*args, "--cores", "2", "--snakefile", str(PROJECT / "Snakefile"), "--directory",
+                                       str(work), "--configfile", "tiny.yaml"], cwd=work, capture_output=True,
                           text=True, timeout=900, env={**os.environ, "PYTHONPATH": str(PROJECT)})
 
 
