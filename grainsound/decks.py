@@ -24,6 +24,7 @@ WORD_VALUES = {
     "drive_mode": frozenset({"continuous", "pulse"}),
     "initial": frozenset({"random", "data"}),  # packing.lmp: create the grains, or read initial.data
     "network": frozenset({"contacts", "bonds"}),  # waves.lmp: pair granular contacts, or the fixed bonded network
+    "contact_model": frozenset({"granular", "gran/hooke"}),  # chain.lmp: the same law for equal masses
 }
 
 _INDEX_LINE = re.compile(r"^(variable\s+)([A-Za-z_][A-Za-z0-9_]*)(\s+index\s+)(\S+)(.*)$")
