@@ -116,6 +116,87 @@ def health_overhead(tmp: Path, repeat: int) -> dict:
     return out
 
 
+#: The health section's parts, each timed alone (``--breakdown``): the equal-style variable a
+#: ``fix ave/time 1 1 1`` evaluates every step (the deck's own variables; ``chunks`` and ``vsq`` are
+#: the two reductions inside D).
+BREAKDOWN = {"W (w_step)": "v_w_step", "D (d_step)": "v_d_step", "D: pair-chunk sums only": "v_hb_chunks",
+             "D: sum of vx^2 only": "v_hb_vsq", "openings (open_step)": "v_open_step",
+             "all three (the deck)": "v_w_step v_d_step v_open_step",
+             "D as signed pair sums": "v_hb_dsigned",
+             "pair-chunk sums of property/atom vx": "v_hb_pchunks"}
+#: Strided cases (the health fix's Nevery = Nfreq = k; the openings every step): what a stride costs.
+BREAKDOWN_STRIDED = {"W, D every 4 + openings every step": (4, "v_w_step v_d_step"),
+                     "W, D every 32 + openings every step": (32, "v_w_step v_d_step")}
+
+
+def health_breakdown(tmp: Path, repeat: int, steps: int = 3200) -> dict:
+    """Loop time of each health part against the bare run, all inside ONE LAMMPS process.
+
+    The deck's health section is kept (its computes and variables cost nothing until evaluated) but
+    its fixes are removed; the run is then cut into segments of ``steps`` steps, each with one part
+    evaluated every step by its own ``fix ave/time 1 1 1`` (or none: the bare segments), interleaved
+    ``repeat`` times so that load changes hit every case alike; the ratio is the best segment of a
+    case over the best bare segment.  N = 2500, ω̂ = 1.3, γ̂ = 0.7 (32 steps per period).
+    """
+    import re
+
+    run = dataclasses.replace(validation_run(1.3, 0.7), n_grains=2500)
+    n_total = steps * repeat * (len(BREAKDOWN) + len(BREAKDOWN_STRIDED) + 1) + 10
+    text = _deck(run, n_total, 1, tmp / "breakdown").read_text()
+    text = text.replace(f"delay {10 * n_total}", f"delay {100 * n_total}")  # no frames at all
+    for fix in ("health", "openings", "health_log"):
+        text = re.sub(rf"\nfix +{fix} .*?(?<!&)\n", "\n", text, flags=re.S)
+    text = text.replace(" v_w_total v_d_total v_opened", "")
+    text = text[:text.index("run             ")]
+    text += ("variable hb_chunks equal sum(v_vsa_sq)+sum(v_vsb_sq)\n"
+             "variable hb_vsq equal dt*c_vsq\n"
+             # Σ_c (v_c − v_{c+1})² as squared pair sums of s_i = (−1)^i v_i: no Σv², no cancellation
+             "variable hb_s atom vx*(1-2*(id%2))\n"
+             "compute hb_sa all reduce/chunk cha sum v_hb_s\n"
+             "compute hb_sb all reduce/chunk chb sum v_hb_s\n"
+             "variable hb_sa_sq vector c_hb_sa^2\n"
+             "variable hb_sb_sq vector c_hb_sb^2\n"
+             "compute hb_pvx all property/atom vx\n"
+             "compute hb_pa all reduce/chunk cha sum c_hb_pvx\n"
+             "compute hb_pb all reduce/chunk chb sum c_hb_pvx\n"
+             "variable hb_pa_sq vector c_hb_pa^2\n"
+             "variable hb_pb_sq vector c_hb_pb^2\n"
+             "variable hb_pchunks equal sum(v_hb_pa_sq)+sum(v_hb_pb_sq)\n"
+             "variable hb_dsigned equal dt*${gamma}*(sum(v_hb_sa_sq)+sum(v_hb_sb_sq))\n"
+             f"thermo {10 * n_total}\n")
+    cases = {"bare": None, **BREAKDOWN, **BREAKDOWN_STRIDED}
+    for _ in range(repeat):
+        for label, ref in cases.items():
+            text += f'print "CASE {label}"\n'
+            if ref is None:
+                text += f"run {steps}\n"
+            elif isinstance(ref, tuple):
+                k, refs = ref
+                text += (f"fix hb all ave/time {k} 1 {k} {refs} ave running\n"
+                         f"fix hbo all ave/time 1 1 1 v_open_step ave running\nrun {steps}\nunfix hb\nunfix hbo\n")
+            else:
+                text += f"fix hb all ave/time 1 1 1 {ref} ave running\nrun {steps}\nunfix hb\n"
+    folder = tmp / "breakdown"
+    (folder / "in.lmp").write_text(text)
+    binary, env = lmp_binary()
+    subprocess.run([binary, "-in", "in.lmp", "-log", "log.lammps", "-screen", "none", "-nocite"], cwd=folder,
+                   env=env, check=True)
+    times: dict[str, list[float]] = {label: [] for label in cases}
+    label = None
+    for line in (folder / "log.lammps").read_text(encoding="utf-8", errors="replace").splitlines():
+        if line.startswith("CASE "):
+            label = line[5:]
+        elif line.startswith("Loop time of") and label is not None:
+            times[label].append(float(line.split()[3]))
+            label = None
+    base = min(times["bare"])
+    out = {}
+    for label, t in times.items():
+        out[label] = {"best_s": min(t), "ratio": min(t) / base, "all_s": t}
+        print(f"  {label:28s} best {min(t):6.3f} s  ×{min(t) / base:.3f}   ({', '.join(f'{x:.2f}' for x in t)})")
+    return out
+
+
 def compare_sums(tmp: Path, points) -> list[dict]:
     from analysis.health import energy_balance, read_dump_frame, read_energy, read_health_samples
     from grainsound.chain_jobs import render_run
@@ -139,7 +220,8 @@ def compare_sums(tmp: Path, points) -> list[dict]:
                            env=env, check=True)
             out[k] = energy_balance(read_dump_frame(folder / "initial.dump"), read_dump_frame(folder / "final.dump"),
                                     read_energy(folder / "energy.txt"), plan["dt_hat"], plan["gamma_deck"],
-                                    kappa=plan["kappa_deck"], samples=read_health_samples(folder / "health.txt"), stride=k,
+                                    kappa=plan["kappa_deck"], samples=read_health_samples(folder / "health.txt") if k > 1 else None,
+                                    stride=k,
                                     steps_per_period=plan["steps_per_period"], overlap=run.overlap)
         k = plan["health_every"]
         row = {"omega_hat": w, "gamma_hat": g, "n_grains": plan["n_grains"], "k": k,
@@ -198,6 +280,8 @@ def main() -> None:
     parser.add_argument("--skip-health", action="store_true")
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--before-steps", type=int, default=21760)
+    parser.add_argument("--breakdown", action="store_true",
+                        help="also the cost of each health part, timed inside one LAMMPS run (about a minute)")
     parser.add_argument("--compare-sums", action="store_true", help="also part 3 (about a minute)")
     parser.add_argument("--json", type=Path, help="write the numbers here")
     args = parser.parse_args()
@@ -207,6 +291,9 @@ def main() -> None:
         if not args.skip_health:
             print("health overhead (N = 2500, ω̂ = 1.3, γ̂ = 0.7):")
             out["health"] = health_overhead(Path(tmp), args.repeat)
+        if args.breakdown:
+            print("health parts, each evaluated every step (one LAMMPS run, N = 2500, ω̂ = 1.3, γ̂ = 0.7):")
+            out["breakdown"] = health_breakdown(Path(tmp), args.repeat)
         if args.compare_sums:
             print("sampled vs every-step health sums (relative difference of W and D):")
             out["sums"] = compare_sums(Path(tmp), [(w, g, 2500) for w in (0.3, 0.9, 1.3) for g in (0.05, 0.7, 40)])
