@@ -1,6 +1,6 @@
 """Issue 12 benchmark: the 9-point chain sweep through the pipeline, and the cost of the health sums.
 
-    PYTHONPATH=$PWD .venv/bin/python scripts/benchmark_perf.py [--skip-sweep] [--skip-health] [--repeat 3]
+    PYTHONPATH=$PWD .venv/bin/python scripts/benchmark_perf.py [--skip-sweep] [--skip-health] [--breakdown] [--repeat 3]
 
 1. **Sweep** (``config/perf_sweep.yaml``): Snakemake with ``--cores 2`` in a fresh directory; prints
    the wall time of the whole pipeline (render, LAMMPS, extract, aggregate, figures), every run's
@@ -13,6 +13,10 @@
    no health section at all, with the sums every step (the old deck) and every frame stride
    (the frame stride: k = 85 with the uncorrected dashpot, k = 1 with the corrected one, whose
    period is 32 steps); CPU seconds (user + sys of LAMMPS), the best of ``--repeat``.
+
+   ``--breakdown``: each part of the health section (W, D and its reductions, the opening count,
+   strided variants) evaluated every step in its own segment of ONE LAMMPS run, loop time against
+   the bare segments (:func:`health_breakdown`).
 
 3. **Sampled sums against every-step sums** (``--compare-sums``): the same production run rendered
    twice, health every step and every frame stride; W and D as analysis.health assembles them
@@ -125,7 +129,8 @@ BREAKDOWN = {"W (w_step)": "v_w_step", "D (d_step)": "v_d_step", "D: pair-chunk 
              "D as signed pair sums": "v_hb_dsigned",
              "pair-chunk sums of property/atom vx": "v_hb_pchunks"}
 #: Strided cases (the health fix's Nevery = Nfreq = k; the openings every step): what a stride costs.
-BREAKDOWN_STRIDED = {"W, D every 4 + openings every step": (4, "v_w_step v_d_step"),
+BREAKDOWN_STRIDED = {"k = 1 deck before (+ health.txt every step)": (1, "v_w_step v_d_step"),
+                     "W, D every 4 + openings every step": (4, "v_w_step v_d_step"),
                      "W, D every 32 + openings every step": (32, "v_w_step v_d_step")}
 
 
@@ -173,7 +178,11 @@ def health_breakdown(tmp: Path, repeat: int, steps: int = 3200) -> dict:
             elif isinstance(ref, tuple):
                 k, refs = ref
                 text += (f"fix hb all ave/time {k} 1 {k} {refs} ave running\n"
-                         f"fix hbo all ave/time 1 1 1 v_open_step ave running\nrun {steps}\nunfix hb\nunfix hbo\n")
+                         f"fix hbo all ave/time 1 1 1 v_open_step ave running\n")
+                if k == 1:  # the print of the deck's health.txt as it was at k = 1
+                    text += ('fix hbp all print 1 "$(step) $(v_w_step:%.17g) $(v_d_step:%.17g) $(v_open_step) '
+                             '$(v_du_half:%.17g)" file hb_health.txt screen no\n')
+                text += f"run {steps}\nunfix hb\nunfix hbo\n" + ("unfix hbp\n" if k == 1 else "")
             else:
                 text += f"fix hb all ave/time 1 1 1 {ref} ave running\nrun {steps}\nunfix hb\n"
     folder = tmp / "breakdown"
