@@ -80,7 +80,7 @@ def _deck(run, n_steps: int, health_every: int | None, folder: Path) -> Path:
         a = text.index("# ---------------------------- numerical health")
         b = text.index("# ---------------------------- run ")
         text = text[:a] + text[b:]
-        text = text.replace(" v_w_total v_d_total v_opened", "")
+        text = text.replace(" v_w_total v_d_total v_opened", "").replace(" ke v_opened", " ke")
         i, j = text.index('print           """step'), text.index('print           "GRAINSOUND_RUN_COMPLETE"')
         text = text[:i] + text[j:]
     folder.mkdir(parents=True, exist_ok=True)
@@ -151,7 +151,7 @@ def health_breakdown(tmp: Path, repeat: int, steps: int = 3200) -> dict:
     text = text.replace(f"delay {10 * n_total}", f"delay {100 * n_total}")  # no frames at all
     for fix in ("health", "openings", "health_log"):
         text = re.sub(rf"\nfix +{fix} .*?(?<!&)\n", "\n", text, flags=re.S)
-    text = text.replace(" v_w_total v_d_total v_opened", "")
+    text = text.replace(" v_w_total v_d_total v_opened", "").replace(" ke v_opened", " ke")
     text = text[:text.index("run             ")]
     text += ("variable hb_chunks equal sum(v_vsa_sq)+sum(v_vsb_sq)\n"
              "variable hb_vsq equal dt*c_vsq\n"
