@@ -135,12 +135,13 @@ def test_physical_case_table_2_1_scales():
 
 
 def test_lammps_cost_estimate_counts_steps():
-    # ω̂ = 1, γ̂ = 0.01: plan_timestep gives 128 steps per period (docs/timestep.md table);
+    # ω̂ = 1, γ̂ = 0.01: the uncorrected plan_timestep gives 128 steps per period (docs/timestep.md
+    # table; the corrected dashpot's 32 would count the same way);
     # a channel with L/ĉ = 9 periods plus 3 + 2 + 4 periods lasts 18 periods = 2304 steps.
     period = 2 * math.pi
     from grainsound.timestep import plan_timestep
 
-    step = plan_timestep(1.0, 0.01, 1e-3)
+    step = plan_timestep(1.0, 0.01, 1e-3, corrected=False)
     cost = lammps_cost_estimate(1.0, step.dt_hat, 1000, 9 * period * 0.5, 0.5, 1e7, limited_by=step.limited_by)
     assert cost.n_steps == pytest.approx(18 * 128, abs=1)
     assert cost.atom_steps == pytest.approx(1000 * cost.n_steps)
