@@ -19,7 +19,7 @@ import yaml
 
 from grainsound import paths
 from grainsound.config import validate_config
-from grainsound.waves import expand
+from grainsound.waves import expand, packing_sweep
 from grainsound.waves_jobs import solve_linear_run
 
 
@@ -35,7 +35,7 @@ def main() -> None:
         out = Path(paths.WAVES_LINEAR_RESULT.format(name=config["name"], waves_id=run.run_id))
         if out.exists():
             continue
-        packing = Path(paths.PACKING_H5.format(name=config["name"], packing_id=run.packing_id))
+        packing = Path(paths.PACKING_H5.format(name=packing_sweep(config), packing_id=run.packing_id))  # packings_from
         out.parent.mkdir(parents=True, exist_ok=True)
         solve_linear_run(run.as_dict(), packing, out)
         done += 1
