@@ -19,32 +19,12 @@ from grainsound import packing, waves
 from grainsound.config import validate_config
 from grainsound.packing_jobs import run_packing_job
 from grainsound.specs import ConfigError
+from tests.test_waves import TINY_WAVES
 
 pytestmark = pytest.mark.lammps
 
-BUILDER = """
-name: builder
-system: waves
-engine: linear
-dimension: 2
-n_grains: 240
-packing:
-  width_factor: 4
-drive:
-  amplitude: 1.0e-6
-  ramp_periods: 2
-  lockin_periods: 4
-timestep:
-  tolerance: 1.0e-2
-waves:
-  absorber_length: 10.0
-  absorber_strength: 1.0
-sweep:
-  pressure: [0.01]
-  seed: [1]
-  omega_hat: [0.5]
-  gamma_hat: [1.0]
-"""
+#: The first sweep: test_waves's tiny pipeline sweep (240 discs), named builder, on the linear engine.
+BUILDER = TINY_WAVES.replace("name: tinywaves", "name: builder").replace("system: waves", "system: waves\nengine: linear")
 #: The second sweep: its own name, LAMMPS on the fixed (bonded) network, another ω̂, the first sweep's packing.
 REUSER = (BUILDER.replace("name: builder", "name: reuser\npackings_from: builder")
           .replace("engine: linear", "engine: lammps").replace("omega_hat: [0.5]", "omega_hat: [1.0]")
