@@ -7,9 +7,14 @@ from pathlib import Path
 
 import pytest
 
+import numpy as np
+
+from analysis.results import load_waves_run
 from grainsound import chain_jobs
 from grainsound.chain_validation import validation_run
-from grainsound.specs import ChainRun
+from grainsound.specs import ChainRun, WavesRun
+from grainsound.waves import absorber_damping
+from grainsound.waves_jobs import run_point as run_waves_job
 
 PROJECT = Path(__file__).resolve().parent.parent
 TEMPLATES = PROJECT / "lammps_inputs"
@@ -41,6 +46,22 @@ def run_point(run: ChainRun, folder: Path) -> Path:
 def run_points(runs: list[ChainRun], base: Path) -> dict[str, Path]:
     """Run several points on 2 worker processes (the machine has 2 cores)."""
     return chain_jobs.run_points(runs, base, TEMPLATE, workers=2)
+
+
+def run_waves_point(run: WavesRun, packing_folder: Path, packing):
+    """Run one waves point (the project's deck) next to ``packing_folder`` and load it.
+
+    Returns the result, the complex x-amplitude field normalised by the driven wall's own lock-in
+    amplitude (u_wall = A sin ω̂t̂ ⇒ Z_wall = iA), and the absorber's per-grain damping η, the two
+    things a linear solve of the same packing needs to be compared with it.
+    """
+    result = load_waves_run(run_waves_job(run, packing_folder.parent / run.run_id, TEMPLATES / "waves.lmp",
+                                          packing_folder / "packing.h5", packing_folder / "packing.data"))
+    grains = result.grains()
+    z = grains["amplitude_real"] + 1j * grains["amplitude_imag"]
+    walls = packing.grains["walls"]
+    eta = absorber_damping(run, packing.grains["positions"][:, 0], walls)
+    return result, z / np.mean(z[walls == -1]), eta
 
 
 @pytest.fixture(scope="session")

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.conftest import PACKING_TEMPLATES, TEMPLATES
+from tests.conftest import PACKING_TEMPLATES, TEMPLATES, run_waves_point
 
 from analysis.health import WAVES_ENERGY_RTOL
 from analysis.linear_response import LinearSystem, bonded_pairs, driven_response, stiffness_matrix
@@ -23,7 +23,6 @@ from analysis.waves import fit_slabs
 from grainsound.packing_data import write_bonded_data
 from grainsound.packing_jobs import run_packing_job
 from grainsound.specs import PackingRun, WavesRun
-from grainsound.waves import absorber_damping
 from grainsound.waves_jobs import run_point
 
 
@@ -91,12 +90,7 @@ def compared(packing):
         run = WavesRun(name="t", packing_id=spec.run_id, dimension=2, pressure=spec.pressure_target,
                        seed=spec.seed, omega_hat=omega_hat, gamma_hat=gamma_hat, amplitude=1e-5,
                        absorber_length=20.0, absorber_strength=1.0, network="bonds")
-        result = load_waves_run(run_point(run, folder.parent / run.run_id, TEMPLATES / "waves.lmp",
-                                          folder / "packing.h5", folder / "packing.data"))
-        grains = result.grains()
-        z = grains["amplitude_real"] + 1j * grains["amplitude_imag"]
-        z_wall = np.mean(z[pk.grains["walls"] == -1])
-        eta = absorber_damping(run, pk.grains["positions"][:, 0], pk.grains["walls"])
+        result, z, eta = run_waves_point(run, folder, pk)
         # the time-discrete solve of what the deck integrated: κ̂', γ̂' when the dashpot is corrected
         plan = result.plan
         kappa, gamma = plan.get("kappa_deck", 1.0), plan.get("gamma_deck", gamma_hat)
@@ -104,7 +98,7 @@ def compared(packing):
         contacts = LinearSystem.from_packing(pk, kappa=kappa)
         solve = {name: driven_response(system, omega_hat, gamma, dt_hat=plan["dt_hat"], eta=eta).x_amplitude
                  for name, system in (("bonds", bonds), ("contacts", contacts))}
-        out[(omega_hat, gamma_hat)] = (result, z / z_wall, solve, grains["used"], run)
+        out[(omega_hat, gamma_hat)] = (result, z, solve, result.grains()["used"], run)
     return out
 
 

@@ -12,15 +12,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.conftest import PACKING_TEMPLATES, TEMPLATES
+from tests.conftest import PACKING_TEMPLATES, run_waves_point
 
 from analysis.linear_response import LinearSystem, driven_response
-from analysis.results import load_packing, load_waves_run
+from analysis.results import load_packing
 from analysis.waves import fit_slabs
 from grainsound.packing_jobs import run_packing_job
 from grainsound.specs import PackingRun, WavesRun
-from grainsound.waves import absorber_damping
-from grainsound.waves_jobs import run_point
 
 pytestmark = pytest.mark.lammps
 
@@ -45,14 +43,7 @@ def compared(packing):
         run = WavesRun(name="t", packing_id=spec.run_id, dimension=2, pressure=spec.pressure_target,
                        seed=spec.seed, omega_hat=omega_hat, gamma_hat=gamma_hat, amplitude=1e-5,
                        absorber_length=20.0, absorber_strength=1.0)
-        result = load_waves_run(run_point(run, folder.parent / run.run_id, TEMPLATES / "waves.lmp",
-                                          folder / "packing.h5", folder / "packing.data"))
-        grains = result.grains()
-        z = grains["amplitude_real"] + 1j * grains["amplitude_imag"]
-        walls = pk.grains["walls"]
-        # the drive's own lock-in amplitude (u_wall = A sin ω̂t̂ ⇒ Z_wall = iA) normalises the field
-        z_wall = np.mean(z[walls == -1])
-        eta = absorber_damping(run, pk.grains["positions"][:, 0], walls)
+        result, z, eta = run_waves_point(run, folder, pk)
         plan = result.plan
         # what LAMMPS integrated: κ̂' scales the springs and (fixed overlaps) the preload forces
         deck = LinearSystem.from_packing(pk, kappa=plan["kappa_deck"])
@@ -60,7 +51,7 @@ def compared(packing):
         exact = driven_response(LinearSystem.from_packing(pk), omega_hat, gamma_hat, eta=eta)
         uncorrected = driven_response(LinearSystem.from_packing(pk), omega_hat, gamma_hat, dt_hat=plan["dt_hat"],
                                       eta=eta)
-        out[(omega_hat, gamma_hat)] = (result, z / z_wall, solve.x_amplitude, grains["used"], run,
+        out[(omega_hat, gamma_hat)] = (result, z, solve.x_amplitude, result.grains()["used"], run,
                                        exact.x_amplitude, uncorrected.x_amplitude)
     return out
 
