@@ -20,10 +20,11 @@ wildcard_constraints:
 
 
 
-include: "workflow/rules/chain.smk"
-include: "workflow/rules/fit.smk"
-include: "workflow/rules/packing.smk"
-include: "workflow/rules/waves.smk"
+# the rules of every registered system (grainsound.common.registry): workflow/rules/<system>.smk
+for _system in SYSTEM_NAMES:
+    include: f"workflow/rules/{_system}.smk"
+
+
 include: "workflow/rules/cost.smk"
 
 

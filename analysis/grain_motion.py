@@ -105,7 +105,7 @@ def simulate_driven(system: LinearSystem, omega_hat: float, gamma_hat: float, dt
     amplitude : float
         Drive amplitude A.
     eta : (N,) array, optional
-        Per-grain viscous coefficient (the deck's absorber, :func:`grainsound.waves.absorber_damping`).
+        Per-grain viscous coefficient (the deck's absorber, :func:`grainsound.waves.plan.absorber_damping`).
     grains : int array, optional
         Grains to record (default: all).
     record_every : int

@@ -57,7 +57,7 @@ Tolerance: ``energy_ok`` requires |residual| ≤ ENERGY_RTOL·max(|W|, D) +
 ROUNDOFF_ULPS·ε·(Ũ^{½} + Ũ^{N+½}).  The second term is the round-off floor of the
 elastic sums, which carry the static preload ½κδ0² per contact (≈ 0.6 for the demo,
 against W ≈ 10⁻⁷); measured residuals are 2·10⁻¹⁶ absolute, 3·10⁻¹⁰–10⁻⁹ relative for
-A = 10⁻⁴ (``scripts/energy_balance.py``).  ENERGY_RTOL = 10⁻⁶ sits three decades
+A = 10⁻⁴ (``scripts/studies/energy_balance.py``).  ENERGY_RTOL = 10⁻⁶ sits three decades
 above that and far below any physical error (an O(Δt) bookkeeping slip, a missed
 contact, an opened contact whose dashpot stops working, is 10⁻⁴–10⁻²).
 """

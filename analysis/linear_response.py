@@ -51,7 +51,7 @@ Performance (measured on the development machine, one core, scipy 1.17 SuperLU):
 channel (P̂ = 10⁻², 197 × 13.6 d, 3846 unknowns) takes 0.015–0.023 s per driven solve (building the
 complex matrix included; the Verlet variant the same) and 0.01–0.03 s to assemble K and C.  Replicated
 along x (``LinearSystem.from_packing(..., copies=n)``) the cost is linear in length, 7–14 µs per
-grain: 16 000 grains 0.18 s, 128 000 grains 1.6 s (``scripts/benchmark_linear_response.py``).
+grain: 16 000 grains 0.18 s, 128 000 grains 1.6 s (``scripts/benchmarks/linear_response.py``).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Physics and cost studies built on the exact linear response (:mod:`analysis.linear_response`).
 
-Pieces reused by ``scripts/lr_attenuation_split.py``, ``scripts/lr_table21.py``,
-``scripts/lr_boson_peak.py`` and ``scripts/benchmark_lr_cost.py``:
+Pieces reused by ``scripts/studies/lr_attenuation_split.py``, ``scripts/studies/lr_table21.py``,
+``scripts/studies/lr_boson_peak.py`` and ``scripts/benchmarks/lr_cost.py``:
 
 * :func:`slab_profile` and :func:`ensemble_fit`: the coherent field as the mean of the complex x
   amplitude over the cross-section (slabs) *and* over independent packings (seeds), then the line
@@ -248,7 +248,7 @@ class LammpsCost:
     Attributes
     ----------
     dt_hat : float
-        Timestep from :func:`grainsound.timestep.plan_timestep`.
+        Timestep from :func:`grainsound.common.timestep.plan_timestep`.
     limited_by : str
         What set Δt̂ (stability, accuracy or ceiling).
     duration : float
@@ -274,11 +274,11 @@ def lammps_cost_estimate(omega_hat: float, dt_hat: float, n_grains: int, channel
                          ramp_periods: int = 3, lockin_periods: int = 4, settle_periods: int = 2) -> LammpsCost:
     """Explicit-integrator cost of one continuous-drive point, as the chain runs are scheduled.
 
-    The chain schedule (``grainsound.chain.plan_chain_run``) lasts ramp + 2 settling + lock-in
+    The chain schedule (``grainsound.chain.plan.plan_chain_run``) lasts ramp + 2 settling + lock-in
     periods and at least the time the front needs to reach the far end; here the run lasts
     ``channel_length / c_hat`` plus those periods (with an absorbing layer the far end must be
     reached before the field in front of it is steady), at the timestep ``dt_hat`` the caller takes
-    from ``grainsound.timestep.plan_timestep`` (stable and accurate to its tolerance; analysis does
+    from ``grainsound.common.timestep.plan_timestep`` (stable and accurate to its tolerance; analysis does
     not import the simulation side).  It is an estimate: the throughput is that of the chain
     deck, not of a 2D wave deck.
     """

@@ -2,7 +2,7 @@
 
 Used by the ``system: fit`` pipeline (``scripts/fit_sediment.py`` writes
 ``results/<name>/figures/models_vs_data.{png,pdf}``) and by
-``scripts/compare_models.py`` (writes ``docs/figures/models_vs_data.*``).
+``scripts/studies/compare_models.py`` (writes ``docs/figures/models_vs_data.*``).
 """
 
 from __future__ import annotations

@@ -145,7 +145,7 @@ def q_hat_lattice_verlet(omega_hat, gamma_hat, dt_hat, kappa_hat=1.0):
     relative change of about ω̂Δt̂/2 in the dashpot term, plus the second-order (ω̂Δt̂)²/24 of
     undamped Verlet.  With the coefficients of :func:`corrected_contact` the relation equals
     :func:`q_hat_lattice` at the drive frequency exactly.  The timestep rule
-    (:mod:`grainsound.timestep`) uses this relation to bound the integrator error; the
+    (:mod:`grainsound.common.timestep`) uses this relation to bound the integrator error; the
     validation tests use it to separate integrator error from extraction error.
 
     Parameters

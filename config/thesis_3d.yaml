@@ -1,9 +1,9 @@
 # The 3D campaign sized for a workstation (docs/waves.md, "3D campaign"): 3200 spheres in a
 # W = 4 channel (about 200 d long, 4.9 d square cross-section; packing.DIMENSION_DEFAULTS),
 # three pressures x two seeds, 8 frequencies x 3 dashpots, engine: linear (LAMMPS cross-check
-# points: scripts/waves_lammps_subset.py).  Packings build in minutes on one core.
+# points: scripts/studies/waves_lammps_subset.py).  Packings build in minutes on one core.
 #   snakemake --cores 1 --configfile config/thesis_3d.yaml
-#   scripts/waves_campaign_report.py results/thesis_3d
+#   scripts/studies/waves_campaign_report.py results/thesis_3d
 name: thesis_3d
 system: waves
 engine: linear

@@ -1,4 +1,4 @@
-"""Snakemake script: build one jammed packing (grainsound.packing_jobs.run_packing_job).
+"""Snakemake script: build one jammed packing (grainsound.packing.jobs.run_packing_job).
 
 The deck templates are the rule's declared inputs, so an edited copy is the one used; the LAMMPS
 driver runs on the rule's threads as MPI ranks.
@@ -10,7 +10,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))  # noqa: F821
 import _snakelog  # noqa: E402
 
-from grainsound.packing_jobs import run_packing_job  # noqa: E402
+from grainsound.packing.jobs import run_packing_job  # noqa: E402
 
 _snakelog.setup(snakemake)  # noqa: F821
 log = logging.getLogger("grainsound.packing")

@@ -1,4 +1,4 @@
-"""Snakemake script (rule ``estimate``): print and write the sweep's cost estimate (grainsound.cost)."""
+"""Snakemake script (rule ``estimate``): print and write the sweep's cost estimate (grainsound.common.cost)."""
 import json
 import sys
 from pathlib import Path
@@ -6,7 +6,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))  # noqa: F821
 import _snakelog  # noqa: E402
 
-from grainsound.cost import by_rule, estimate, format_estimate, load_rates  # noqa: E402
+from grainsound.common.cost import by_rule, estimate, format_estimate, load_rates  # noqa: E402
 
 _snakelog.setup(snakemake)  # noqa: F821
 config = snakemake.config  # noqa: F821

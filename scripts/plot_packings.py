@@ -5,7 +5,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))  # noqa: F821
 import _snakelog  # noqa: E402
 
-from grainsound.packing_jobs import plot_packing_file, plot_packing_table  # noqa: E402
+from grainsound.packing.jobs import plot_packing_file, plot_packing_table  # noqa: E402
 
 _snakelog.setup(snakemake)  # noqa: F821
 stem = snakemake.output.png[: -len(".png")]  # noqa: F821

@@ -1,11 +1,11 @@
-"""Snakemake script: figures of a waves sweep (PNG and PDF; grainsound.waves_jobs.make_figures)."""
+"""Snakemake script: figures of a waves sweep (PNG and PDF; grainsound.waves.jobs.make_figures)."""
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(snakemake.scriptdir)))  # noqa: F821
 import _snakelog  # noqa: E402
 
-from grainsound.waves_jobs import make_figures  # noqa: E402
+from grainsound.waves.jobs import make_figures  # noqa: E402
 
 _snakelog.setup(snakemake)  # noqa: F821
 make_figures(Path(snakemake.input.summary), Path(snakemake.input.by_pressure),  # noqa: F821

@@ -5,7 +5,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))  # noqa: F821
 import _snakelog  # noqa: E402
 
-from grainsound.waves_jobs import render_run  # noqa: E402
+from grainsound.waves.jobs import render_run  # noqa: E402
 
 _snakelog.setup(snakemake)  # noqa: F821
 render_run(snakemake.params.run, Path(snakemake.input.template), Path(snakemake.input.packing_h5),  # noqa: F821

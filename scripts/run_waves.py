@@ -8,8 +8,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))  # noqa: F821
 import _snakelog  # noqa: E402
 
-from grainsound.runner import RunFailed  # noqa: E402
-from grainsound.waves_jobs import execute_run  # noqa: E402
+from grainsound.common.runner import RunFailed  # noqa: E402
+from grainsound.waves.jobs import execute_run  # noqa: E402
 
 _snakelog.setup(snakemake)  # noqa: F821
 try:

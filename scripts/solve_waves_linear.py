@@ -1,11 +1,11 @@
-"""Snakemake script: the linear engine's steady-state solve of one waves run (grainsound.waves_jobs)."""
+"""Snakemake script: the linear engine's steady-state solve of one waves run (grainsound.waves.jobs)."""
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(snakemake.scriptdir)))  # noqa: F821
 import _snakelog  # noqa: E402
 
-from grainsound.waves_jobs import solve_linear_run  # noqa: E402
+from grainsound.waves.jobs import solve_linear_run  # noqa: E402
 
 _snakelog.setup(snakemake)  # noqa: F821
 solve_linear_run(snakemake.params.run, Path(snakemake.input.packing_h5), Path(snakemake.output.result))  # noqa: F821

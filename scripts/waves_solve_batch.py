@@ -2,8 +2,8 @@
 
     PYTHONPATH=$PWD .venv/bin/python scripts/waves_solve_batch.py config/thesis_3d.yaml
 
-Each run is :func:`grainsound.waves_jobs.solve_linear_run`, written to the path the rule
-``solve_waves_linear`` writes (``grainsound.paths.WAVES_LINEAR_RESULT``), skipped if it exists; the
+Each run is :func:`grainsound.waves.jobs.solve_linear_run`, written to the path the rule
+``solve_waves_linear`` writes (``analysis.layout.WAVES_LINEAR_RESULT``), skipped if it exists; the
 packings must exist (``snakemake ... --until build_packing``).  Afterwards ``snakemake`` aggregates
 and draws the figures as usual.  Why: on a loaded workstation the per-job start-up of Snakemake and
 the imports (10–40 s per job at load 10) dwarf a solve (0.3–1.6 s for 3200 spheres).
@@ -17,10 +17,10 @@ from pathlib import Path
 
 import yaml
 
-from grainsound import paths
-from grainsound.config import validate_config
-from grainsound.waves import expand, packing_sweep
-from grainsound.waves_jobs import solve_linear_run
+from analysis import layout
+from grainsound.common.config import validate_config
+from grainsound.waves.plan import expand, packing_sweep
+from grainsound.waves.jobs import solve_linear_run
 
 
 def main() -> None:
@@ -32,10 +32,10 @@ def main() -> None:
         raise SystemExit(f"{args.config}: engine is {config['engine']!r}; this batch is for engine: linear")
     start, done = time.perf_counter(), 0
     for run in expand(config):
-        out = Path(paths.WAVES_LINEAR_RESULT.format(name=config["name"], waves_id=run.run_id))
+        out = Path(layout.WAVES_LINEAR_RESULT.format(name=config["name"], waves_id=run.run_id))
         if out.exists():
             continue
-        packing = Path(paths.PACKING_H5.format(name=packing_sweep(config), packing_id=run.packing_id))  # packings_from
+        packing = Path(layout.PACKING_H5.format(name=packing_sweep(config), packing_id=run.packing_id))  # packings_from
         out.parent.mkdir(parents=True, exist_ok=True)
         solve_linear_run(run.as_dict(), packing, out)
         done += 1

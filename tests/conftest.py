@@ -10,11 +10,12 @@ import pytest
 import numpy as np
 
 from analysis.results import load_waves_run
-from grainsound import chain_jobs
-from grainsound.chain_validation import validation_run
-from grainsound.specs import ChainRun, WavesRun
-from grainsound.waves import absorber_damping
-from grainsound.waves_jobs import run_point as run_waves_job
+from grainsound.chain import jobs as chain_jobs
+from grainsound.chain.validation import validation_run
+from grainsound.chain.spec import ChainRun
+from grainsound.waves.spec import WavesRun
+from grainsound.waves.plan import absorber_damping
+from grainsound.waves.jobs import run_point as run_waves_job
 
 PROJECT = Path(__file__).resolve().parent.parent
 TEMPLATES = PROJECT / "lammps_inputs"
@@ -34,7 +35,7 @@ sweep:
 
 def make_run(omega_hat: float, gamma_hat: float, mode: str = "continuous", n_grains: int | None = None,
              amplitude: float = 1e-4) -> ChainRun:
-    """The validation run at (ω̂, γ̂) (:func:`grainsound.chain_validation.validation_run`)."""
+    """The validation run at (ω̂, γ̂) (:func:`grainsound.chain.validation.validation_run`)."""
     return validation_run(omega_hat, gamma_hat, mode, n_grains, amplitude)
 
 

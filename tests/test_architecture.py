@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from grainsound.architecture import find_cycle, import_graph, module_imports, nested_project_imports
+from grainsound.common.architecture import find_cycle, import_graph, module_imports, nested_project_imports
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -40,7 +40,7 @@ def test_analysis_needs_nothing_of_grainsound(graph):
 
 
 def test_specs_is_a_leaf(graph):
-    assert graph["grainsound.specs"] == set()
+    assert graph["grainsound.common.specs"] == set()
 
 
 def test_only_the_shim_imports_lammps():
@@ -56,7 +56,7 @@ def test_only_the_shim_imports_lammps():
 
 
 def test_every_registered_system_provides_the_interface():
-    from grainsound.systems import SYSTEMS
+    from grainsound.common.registry import SYSTEMS
 
     assert set(SYSTEMS) == {"chain", "fit", "packing", "waves"}
     for name, module in SYSTEMS.items():
@@ -67,21 +67,21 @@ def test_every_registered_system_provides_the_interface():
 
 
 def test_the_schema_offers_exactly_the_registered_systems():
-    from grainsound.config import load_schema
-    from grainsound.systems import SYSTEMS
+    from grainsound.common.config import load_schema
+    from grainsound.common.registry import SYSTEMS
 
     assert set(load_schema()["properties"]["system"]["enum"]) == set(SYSTEMS)
 
 
 def test_module_imports_sees_from_imports_of_modules():
     """`from grainsound import chain` is an edge to grainsound.chain (what the registry does)."""
-    top, _ = module_imports(ROOT)["grainsound.systems"]
-    assert {"grainsound.chain", "grainsound.packing", "grainsound.fit", "grainsound.specs"} <= top
+    top, _ = module_imports(ROOT)["grainsound.common.registry"]
+    assert {"grainsound.chain", "grainsound.packing", "grainsound.fit", "grainsound.common.specs"} <= top
 
 
 def test_the_documented_graph_is_the_current_one(graph):
-    from grainsound.architecture import mermaid
+    from grainsound.common.architecture import mermaid
 
     text = (ROOT / "docs" / "architecture.md").read_text()
     block = text.split("```mermaid\n", 1)[1].split("\n```", 1)[0]
-    assert block == mermaid(graph), "regenerate: .venv/bin/python scripts/import_graph.py"
+    assert block == mermaid(graph), "regenerate: .venv/bin/python scripts/tools/import_graph.py"

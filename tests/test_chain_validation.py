@@ -23,7 +23,7 @@ from __future__ import annotations
 import pytest
 
 from analysis.results import load_run
-from grainsound.chain_validation import CONTINUOUS_MATRIX, PULSE_MATRIX
+from grainsound.chain.validation import CONTINUOUS_MATRIX, PULSE_MATRIX
 from tests.conftest import make_run, run_points
 
 pytestmark = pytest.mark.lammps

@@ -6,10 +6,10 @@ from pathlib import Path
 
 import pytest
 
-from grainsound.chain import deck_variables
-from grainsound.chain import expand as expand_runs
-from grainsound.config import ConfigError, validate_config
-from grainsound.decks import DeckError, format_value, render_deck, template_variables
+from grainsound.chain.plan import deck_variables
+from grainsound.chain.plan import expand as expand_runs
+from grainsound.common.config import ConfigError, validate_config
+from grainsound.common.decks import DeckError, format_value, render_deck, template_variables
 from tests.conftest import TEMPLATE, TEMPLATES, make_run
 
 GOOD = {"name": "t", "system": "chain", "n_grains": 400,
@@ -227,7 +227,7 @@ def test_nan_from_yaml_is_refused_with_the_key():
 def test_packing_defaults_follow_the_dimension():
     """The 2D default channel factor W = 10 would give 1000 spheres a 10 d channel (refused: shorter
     than four walls); a 3D config gets W = 4 and validates, an explicit W is kept."""
-    from grainsound.packing import expand as expand_packings
+    from grainsound.packing.plan import expand as expand_packings
 
     three = validate_config({"name": "t", "system": "packing", "dimension": 3, "n_grains": 1000})
     assert three["packing"]["width_factor"] == 4.0

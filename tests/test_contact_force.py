@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from grainsound.lammps_shim import new_instance
+from grainsound.common.lammps_shim import new_instance
 
 pytestmark = pytest.mark.lammps
 

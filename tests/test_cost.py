@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 import yaml
 
-from grainsound.chain import expand, plan_chain_run
-from grainsound.config import load_schema, validate_config
-from grainsound.cost import RATES_FILE, estimate, fit_linear, load_rates, measured
+from grainsound.chain.plan import expand, plan_chain_run
+from grainsound.common.config import load_schema, validate_config
+from grainsound.common.cost import RATES_FILE, estimate, fit_linear, load_rates, measured
 from tests.conftest import PROJECT, SNAKEMAKE, TINY
 
 

@@ -19,10 +19,10 @@ import pytest
 
 from analysis.linear_response import chain_system, driven_response
 from analysis.theory import corrected_contact, q_hat_lattice, q_hat_lattice_verlet
-from grainsound.chain import deck_variables, expand, plan_chain_run
-from grainsound.chain_validation import validation_run
-from grainsound.config import load_config
-from grainsound.timestep import (STABILITY_SAFETY, integrator_error, jury_limit, plan_timestep,
+from grainsound.chain.plan import deck_variables, expand, plan_chain_run
+from grainsound.chain.validation import validation_run
+from grainsound.common.config import load_config
+from grainsound.common.timestep import (STABILITY_SAFETY, integrator_error, jury_limit, plan_timestep,
                                  stability_limit)
 
 OMEGAS = [1e-3, 0.05, 0.3, 0.9, 1.3, 1.9]

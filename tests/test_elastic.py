@@ -62,9 +62,9 @@ def test_disordered_packing_relaxes_below_affine_and_matches_the_plane_wave(tmp_
     pressure, 2.3 % at P̂ = 0.1; 5 % allowed for this small one)."""
     from analysis.linear_response import normal_modes, plane_wave_speeds
     from analysis.results import load_packing
-    from grainsound.packing_jobs import run_packing_job
-    from grainsound.specs import PackingRun
-    from grainsound.waves import packing_bounds
+    from grainsound.packing.jobs import run_packing_job
+    from grainsound.packing.spec import PackingRun
+    from grainsound.waves.plan import packing_bounds
 
     spec = PackingRun(name="t", dimension=2, n_grains=600, pressure_target=1e-2, seed=3)
     folder = tmp_path / spec.run_id
@@ -84,9 +84,10 @@ def test_disordered_packing_relaxes_below_affine_and_matches_the_plane_wave(tmp_
 def test_c_L_reaches_summary_csv(tmp_path):
     """The linear engine's job stores the packing's c_L, and waves_row (summary.csv) carries it."""
     from analysis.results import load_packing, load_waves_run, waves_row
-    from grainsound.packing_jobs import run_packing_job
-    from grainsound.specs import PackingRun, WavesRun
-    from grainsound.waves_jobs import solve_linear_run
+    from grainsound.packing.jobs import run_packing_job
+    from grainsound.packing.spec import PackingRun
+    from grainsound.waves.spec import WavesRun
+    from grainsound.waves.jobs import solve_linear_run
 
     spec = PackingRun(name="t", dimension=2, n_grains=300, pressure_target=1e-2, seed=1, width_factor=4.0)
     folder = tmp_path / "packings" / spec.run_id
@@ -115,8 +116,8 @@ def test_low_frequency_phase_speed_reaches_c_L(tmp_path):
     from analysis.linear_response import AbsorbingLayer, LinearSystem, driven_response
     from analysis.results import load_packing
     from analysis.waves import fit_field
-    from grainsound.packing_jobs import run_packing_job
-    from grainsound.specs import PackingRun
+    from grainsound.packing.jobs import run_packing_job
+    from grainsound.packing.spec import PackingRun
     from tests.conftest import PACKING_TEMPLATES
 
     spec = PackingRun(name="t", dimension=2, n_grains=600, pressure_target=0.1, seed=1)

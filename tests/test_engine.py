@@ -1,4 +1,4 @@
-"""Engine settings (issue 12 item 4): the deck variants of grainsound.engine and the equivalence of
+"""Engine settings (issue 12 item 4): the deck variants of grainsound.common.deck_variants and the equivalence of
 ``pair gran/hooke`` with ``pair granular`` for grains of equal mass."""
 
 from __future__ import annotations
@@ -9,11 +9,11 @@ import subprocess
 import numpy as np
 import pytest
 
-from grainsound.chain import deck_variables, plan_chain_run
-from grainsound.chain_validation import validation_run
-from grainsound.decks import render_deck
-from grainsound.engine import OUTPUT_ITEMS, commands, gran_hooke_gamma, no_output_deck, set_neighbor, strip_output
-from grainsound.lammps_shim import lmp_binary, new_instance
+from grainsound.chain.plan import deck_variables, plan_chain_run
+from grainsound.chain.validation import validation_run
+from grainsound.common.decks import render_deck
+from grainsound.common.deck_variants import OUTPUT_ITEMS, commands, gran_hooke_gamma, no_output_deck, set_neighbor, strip_output
+from grainsound.common.lammps_shim import lmp_binary, new_instance
 from tests.conftest import TEMPLATE
 
 pytestmark = pytest.mark.lammps
@@ -175,6 +175,6 @@ def test_gran_hooke_packing_is_granular_for_equal_masses_only(tmp_path, gamma):
 
 
 def test_contact_model_is_a_whitelisted_word():
-    from grainsound.decks import DeckError
+    from grainsound.common.decks import DeckError
     with pytest.raises(DeckError, match="contact_model"):
         _chain_deck(contact_model="gran/hooke\nshell rm -rf /")

@@ -202,7 +202,7 @@ def test_script_fit_data(tmp_path):
     out_json = tmp_path / "fit.json"
     stem = tmp_path / "fig" / "fit"
     subprocess.run(
-        [sys.executable, str(ROOT / "scripts" / "fit_data.py"), str(csv), str(out_json), str(stem), "1500"],
+        [sys.executable, str(ROOT / "scripts" / "tools" / "fit_data.py"), str(csv), str(out_json), str(stem), "1500"],
         check=True,
         cwd=ROOT,
     )

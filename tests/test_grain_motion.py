@@ -109,8 +109,8 @@ def test_packing_transient_rings_in_its_longitudinal_cavity_modes(tmp_path):
       ω̂_n ≪ ω̂ falls as (ω̂T_r)^-3; measured 38× on the 2000-disc packing)."""
     from analysis.elastic import longitudinal_modulus
     from analysis.results import load_packing
-    from grainsound.packing_jobs import run_packing_job
-    from grainsound.specs import PackingRun
+    from grainsound.packing.jobs import run_packing_job
+    from grainsound.packing.spec import PackingRun
     from tests.conftest import PACKING_TEMPLATES
 
     spec = PackingRun(name="t", dimension=2, n_grains=600, pressure_target=1e-2, seed=3)

@@ -12,8 +12,8 @@ import pytest
 from analysis.health import ENERGY_RTOL, read_dump_frame, read_energy
 from analysis.results import load_run, summary_row
 from analysis.signals import read_dump_positions
-from grainsound.chain_jobs import extract_run
-from grainsound.timestep import plan_timestep
+from grainsound.chain.jobs import extract_run
+from grainsound.common.timestep import plan_timestep
 from tests.conftest import make_run, run_points
 
 pytestmark = pytest.mark.lammps

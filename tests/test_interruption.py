@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from analysis.results import load_run
-from grainsound.chain_jobs import execute_run, extract_run, render_run
+from grainsound.chain.jobs import execute_run, extract_run, render_run
 from tests.conftest import TEMPLATE, make_run, run_point
 
 pytestmark = pytest.mark.lammps
@@ -25,7 +25,7 @@ RUN = dataclasses.replace(make_run(1.0, 0.02, n_grains=2000), dashpot_correction
 
 
 def _start(folder: Path) -> subprocess.Popen:
-    code = ("import sys; from pathlib import Path; from grainsound.chain_jobs import execute_run; "
+    code = ("import sys; from pathlib import Path; from grainsound.chain.jobs import execute_run; "
             f"f = Path({str(folder)!r}); "
             "execute_run(f / 'in.chain.lmp', f / 'params.json', f / 'run.json', f / 'log.lammps')")
     return subprocess.Popen([sys.executable, "-c", code])

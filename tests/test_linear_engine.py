@@ -9,10 +9,10 @@ import pandas as pd
 import pytest
 
 from analysis.results import SUMMARY_COLUMNS, load_run, summary_row
-from grainsound.chain import expand
-from grainsound.chain_jobs import solve_linear_run
-from grainsound.chain_validation import CONTINUOUS_MATRIX
-from grainsound.config import ConfigError, validate_config
+from grainsound.chain.plan import expand
+from grainsound.chain.jobs import solve_linear_run
+from grainsound.chain.validation import CONTINUOUS_MATRIX
+from grainsound.common.config import ConfigError, validate_config
 from tests.conftest import PROJECT, SNAKEMAKE, TINY
 
 

@@ -433,8 +433,8 @@ def test_chain_density_of_states_and_debye_departure():
 
 def _build_packing(folder: Path, dimension: int, pressure: float):
     from analysis.results import load_packing
-    from grainsound.packing_jobs import run_packing_job
-    from grainsound.specs import PackingRun
+    from grainsound.packing.jobs import run_packing_job
+    from grainsound.packing.spec import PackingRun
     from tests.conftest import PACKING_TEMPLATES
 
     run = PackingRun(name="test", dimension=dimension, n_grains=256, pressure_target=pressure, seed=1,
@@ -457,7 +457,7 @@ class _LammpsForces:
     contact law; forces in id order (= the packing's grain order)."""
 
     def __init__(self, data_file: Path, dimension: int, gamma: float):
-        from grainsound import lammps_shim
+        from grainsound.common import lammps_shim
 
         self.lmp = lammps_shim.new_instance(["-screen", "none", "-log", "none", "-nocite"])
         for line in ("units lj", f"dimension {dimension}", "atom_style sphere", "atom_modify map array",

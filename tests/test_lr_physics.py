@@ -139,7 +139,7 @@ def test_lammps_cost_estimate_counts_steps():
     # table; the corrected dashpot's 32 would count the same way);
     # a channel with L/ĉ = 9 periods plus 3 + 2 + 4 periods lasts 18 periods = 2304 steps.
     period = 2 * math.pi
-    from grainsound.timestep import plan_timestep
+    from grainsound.common.timestep import plan_timestep
 
     step = plan_timestep(1.0, 0.01, 1e-3, corrected=False)
     cost = lammps_cost_estimate(1.0, step.dt_hat, 1000, 9 * period * 0.5, 0.5, 1e7, limited_by=step.limited_by)

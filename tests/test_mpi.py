@@ -3,7 +3,7 @@
 sets it.  The chain's 1-vs-2-rank agreement is in test_execution.py.
 
 The ranks are started as every LAMMPS run is (``lammps_shim.mpi_argv``: the wheel's mpiexec here);
-timings are not tested (docs/performance.md, scripts/benchmark_scaling.py).
+timings are not tested (docs/performance.md, scripts/benchmarks/scaling.py).
 """
 
 from __future__ import annotations
@@ -16,12 +16,13 @@ import numpy as np
 import pytest
 
 from analysis.results import load_packing, load_waves_run
-from grainsound.config import ConfigError, validate_config
-from grainsound.execution import GRAINS_PER_RANK, auto_ranks, mpi_ranks
-from grainsound.packing_jobs import run_packing_job
-from grainsound.packing_protocol import STATIC_KE_PER_GRAIN
-from grainsound.specs import PackingRun, WavesRun
-from grainsound.waves_jobs import run_point
+from grainsound.common.config import ConfigError, validate_config
+from grainsound.common.execution import GRAINS_PER_RANK, auto_ranks, mpi_ranks
+from grainsound.packing.jobs import run_packing_job
+from grainsound.packing.protocol import STATIC_KE_PER_GRAIN
+from grainsound.packing.spec import PackingRun
+from grainsound.waves.spec import WavesRun
+from grainsound.waves.jobs import run_point
 from tests.conftest import PACKING_TEMPLATES, PROJECT, SNAKEMAKE, TEMPLATES
 
 #: Small enough for seconds, large enough that 2 ranks each own a slab several contact lengths wide.
@@ -86,7 +87,7 @@ def test_a_packing_on_two_ranks_passes_the_same_checks(tmp_path, dim):
 @pytest.mark.lammps
 def test_a_failure_on_two_ranks_is_reported_once_with_its_reason(tmp_path):
     """A protocol failure on 2 ranks raises the same PackingFailed as on 1 rank (rank 0 reports it)."""
-    from grainsound.packing_protocol import PackingFailed
+    from grainsound.packing.protocol import PackingFailed
 
     run = PackingRun(name="t", dimension=2, n_grains=N_GRAINS[2], pressure_target=1e-4, seed=1, max_cycles=2)
     with pytest.raises(PackingFailed, match=r"pressure not within 0.002 of P̂ = 0.0001 after 2 cycles"):

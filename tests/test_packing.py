@@ -13,13 +13,13 @@ import numpy as np
 import pytest
 
 from analysis.packing import JAMMING_PHI, contact_network, packing_stats, rattler_mask, virial_stress
-from grainsound.config import ConfigError, validate_config
-from grainsound.packing import expand as expand_packings
-from grainsound.packing import initial_configuration, species_diameters
-from grainsound.packing_jobs import run_packing_job
-from grainsound.packing_protocol import STATIC_KE_PER_GRAIN, PackingFailed
-from grainsound.pressure_control import PressureController
-from grainsound.specs import PackingRun
+from grainsound.common.config import ConfigError, validate_config
+from grainsound.packing.plan import expand as expand_packings
+from grainsound.packing.plan import initial_configuration, species_diameters
+from grainsound.packing.jobs import run_packing_job
+from grainsound.packing.protocol import STATIC_KE_PER_GRAIN, PackingFailed
+from grainsound.packing.pressure_control import PressureController
+from grainsound.packing.spec import PackingRun
 from tests.conftest import PACKING_TEMPLATES
 
 # ---------------------------------------------------------------------------------------
@@ -241,7 +241,7 @@ def test_same_seed_same_packing_and_data_file_reads(tmp_path):
     import MDAnalysis as mda
 
     from analysis.results import load_packing
-    from grainsound import lammps_shim
+    from grainsound.common import lammps_shim
 
     a = load_packing(_build((2, 1e-2, 5, tmp_path / "a")))
     b = load_packing(_build((2, 1e-2, 5, tmp_path / "b")))

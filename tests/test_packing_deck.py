@@ -13,7 +13,7 @@ import h5py
 import numpy as np
 import pytest
 
-from grainsound.decks import DeckError, render_deck, template_variables
+from grainsound.common.decks import DeckError, render_deck, template_variables
 from tests.conftest import PACKING_TEMPLATES, TEMPLATES
 
 DECK = PACKING_TEMPLATES["packing"]
@@ -21,7 +21,7 @@ DECK = PACKING_TEMPLATES["packing"]
 
 def _hand_run(folder: Path, deck: Path, **variables) -> str:
     """Run ``deck`` with the wheel's lmp binary in ``folder``, as a user would; return its log."""
-    from grainsound import lammps_shim
+    from grainsound.common import lammps_shim
 
     binary, env = lammps_shim.lmp_binary()
     argv = [binary, "-in", str(deck), "-log", "log.lammps", "-screen", "none", "-nocite"]
@@ -38,7 +38,7 @@ def _reread_pressure(data: Path, dimension: int) -> tuple[float, np.ndarray, np.
     """Independent read: a fresh LAMMPS instance reads the data file (with its harmonic/cut Pair
     Coeffs) and evaluates `compute pressure NULL virial` once (`run 0`); returns P, the diagonal
     stress and the diameters."""
-    from grainsound import lammps_shim
+    from grainsound.common import lammps_shim
 
     lmp = lammps_shim.new_instance(["-screen", "none", "-log", "none", "-nocite"])
     try:
@@ -132,8 +132,8 @@ def test_pipeline_refines_the_deck_and_records_where_it_landed(tmp_path):
     landing pressure, stored as /protocol deck_pressure, within 2 % (it is within 1 % unless the
     deck ran out of cycles, which it does not here)."""
     from analysis.results import load_packing
-    from grainsound.packing_jobs import run_packing_job
-    from grainsound.specs import PackingRun
+    from grainsound.packing.jobs import run_packing_job
+    from grainsound.packing.spec import PackingRun
 
     run = PackingRun(name="t", dimension=2, n_grains=256, pressure_target=1e-2, seed=1)
     run_packing_job(run.as_dict(), tmp_path / "packing.h5", tmp_path / "packing.data", tmp_path / "log.lammps",

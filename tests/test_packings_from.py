@@ -15,10 +15,11 @@ import pytest
 
 from tests.conftest import PACKING_TEMPLATES, PROJECT, SNAKEMAKE
 
-from grainsound import packing, waves
-from grainsound.config import validate_config
-from grainsound.packing_jobs import run_packing_job
-from grainsound.specs import ConfigError
+from grainsound import waves
+from grainsound.common.registry import runs_to_build
+from grainsound.common.config import validate_config
+from grainsound.packing.jobs import run_packing_job
+from grainsound.common.specs import ConfigError
 from tests.test_waves import TINY_WAVES
 
 pytestmark = pytest.mark.lammps
@@ -43,7 +44,7 @@ def _snakemake(work, config_text, *extra, name="cfg.yaml", targets=()):
 def built(tmp_path_factory):
     """The builder sweep's packing, built by the real packing job where that sweep's rule puts it."""
     work = tmp_path_factory.mktemp("reuse")
-    (spec,) = packing.expand(validate_config(_config(BUILDER)))
+    (spec,) = runs_to_build("packing", validate_config(_config(BUILDER)))
     folder = work / "results" / "builder" / "packings" / spec.run_id
     run_packing_job(spec.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
                     PACKING_TEMPLATES, progress=lambda message: None)
@@ -111,7 +112,7 @@ def test_packings_from_is_ignored_unless_set(built, monkeypatch):
     monkeypatch.chdir(built)
     config = validate_config(_config(BUILDER))
     assert config["packings_from"] is None
-    assert [p.run_id for p in packing.expand(config)] == [PACKING]
+    assert [p.run_id for p in runs_to_build("packing", config)] == [PACKING]
     reuse = validate_config(_config(REUSER))
-    assert packing.expand(reuse) == [] and waves.packing_sweep(reuse) == "builder"
+    assert runs_to_build("packing", reuse) == [] and waves.packing_sweep(reuse) == "builder"
     assert waves.result_files(reuse) == [f"results/reuser/waves/{PACKING}_w1_g1_bonds/result.h5"]

@@ -1,6 +1,6 @@
 """Issue 12: per-point chain size and sampled health sums.
 
-* The sizing rule (:func:`grainsound.chain.sized_chain`): n_grains is an upper bound, the plan
+* The sizing rule (:func:`grainsound.chain.plan.sized_chain`): n_grains is an upper bound, the plan
   records the simulated N and why, the deck simulates exactly that N.
 * The 9-point performance sweep (``config/perf_sweep.yaml``) at its sized N, through the production
   steps: the same tolerances as the validation matrix (k̂ 1 %, α̂ 2 % against the exact lattice;
@@ -24,8 +24,8 @@ import yaml
 from analysis.extract import MAX_REFLECTION
 from analysis.health import ENERGY_RTOL, strided_sum_correction
 from analysis.results import load_run
-from grainsound.chain import deck_variables, plan_chain_run, sized_chain
-from grainsound.chain_validation import CONTINUOUS_MATRIX
+from grainsound.chain.plan import deck_variables, plan_chain_run, sized_chain
+from grainsound.chain.validation import CONTINUOUS_MATRIX
 from tests.conftest import PROJECT, make_run, run_points
 
 PERF = yaml.safe_load((PROJECT / "config" / "perf_sweep.yaml").read_text())

@@ -22,7 +22,7 @@ import pytest
 from tests.conftest import SNAKEMAKE, TINY
 from tests.slurm_cluster import LocalCluster, missing_programs
 
-from grainsound import lammps_shim
+from grainsound.common import lammps_shim
 
 PROJECT = Path(__file__).resolve().parent.parent
 WORKFLOW_PARTS = ("Snakefile", "workflow", "scripts", "lammps_inputs", "config", "data")
@@ -76,7 +76,7 @@ def test_lmp_argv_uses_srun_inside_a_slurm_allocation(fake_srun):
     # an allocation without srun on the PATH falls back to mpiexec as well
     assert lammps_shim.lmp_argv(2, {"SLURM_JOB_ID": "42", "PATH": "/nonexistent"}) == outside
     # the packing protocol's Python driver takes the same path (mpi_argv): one launcher for both
-    driver = [sys.executable, "-m", "grainsound.packing_protocol", "job.json"]
+    driver = [sys.executable, "-m", "grainsound.packing.protocol", "job.json"]
     assert lammps_shim.mpi_argv(driver, 2, inside) == [str(fake_srun), "-n", "2", "--mpi=pmi2", "--exact", *driver]
     assert lammps_shim.mpi_argv(driver, 2, {"PATH": str(fake_srun.parent)}) == outside[:3] + driver
     assert lammps_shim.mpi_argv(driver, 1, inside) == driver

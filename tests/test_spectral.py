@@ -19,8 +19,8 @@ from tests.conftest import TEMPLATE
 from analysis.signals import ChainSignal
 from analysis.spectral import chain_spectral_ratio, light_cone_window_end, slab_series, spectral_ratio
 from analysis.theory import q_hat_lattice, q_hat_lattice_verlet
-from grainsound import chain_jobs
-from grainsound.specs import ChainRun
+from grainsound.chain import jobs as chain_jobs
+from grainsound.chain.spec import ChainRun
 
 
 def _synthetic_chain(gamma_hat, n_record=12800, reflect_at=None, grains=np.arange(2, 60), omega0=1.0):
@@ -192,12 +192,13 @@ def packing_pulse(tmp_path_factory):
 
     from analysis.results import load_packing
     from analysis.signals import read_dump_positions
-    from grainsound.decks import render_deck
-    from grainsound.packing_jobs import run_packing_job
-    from grainsound.runner import atomic_write_text
-    from grainsound.specs import PackingRun, WavesRun
-    from grainsound.waves import deck_variables, packing_bounds, plan_waves_run
-    from grainsound.waves_jobs import execute_run
+    from grainsound.common.decks import render_deck
+    from grainsound.packing.jobs import run_packing_job
+    from grainsound.common.runner import atomic_write_text
+    from grainsound.packing.spec import PackingRun
+    from grainsound.waves.spec import WavesRun
+    from grainsound.waves.plan import deck_variables, packing_bounds, plan_waves_run
+    from grainsound.waves.jobs import execute_run
 
     spec = PackingRun(name="t", dimension=2, n_grains=600, pressure_target=1e-2, seed=3)
     base = tmp_path_factory.mktemp("packing_pulse")
@@ -211,7 +212,7 @@ def packing_pulse(tmp_path_factory):
                    absorber_strength=1.0, pulse_cycles=1.0, pulse_peak_factor=3.0)
     # the production plan refuses this channel for a reflection-free pulse window (too short); the
     # timestep is the one every run on this packing at ω̂ gets, the record is set by hand
-    # (uncorrected, as every pulse runs: grainsound.waves._packing_timestep)
+    # (uncorrected, as every pulse runs: grainsound.waves.plan._packing_timestep)
     plan = plan_waves_run(dataclasses.replace(run, mode="continuous", dashpot_correction=False), bounds)
     n_steps = int(math.ceil(800.0 / (2 * math.pi / run.omega_hat))) * plan.timestep.steps_per_period
     rf = base / run.run_id
@@ -243,7 +244,7 @@ def test_packing_pulse_matches_the_time_discrete_linear_solve(packing_pulse):
     from analysis.linear_response import LinearSystem, driven_response
     from analysis.spectral import packing_spectral_ratio
     from analysis.waves import fit_slabs, slab_medians
-    from grainsound.waves import WALL_SKIP, absorber_damping
+    from grainsound.waves.plan import WALL_SKIP, absorber_damping
 
     packing, bounds, run, dt_hat, t, u, x0 = packing_pulse
     walls = np.asarray(packing.grains["walls"])

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from grainsound.timestep import jury_limit, plan_timestep, stability_limit
+from grainsound.common.timestep import jury_limit, plan_timestep, stability_limit
 
 GAMMAS = [0.0, 0.01, 1.0, 2.0, 40.0, 550.0]
 

@@ -19,13 +19,15 @@ from tests.conftest import PACKING_TEMPLATES, SNAKEMAKE, TEMPLATES
 from analysis.results import load_packing, load_waves_run
 from analysis.theory import q_hat_lattice_verlet
 from analysis.waves import fit_slabs
-from grainsound.config import validate_config
-from grainsound.lattice import write_square_lattice
-from grainsound.lammps_shim import lmp_binary
-from grainsound.packing_jobs import run_packing_job
-from grainsound.specs import ConfigError, PackingRun, WavesRun
-from grainsound.waves import packing_bounds
-from grainsound.waves_jobs import render_run, run_point
+from grainsound.common.config import validate_config
+from grainsound.packing.lattice import write_square_lattice
+from grainsound.common.lammps_shim import lmp_binary
+from grainsound.packing.jobs import run_packing_job
+from grainsound.common.specs import ConfigError
+from grainsound.packing.spec import PackingRun
+from grainsound.waves.spec import WavesRun
+from grainsound.waves.plan import packing_bounds
+from grainsound.waves.jobs import render_run, run_point
 
 PROJECT = Path(__file__).resolve().parent.parent
 WAVES_TEMPLATE = TEMPLATES / "waves.lmp"

@@ -20,10 +20,11 @@ from analysis.health import WAVES_ENERGY_RTOL
 from analysis.linear_response import LinearSystem, bonded_pairs, driven_response, stiffness_matrix
 from analysis.results import load_packing, load_waves_run
 from analysis.waves import fit_slabs
-from grainsound.packing_data import write_bonded_data
-from grainsound.packing_jobs import run_packing_job
-from grainsound.specs import PackingRun, WavesRun
-from grainsound.waves_jobs import run_point
+from grainsound.packing.data import write_bonded_data
+from grainsound.packing.jobs import run_packing_job
+from grainsound.packing.spec import PackingRun
+from grainsound.waves.spec import WavesRun
+from grainsound.waves.jobs import run_point
 
 
 @pytest.fixture(scope="module")
@@ -183,7 +184,7 @@ def test_low_pressure_contact_opens_in_the_contact_network_but_the_bond_holds(tm
 
 def test_linear_engine_solves_the_bonded_network(packing, tmp_path):
     """engine: linear with waves.network: bonds solves the network without pre-stress (its own run id)."""
-    from grainsound.waves_jobs import solve_linear_run
+    from grainsound.waves.jobs import solve_linear_run
 
     spec, folder = packing
     fits = {}

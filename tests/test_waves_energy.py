@@ -22,9 +22,10 @@ from tests.conftest import PACKING_TEMPLATES
 from analysis.health import WAVES_ENERGY_RTOL, waves_energy_balance
 from analysis.linear_response import LinearSystem, driven_response, time_discrete_factors
 from analysis.results import load_packing
-from grainsound.packing_jobs import run_packing_job
-from grainsound.specs import PackingRun, WavesRun
-from grainsound.waves import absorber_damping
+from grainsound.packing.jobs import run_packing_job
+from grainsound.packing.spec import PackingRun
+from grainsound.waves.spec import WavesRun
+from grainsound.waves.plan import absorber_damping
 
 
 @pytest.fixture(scope="module")

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from analysis.waves import fit_field
-from grainsound.config import validate_config
-from grainsound.specs import ConfigError
-from grainsound.waves import expand
+from grainsound.common.config import validate_config
+from grainsound.common.specs import ConfigError
+from grainsound.waves.plan import expand
 
 BASE = {"name": "t", "system": "waves", "engine": "linear", "dimension": 2, "n_grains": 400,
         "packing": {"width_factor": 5}, "waves": {"absorber_length": 15.0},

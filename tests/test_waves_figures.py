@@ -64,8 +64,8 @@ def test_dispersion_panels_draw_flagged_points_hollow_and_reuse_an_axis(tmp_path
 
 
 def test_figure_runs_and_targets():
-    from grainsound.config import validate_config
-    from grainsound.waves import figure_runs, targets
+    from grainsound.common.config import validate_config
+    from grainsound.waves.plan import figure_runs, targets
 
     config = validate_config({"name": "t", "system": "waves", "engine": "linear", "dimension": 2, "n_grains": 400,
                               "packing": {"width_factor": 5}, "waves": {"absorber_length": 15.0},

@@ -17,8 +17,9 @@ from tests.conftest import PACKING_TEMPLATES, run_waves_point
 from analysis.linear_response import LinearSystem, driven_response
 from analysis.results import load_packing
 from analysis.waves import fit_slabs
-from grainsound.packing_jobs import run_packing_job
-from grainsound.specs import PackingRun, WavesRun
+from grainsound.packing.jobs import run_packing_job
+from grainsound.packing.spec import PackingRun
+from grainsound.waves.spec import WavesRun
 
 pytestmark = pytest.mark.lammps
 
@@ -97,7 +98,7 @@ def test_corrected_run_matches_the_continuous_solve(compared, omega_hat, gamma_h
     the uncorrected scheme at the same Δt̂ would be, by ≥ 5× in k̂ and α̂ (measured in the output);
     (2) its distance from the continuous solve is the predicted residual to within the run's own
     departure from the time-discrete solve (the 5e-3 slab tolerance above, measured ~1e-4);
-    (3) the planner's estimate of the residual (grainsound.waves.prestress_residual, the plan's
+    (3) the planner's estimate of the residual (grainsound.waves.plan.prestress_residual, the plan's
     integrator_error) bounds the predicted residual."""
     result, z_lmp, z_disc, used, run, z_exact, z_raw = compared[(omega_hat, gamma_hat)]
     f, plan = result.fit, result.plan

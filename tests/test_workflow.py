@@ -13,7 +13,7 @@ import pytest
 from tests.conftest import SNAKEMAKE, TINY
 
 from analysis.results import load_run
-from grainsound.lammps_shim import lmp_executable
+from grainsound.common.lammps_shim import lmp_executable
 
 pytestmark = pytest.mark.lammps
 

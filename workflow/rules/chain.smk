@@ -1,4 +1,4 @@
-# system: chain — the 1D chain (grainsound/chain.py): render a deck per run, run LAMMPS, extract
+# system: chain — the 1D chain (grainsound/chain/plan.py): render a deck per run, run LAMMPS, extract
 # α̂ and k̂, aggregate summary.csv, draw the sweep's figures.
 from grainsound import chain as chain_system
 
@@ -16,14 +16,14 @@ rule render_chain_deck:
     input:
         template=str(TEMPLATES / "chain.lmp"),
     output:
-        deck=paths.DECK,
-        params=paths.PARAMS,
+        deck=layout.DECK,
+        params=layout.PARAMS,
     params:
         run=CHAIN_RUNS.params,
     log:
-        paths.LOGS.replace("{rule}", "render"),
+        layout.LOGS.replace("{rule}", "render"),
     benchmark:
-        paths.BENCHMARKS.replace("{rule}", "render")
+        layout.BENCHMARKS.replace("{rule}", "render")
     # one run's jobs are one cluster job; the slurm profile's group-components batches runs
     group:
         "chain_run"
@@ -35,21 +35,21 @@ rule render_chain_deck:
 
 rule run_chain:
     input:
-        deck=paths.DECK,
-        params=paths.PARAMS,
+        deck=layout.DECK,
+        params=layout.PARAMS,
     output:
-        run_json=paths.RUN_JSON,
-        signal=paths.SIGNAL_DUMP,
-        initial=paths.INITIAL_DUMP,
-        drive=paths.DRIVE_TXT,
-        final=paths.FINAL_DUMP,
-        energy=paths.ENERGY_TXT,
-        health=paths.HEALTH_TXT,
+        run_json=layout.RUN_JSON,
+        signal=layout.SIGNAL_DUMP,
+        initial=layout.INITIAL_DUMP,
+        drive=layout.DRIVE_TXT,
+        final=layout.FINAL_DUMP,
+        energy=layout.ENERGY_TXT,
+        health=layout.HEALTH_TXT,
     log:
-        script=paths.LOGS.replace("{rule}", "run"),
-        lammps=paths.LAMMPS_LOG,
+        script=layout.LOGS.replace("{rule}", "run"),
+        lammps=layout.LAMMPS_LOG,
     benchmark:
-        paths.BENCHMARKS.replace("{rule}", "run")
+        layout.BENCHMARKS.replace("{rule}", "run")
     threads: CHAIN_JOBS.threads
     # mpi_ranks for the local scheduler and the logs; tasks/cpus_per_task/mpi for the slurm executor:
     # one SLURM task per rank, one core per task (not threads × ranks); a serial run leaves them unset.
@@ -70,20 +70,20 @@ rule run_chain:
 
 rule extract_chain:
     input:
-        deck=paths.DECK,
-        params=paths.PARAMS,
-        run_json=paths.RUN_JSON,
-        signal=paths.SIGNAL_DUMP,
-        initial=paths.INITIAL_DUMP,
-        final=paths.FINAL_DUMP,
-        energy=paths.ENERGY_TXT,
-        health=paths.HEALTH_TXT,
+        deck=layout.DECK,
+        params=layout.PARAMS,
+        run_json=layout.RUN_JSON,
+        signal=layout.SIGNAL_DUMP,
+        initial=layout.INITIAL_DUMP,
+        final=layout.FINAL_DUMP,
+        energy=layout.ENERGY_TXT,
+        health=layout.HEALTH_TXT,
     output:
-        result=paths.RESULT,
+        result=layout.RESULT,
     log:
-        paths.LOGS.replace("{rule}", "extract"),
+        layout.LOGS.replace("{rule}", "extract"),
     benchmark:
-        paths.BENCHMARKS.replace("{rule}", "extract")
+        layout.BENCHMARKS.replace("{rule}", "extract")
     group:
         "chain_run"
     conda:
@@ -95,13 +95,13 @@ rule extract_chain:
 # engine: linear — the same runs from the frequency-domain solve (no deck, no LAMMPS)
 rule solve_chain_linear:
     output:
-        result=paths.LINEAR_RESULT,
+        result=layout.LINEAR_RESULT,
     params:
         run=CHAIN_RUNS.params,
     log:
-        paths.LOGS.replace("{rule}", "solve_linear"),
+        layout.LOGS.replace("{rule}", "solve_linear"),
     benchmark:
-        paths.BENCHMARKS.replace("{rule}", "solve_linear")
+        layout.BENCHMARKS.replace("{rule}", "solve_linear")
     group:
         "chain_run"
     conda:
@@ -114,12 +114,12 @@ rule aggregate_sweep:
     input:
         results=chain_system.result_files(config),
     output:
-        summary=paths.SUMMARY,
-        timings=paths.TIMINGS,
+        summary=layout.SUMMARY,
+        timings=layout.TIMINGS,
     log:
-        paths.rule_log("aggregate"),
+        layout.rule_log("aggregate"),
     benchmark:
-        paths.rule_benchmark("aggregate")
+        layout.rule_benchmark("aggregate")
     conda:
         "../envs/grainsound.yaml"
     script:
@@ -128,19 +128,19 @@ rule aggregate_sweep:
 
 rule sweep_figures:
     input:
-        summary=paths.SUMMARY,
+        summary=layout.SUMMARY,
         results=chain_system.result_files(config),
     output:
-        dispersion=report(paths.figure("dispersion"), caption="../report/dispersion.rst", category="Sweep"),
-        snapshot=report(paths.figure("snapshot"), caption="../report/snapshot.rst", category="Sweep"),
-        profile=report(paths.figure("profile"), caption="../report/profile.rst", category="Sweep"),
-        pdf=[paths.figure(fig, "pdf") for fig in paths.FIGURE_NAMES],
+        dispersion=report(layout.figure("dispersion"), caption="../report/dispersion.rst", category="Sweep"),
+        snapshot=report(layout.figure("snapshot"), caption="../report/snapshot.rst", category="Sweep"),
+        profile=report(layout.figure("profile"), caption="../report/profile.rst", category="Sweep"),
+        pdf=[layout.figure(fig, "pdf") for fig in layout.FIGURE_NAMES],
     params:
         name=NAME,
     log:
-        paths.rule_log("figures"),
+        layout.rule_log("figures"),
     benchmark:
-        paths.rule_benchmark("figures")
+        layout.rule_benchmark("figures")
     conda:
         "../envs/grainsound.yaml"
     script:

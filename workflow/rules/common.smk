@@ -4,11 +4,11 @@ import re
 import sys
 from pathlib import Path
 
-from grainsound import paths
-from grainsound.config import ConfigError, load_schema, validate_config
-from grainsound.execution import LammpsJobs
-from grainsound.results_guard import quarantine_incomplete
-from grainsound.systems import SpecTable, get_system
+from analysis import layout
+from grainsound.common.config import ConfigError, load_schema, validate_config
+from grainsound.common.execution import LammpsJobs
+from grainsound.common.results_guard import quarantine_incomplete
+from grainsound.common.registry import SYSTEMS, SpecTable, get_system, runs_to_build
 
 try:
     config = validate_config(config, load_schema(Path(workflow.basedir) / "workflow/schemas/config.schema.yaml"))
@@ -17,12 +17,14 @@ except ConfigError as exc:
 
 NAME = config["name"]
 SYSTEM = get_system(config["system"])
+#: Every registered system: the Snakefile includes workflow/rules/<system>.smk for each.
+SYSTEM_NAMES = sorted(SYSTEMS)
 #: The deck templates, absolute so that --directory elsewhere still finds them.
 TEMPLATES = Path(workflow.basedir) / "lammps_inputs"
 
 
 # How a LAMMPS job is executed is not what it is: each system's rules take threads:/resources: from
-# a grainsound.execution.LammpsJobs over its runs (rank count from resources.mpi_ranks, or `auto`
+# a grainsound.common.execution.LammpsJobs over its runs (rank count from resources.mpi_ranks, or `auto`
 # from the job's grain count), never from params.
 
 

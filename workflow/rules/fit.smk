@@ -6,19 +6,19 @@ rule fit_sediment_data:
     input:
         data=config["fit"]["data"],
     output:
-        json=paths.FIT_JSON,
-        figure=report(f"{paths.FIT_FIGURE}.png", caption="../report/fit.rst", category="Fit"),
-        figure_pdf=f"{paths.FIT_FIGURE}.pdf",
-        models=report(f"{paths.MODELS_FIGURE}.png", caption="../report/models.rst", category="Fit"),
-        models_pdf=f"{paths.MODELS_FIGURE}.pdf",
+        json=layout.FIT_JSON,
+        figure=report(f"{layout.FIT_FIGURE}.png", caption="../report/fit.rst", category="Fit"),
+        figure_pdf=f"{layout.FIT_FIGURE}.pdf",
+        models=report(f"{layout.MODELS_FIGURE}.png", caption="../report/models.rst", category="Fit"),
+        models_pdf=f"{layout.MODELS_FIGURE}.pdf",
     params:
         c_water=config["fit"]["c_water_m_s"],
         c0=config["fit"]["c0_m_s"],
         f_star=config["fit"]["f_star_hz"],
     log:
-        paths.rule_log("fit"),
+        layout.rule_log("fit"),
     benchmark:
-        paths.rule_benchmark("fit")
+        layout.rule_benchmark("fit")
     conda:
         "../envs/grainsound.yaml"
     script:

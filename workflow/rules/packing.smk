@@ -1,9 +1,10 @@
-# system: packing — jammed 2D/3D packings at target pressures (grainsound/packing.py): build each
+# system: packing — jammed 2D/3D packings at target pressures (grainsound/packing/plan.py): build each
 # packing, aggregate packings.csv, one force-network figure per packing and the sweep figure.
 from grainsound import packing as packing_system
 
-# every validated value of each packing: its identity
-PACKINGS = SpecTable(packing_system.expand(config), "packing_id")
+# every validated value of each packing the sweep builds (a packing sweep's own, or those a system
+# that consumes packings asks for): its identity
+PACKINGS = SpecTable(runs_to_build(packing_system.SYSTEM, config), "packing_id")
 # how each build executes (threads/tasks from resources.mpi_ranks or its grain count)
 PACKING_JOBS = LammpsJobs(config["resources"], PACKINGS)
 
@@ -17,15 +18,15 @@ rule build_packing:
         deck=str(TEMPLATES / "packing.lmp"),
         check_deck=str(TEMPLATES / "packing_check.lmp"),
     output:
-        h5=paths.PACKING_H5,
-        data=paths.PACKING_DATA,
+        h5=layout.PACKING_H5,
+        data=layout.PACKING_DATA,
     params:
         packing=PACKINGS.params,
     log:
-        script=paths.rule_log("packing", "packing_id"),
-        lammps=paths.PACKING_LAMMPS_LOG,
+        script=layout.rule_log("packing", "packing_id"),
+        lammps=layout.PACKING_LAMMPS_LOG,
     benchmark:
-        paths.rule_benchmark("packing", "packing_id")
+        layout.rule_benchmark("packing", "packing_id")
     # the LAMMPS driver on `threads` MPI ranks (srun under SLURM, mpiexec locally), as run_chain
     threads: PACKING_JOBS.threads
     resources:
@@ -45,11 +46,11 @@ rule aggregate_packings:
     input:
         packing_system.result_files(config),
     output:
-        paths.PACKINGS_CSV,
+        layout.PACKINGS_CSV,
     log:
-        paths.rule_log("aggregate_packings"),
+        layout.rule_log("aggregate_packings"),
     benchmark:
-        paths.rule_benchmark("aggregate_packings")
+        layout.rule_benchmark("aggregate_packings")
     conda:
         "../envs/grainsound.yaml"
     script:
@@ -58,15 +59,15 @@ rule aggregate_packings:
 
 rule packing_figure:
     input:
-        paths.PACKING_H5,
+        layout.PACKING_H5,
     output:
-        png=report(f"{paths.PACKING_FIGURE}.png", caption="../report/packing.rst", category="Packings",
+        png=report(f"{layout.PACKING_FIGURE}.png", caption="../report/packing.rst", category="Packings",
                    subcategory="{packing_id}"),
-        pdf=f"{paths.PACKING_FIGURE}.pdf",
+        pdf=f"{layout.PACKING_FIGURE}.pdf",
     log:
-        paths.rule_log("packing_figure", "packing_id"),
+        layout.rule_log("packing_figure", "packing_id"),
     benchmark:
-        paths.rule_benchmark("packing_figure", "packing_id")
+        layout.rule_benchmark("packing_figure", "packing_id")
     conda:
         "../envs/grainsound.yaml"
     script:
@@ -75,17 +76,17 @@ rule packing_figure:
 
 rule packing_sweep_figure:
     input:
-        table=paths.PACKINGS_CSV,
+        table=layout.PACKINGS_CSV,
     output:
-        png=report(f"{paths.PACKING_SWEEP_FIGURE}.png", caption="../report/packings_sweep.rst",
+        png=report(f"{layout.PACKING_SWEEP_FIGURE}.png", caption="../report/packings_sweep.rst",
                    category="Packings"),
-        pdf=f"{paths.PACKING_SWEEP_FIGURE}.pdf",
+        pdf=f"{layout.PACKING_SWEEP_FIGURE}.pdf",
     params:
         name=NAME,
     log:
-        paths.rule_log("packing_sweep_figure"),
+        layout.rule_log("packing_sweep_figure"),
     benchmark:
-        paths.rule_benchmark("packing_sweep_figure")
+        layout.rule_benchmark("packing_sweep_figure")
     conda:
         "../envs/grainsound.yaml"
     script:

@@ -1,4 +1,4 @@
-# system: waves — sound through jammed packings driven by the left wall (grainsound/waves.py):
+# system: waves — sound through jammed packings driven by the left wall (grainsound/waves/plan.py):
 # render a deck per run (checked against its packing first), run LAMMPS, extract α̂ and k̂ with
 # uncertainties, aggregate summary.csv.  The packings are built by packing.smk, once for every
 # run that uses them (these rules depend on its outputs).
@@ -29,16 +29,16 @@ else:
 rule render_waves_deck:
     input:
         template=str(TEMPLATES / "waves.lmp"),
-        packing_h5=WAVES_RUNS.path_of(paths.PACKING_H5, name=PACKING_SWEEP),
+        packing_h5=WAVES_RUNS.path_of(layout.PACKING_H5, name=PACKING_SWEEP),
     output:
-        deck=paths.WAVES_DECK,
-        params=paths.WAVES_PARAMS,
+        deck=layout.WAVES_DECK,
+        params=layout.WAVES_PARAMS,
     params:
         run=WAVES_RUNS.params,
     log:
-        paths.rule_log("render_waves", "waves_id"),
+        layout.rule_log("render_waves", "waves_id"),
     benchmark:
-        paths.rule_benchmark("render_waves", "waves_id")
+        layout.rule_benchmark("render_waves", "waves_id")
     # one run's jobs are one cluster job; the slurm profile's group-components batches runs
     group:
         "waves_run"
@@ -50,23 +50,23 @@ rule render_waves_deck:
 
 rule run_waves:
     input:
-        deck=paths.WAVES_DECK,
-        params=paths.WAVES_PARAMS,
-        packing_data=WAVES_RUNS.path_of(paths.PACKING_DATA, name=PACKING_SWEEP),
+        deck=layout.WAVES_DECK,
+        params=layout.WAVES_PARAMS,
+        packing_data=WAVES_RUNS.path_of(layout.PACKING_DATA, name=PACKING_SWEEP),
         # the contact network (network: bonds bonds its pairs)
-        packing_h5=WAVES_RUNS.path_of(paths.PACKING_H5, name=PACKING_SWEEP),
+        packing_h5=WAVES_RUNS.path_of(layout.PACKING_H5, name=PACKING_SWEEP),
     output:
-        run_json=paths.WAVES_RUN_JSON,
-        signal=paths.WAVES_SIGNAL,
-        initial=paths.WAVES_INITIAL,
-        final=paths.WAVES_FINAL,
-        contacts=paths.WAVES_CONTACTS,
-        wall_force=paths.WAVES_WALL_FORCE,
+        run_json=layout.WAVES_RUN_JSON,
+        signal=layout.WAVES_SIGNAL,
+        initial=layout.WAVES_INITIAL,
+        final=layout.WAVES_FINAL,
+        contacts=layout.WAVES_CONTACTS,
+        wall_force=layout.WAVES_WALL_FORCE,
     log:
-        script=paths.rule_log("run_waves", "waves_id"),
-        lammps=paths.WAVES_LAMMPS_LOG,
+        script=layout.rule_log("run_waves", "waves_id"),
+        lammps=layout.WAVES_LAMMPS_LOG,
     benchmark:
-        paths.rule_benchmark("run_waves", "waves_id")
+        layout.rule_benchmark("run_waves", "waves_id")
     threads: WAVES_JOBS.threads
     # one SLURM task per rank, one core per task, ranks started by srun (as run_chain)
     resources:
@@ -86,21 +86,21 @@ rule run_waves:
 
 rule extract_waves:
     input:
-        deck=paths.WAVES_DECK,
-        params=paths.WAVES_PARAMS,
-        run_json=paths.WAVES_RUN_JSON,
-        signal=paths.WAVES_SIGNAL,
-        initial=paths.WAVES_INITIAL,
-        final=paths.WAVES_FINAL,
-        contacts=paths.WAVES_CONTACTS,
-        wall_force=paths.WAVES_WALL_FORCE,
-        packing_h5=WAVES_RUNS.path_of(paths.PACKING_H5, name=PACKING_SWEEP),
+        deck=layout.WAVES_DECK,
+        params=layout.WAVES_PARAMS,
+        run_json=layout.WAVES_RUN_JSON,
+        signal=layout.WAVES_SIGNAL,
+        initial=layout.WAVES_INITIAL,
+        final=layout.WAVES_FINAL,
+        contacts=layout.WAVES_CONTACTS,
+        wall_force=layout.WAVES_WALL_FORCE,
+        packing_h5=WAVES_RUNS.path_of(layout.PACKING_H5, name=PACKING_SWEEP),
     output:
-        result=paths.WAVES_RESULT,
+        result=layout.WAVES_RESULT,
     log:
-        paths.rule_log("extract_waves", "waves_id"),
+        layout.rule_log("extract_waves", "waves_id"),
     benchmark:
-        paths.rule_benchmark("extract_waves", "waves_id")
+        layout.rule_benchmark("extract_waves", "waves_id")
     group:
         "waves_run"
     conda:
@@ -112,15 +112,15 @@ rule extract_waves:
 # engine: linear — the same runs from the frequency-domain solve of the packing (no deck, no LAMMPS)
 rule solve_waves_linear:
     input:
-        packing_h5=WAVES_RUNS.path_of(paths.PACKING_H5, name=PACKING_SWEEP),
+        packing_h5=WAVES_RUNS.path_of(layout.PACKING_H5, name=PACKING_SWEEP),
     output:
-        result=paths.WAVES_LINEAR_RESULT,
+        result=layout.WAVES_LINEAR_RESULT,
     params:
         run=WAVES_RUNS.params,
     log:
-        paths.rule_log("solve_waves_linear", "waves_id"),
+        layout.rule_log("solve_waves_linear", "waves_id"),
     benchmark:
-        paths.rule_benchmark("solve_waves_linear", "waves_id")
+        layout.rule_benchmark("solve_waves_linear", "waves_id")
     group:
         "waves_run"
     conda:
@@ -133,13 +133,13 @@ rule aggregate_waves:
     input:
         results=waves_system.run_results(config),
     output:
-        summary=paths.SUMMARY,
-        timings=paths.TIMINGS,
-        by_pressure=paths.WAVES_BY_PRESSURE,
+        summary=layout.SUMMARY,
+        timings=layout.TIMINGS,
+        by_pressure=layout.WAVES_BY_PRESSURE,
     log:
-        paths.rule_log("aggregate_waves"),
+        layout.rule_log("aggregate_waves"),
     benchmark:
-        paths.rule_benchmark("aggregate_waves")
+        layout.rule_benchmark("aggregate_waves")
     conda:
         "../envs/grainsound.yaml"
     script:
@@ -148,25 +148,25 @@ rule aggregate_waves:
 
 rule waves_figures:
     input:
-        summary=paths.SUMMARY,
-        by_pressure=paths.WAVES_BY_PRESSURE,
+        summary=layout.SUMMARY,
+        by_pressure=layout.WAVES_BY_PRESSURE,
         field_results=waves_system.figure_runs(config),
     output:
-        dispersion=report(paths.figure("waves_dispersion"), caption="../report/waves_dispersion.rst",
+        dispersion=report(layout.figure("waves_dispersion"), caption="../report/waves_dispersion.rst",
                           category="Waves"),
-        displacement=report(paths.figure("waves_displacement"), caption="../report/waves_displacement.rst",
+        displacement=report(layout.figure("waves_displacement"), caption="../report/waves_displacement.rst",
                             category="Waves"),
-        amplitude=report(paths.figure("waves_amplitude"), caption="../report/waves_amplitude.rst",
+        amplitude=report(layout.figure("waves_amplitude"), caption="../report/waves_amplitude.rst",
                          category="Waves"),
-        grain_motion=report(paths.figure("waves_grain_motion"), caption="../report/waves_grain_motion.rst",
+        grain_motion=report(layout.figure("waves_grain_motion"), caption="../report/waves_grain_motion.rst",
                             category="Waves"),
-        pdf=[paths.figure(fig, "pdf") for fig in paths.WAVES_FIGURE_NAMES],
+        pdf=[layout.figure(fig, "pdf") for fig in layout.WAVES_FIGURE_NAMES],
     params:
         name=NAME,
     log:
-        paths.rule_log("waves_figures"),
+        layout.rule_log("waves_figures"),
     benchmark:
-        paths.rule_benchmark("waves_figures")
+        layout.rule_benchmark("waves_figures")
     conda:
         "../envs/grainsound.yaml"
     script:

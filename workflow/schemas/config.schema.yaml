@@ -120,7 +120,7 @@ properties:
         default: 32
   timestep:
     type: object
-    description: Timestep rule (grainsound.timestep), see docs/timestep.md.
+    description: Timestep rule (grainsound.common.timestep), see docs/timestep.md.
     additionalProperties: false
     default: {}
     properties:
@@ -172,7 +172,7 @@ properties:
         default: [1]
   packing:
     type: object
-    description: Jammed packings (system packing), see grainsound/packing.py and docs/packings.md.
+    description: Jammed packings (system packing), see grainsound/packing/plan.py and docs/packings.md.
     additionalProperties: false
     default: {}
     properties:
@@ -207,7 +207,7 @@ properties:
         description: >
           W of thesis eq. 3.2: the channel is about N d / W^(D-1) long and about W d wide
           (thesis 10: 10,000 discs in a 1000 d channel). null = the dimension's default,
-          10 in 2D and 4 in 3D (grainsound.packing.DIMENSION_DEFAULTS: in 3D W = 10 would
+          10 in 2D and 4 in 3D (grainsound.packing.plan.DIMENSION_DEFAULTS: in 3D W = 10 would
           leave 1000 spheres a channel 10 d long, shorter than its two walls).
         minimum: 2.0
         maximum: 1000.0
@@ -250,7 +250,7 @@ properties:
         default: 20.0
   waves:
     type: object
-    description: Wave runs through packings (system waves), see grainsound/waves.py and docs/waves.md.
+    description: Wave runs through packings (system waves), see grainsound/waves/plan.py and docs/waves.md.
     additionalProperties: false
     default: {}
     properties:
@@ -357,7 +357,7 @@ properties:
         description: >
           MPI ranks per LAMMPS job (chain runs, packing builds, wave runs; 1 = serial), or `auto`:
           one rank per 4000 grains of the job's system, at least 1 and at most `max_mpi_ranks`
-          (grainsound/execution.py; a 10,000-grain packing gets 2). The job reserves this many
+          (grainsound/common/execution.py; a 10,000-grain packing gets 2). The job reserves this many
           cores (threads; locally never more than --cores), so `--cores 2` with 2 ranks runs one
           job at a time; under the slurm profile it is one SLURM job of this many tasks × 1 CPU,
           the ranks started by `srun` (docs/cluster.md).

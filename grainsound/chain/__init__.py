@@ -1,0 +1,10 @@
+"""System ``chain``: the driven 1D chain of grains against the exact lattice.
+
+``plan`` (expand, checks, targets, the per-run plan), ``spec`` (:class:`ChainRun`), ``jobs``
+(render, run, extract, solve), ``validation`` (the validation matrix) and ``broadband`` (pulse
+sweeps).  The package exposes the system interface the registry needs.
+"""
+
+from grainsound.chain.plan import (CONSUMES, SYSTEM, check_config, cost_jobs, expand, result_files, targets)
+
+__all__ = ["CONSUMES", "SYSTEM", "check_config", "cost_jobs", "expand", "result_files", "targets"]

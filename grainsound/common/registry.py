@@ -1,0 +1,103 @@
+"""The registry of systems: adding a system is one line here (see ``docs/architecture.md``).
+
+A system module provides
+
+``SYSTEM``
+    its name, the value of the config key ``system``;
+``check_config(config)``
+    the physics checks the schema cannot express, raising :class:`~grainsound.common.specs.ConfigError`
+    naming the key and the allowed range (run before any LAMMPS time is spent);
+``expand(config)``
+    the run specs (frozen dataclasses of :mod:`grainsound.common.specs`) of the sweep;
+``targets(config)``
+    the files ``rule all`` builds;
+``result_files(config)``
+    the result files the corruption guard checks before the DAG is built;
+``CONSUMES``
+    the systems whose runs it needs (waves: ``("packing",)``), with ``consumed_runs(config)``
+    returning those runs by system; a system never names its consumers;
+
+and optionally ``complete_config(config)``, which fills defaults that depend on other keys
+(for example on ``dimension``), and ``cost_jobs(runs, config, results_root)`` (plus
+``estimate_inputs(config)`` when the estimate reads files), which the cost model
+(:mod:`grainsound.common.cost`) asks for the jobs of a system's runs.  Its rules are ``workflow/rules/<system>.smk``; its config
+block is in ``workflow/schemas/config.schema.yaml``.
+"""
+
+from __future__ import annotations
+
+import re
+from types import ModuleType
+
+from grainsound import chain, fit, packing, waves
+from grainsound.common.specs import ConfigError
+
+__all__ = ["SYSTEMS", "get_system", "runs_to_build", "SpecTable"]
+
+#: Every system, by the value of the config key ``system``: one line per system.
+SYSTEMS: dict[str, ModuleType] = {module.SYSTEM: module for module in (
+    chain,
+    fit,
+    packing,
+    waves,
+)}
+
+
+def get_system(name: str) -> ModuleType:
+    """The module of system ``name``; :class:`ConfigError` naming the allowed values otherwise."""
+    try:
+        return SYSTEMS[name]
+    except KeyError:
+        raise ConfigError(f"system = {name!r} is invalid. Allowed: one of {', '.join(sorted(SYSTEMS))}") from None
+
+
+def runs_to_build(name: str, config: dict) -> list:
+    """The runs of system ``name`` that the active sweep (``config["system"]``) builds: its own
+    expansion if it is the active system, the runs the active system asks for if it consumes
+    ``name`` (its ``consumed_runs``), else none.  Each system's rules file keys its table by this."""
+    active = get_system(config["system"])
+    if active.SYSTEM == name:
+        return get_system(name).expand(config)
+    if name in getattr(active, "CONSUMES", ()):
+        return list(active.consumed_runs(config).get(name, []))
+    return []
+
+
+class SpecTable:
+    """A system's run specs keyed by their id, in the shape Snakemake rules consume.
+
+    The rules files hold rules only (``snakemake --lint``): their input and params
+    functions are the bound methods of a table built from ``expand(config)``.
+
+    Parameters
+    ----------
+    specs : list
+        Frozen specs with a ``run_id`` and ``as_dict()``.
+    wildcard : str
+        The wildcard that names one spec in the rules' paths (``run_id``, ``packing_id``).
+    """
+
+    def __init__(self, specs: list, wildcard: str):
+        self.wildcard = wildcard
+        self.by_id = {spec.run_id: spec.as_dict() for spec in specs}
+
+    @property
+    def constraint(self) -> str:
+        """A regular expression matching exactly the ids (the rules' wildcard constraint)."""
+        return "|".join(map(re.escape, sorted(self.by_id))) or "no-such-id"
+
+    def path_of(self, pattern: str, **fixed):
+        """An input function: ``pattern`` filled from the job's wildcards and its spec's values
+        (e.g. the packing files of a waves run, named by the spec's ``packing_id``); ``fixed``
+        values override both (e.g. ``name=`` the sweep that built a reused packing)."""
+
+        def path(wildcards) -> str:
+            values = {**self.by_id[getattr(wildcards, self.wildcard)], **dict(wildcards.items()), **fixed}
+            return pattern.format(**values)
+
+        path.__name__ = f"path_of_{pattern.rsplit('/', 1)[-1].replace('.', '_')}"
+        return path
+
+    def params(self, wildcards) -> dict:
+        """Every validated value of the spec the job's wildcard names (its identity)."""
+        return self.by_id[getattr(wildcards, self.wildcard)]

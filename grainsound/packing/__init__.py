@@ -1,0 +1,11 @@
+"""System ``packing``: frictionless jammed 2D/3D packings at target pressures.
+
+``plan`` (expand, checks, targets, initial configurations), ``spec`` (:class:`PackingRun`),
+``protocol`` (the LAMMPS compression driver), ``pressure_control``, ``data`` (LAMMPS data files and
+the linear system of a packing), ``lattice`` (ordered reference packings) and ``jobs``.  The package
+exposes the system interface the registry needs.
+"""
+
+from grainsound.packing.plan import (CONSUMES, SYSTEM, check_config, complete_config, cost_jobs, expand, result_files, targets)
+
+__all__ = ["CONSUMES", "SYSTEM", "check_config", "complete_config", "cost_jobs", "expand", "result_files", "targets"]

@@ -1,0 +1,82 @@
+"""The spec of one jammed packing: every parameter of its build.
+
+Units are the project's dimensionless ones (κ = m_small = d_small = 1); see
+:mod:`grainsound.common.specs` for what a spec holds and what it leaves out.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+__all__ = ["PackingRun"]
+
+
+@dataclass(frozen=True)
+class PackingRun:
+    """One packing of a sweep: every parameter, validated (see the config schema).
+
+    Attributes
+    ----------
+    name : str
+        Sweep name.
+    dimension : int
+        D = 2 (discs) or 3 (spheres).
+    n_grains : int
+        N.
+    pressure_target : float
+        Target P̂ = P d^(D-2)/κ.
+    seed : int
+        Seed of the initial placement and of the species assignment.
+    diameter_ratio, fraction_large : float
+        Large/small diameter ratio (thesis 1.4) and number fraction of large grains (0.5).
+    polydispersity : float
+        Relative standard deviation σ of the diameter within each species (0: none).
+    size_bins : int
+        Number of discrete diameters per species when σ > 0 (each is one LAMMPS type).
+    width_factor : float
+        W of eq. 3.2: the final channel length is about N d / W^(D-1).
+    wall_thickness : float
+        Thickness of each frozen wall slab at the x faces, in d_small.
+    phi_init : float or None
+        Packing fraction of the random initial state (None: φ_J + 0.03).
+    pressure_tolerance : float
+        Allowed relative deviation of every diagonal stress component from the target.
+    max_cycles : int
+        Minimise-and-rescale cycles before the protocol gives up.
+    check_time : float
+        Duration t̂ of the free static check under ``pair granular``.
+    kappa : float
+        Contact stiffness κ (1 in the project's units).
+    """
+
+    name: str
+    dimension: int
+    n_grains: int
+    pressure_target: float
+    seed: int
+    diameter_ratio: float = 1.4
+    fraction_large: float = 0.5
+    polydispersity: float = 0.0
+    size_bins: int = 1
+    width_factor: float = 10.0
+    wall_thickness: float = 3.0
+    phi_init: float | None = None
+    pressure_tolerance: float = 2.0e-3
+    max_cycles: int = 120
+    check_time: float = 20.0
+    kappa: float = 1.0
+
+    @property
+    def run_id(self) -> str:
+        """Stable folder name, e.g. ``d2_p0.01_s1``."""
+        return f"d{self.dimension}_p{self.pressure_target:.6g}_s{self.seed}"
+
+    @property
+    def n_species_types(self) -> int:
+        """LAMMPS types of the bulk grains: two species, each split into size bins if polydisperse."""
+        return 2 * (self.size_bins if self.polydispersity > 0 else 1)
+
+    def as_dict(self) -> dict:
+        out = asdict(self)
+        out["run_id"] = self.run_id
+        return out

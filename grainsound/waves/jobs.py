@@ -1,0 +1,329 @@
+"""The jobs of system ``waves``: render (with the packing's checks), run, extract, aggregate.
+
+Each job reads files and writes files (``workflow/rules/waves.smk``); tests and scripts call
+the same functions (:func:`run_point` chains the first three in one folder).  Path patterns
+live in :mod:`analysis.layout`.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict
+import logging
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from analysis.elastic import longitudinal_modulus
+from analysis.health import WAVES_ENERGY_RTOL, read_wall_force, waves_energy_balance
+from analysis.linear_response import LinearSystem, driven_response, energy_balance
+from analysis.figures import save_figure, waves_dispersion_figure, waves_field_figure, waves_grain_motion_figure
+from analysis.results import (WAVES_COLUMNS, WAVES_TIMING_COLUMNS, atomic_write_csv, load_packing,
+                              load_waves_run, provenance, waves_by_pressure, waves_row, waves_timing_row,
+                              write_waves_run)
+from analysis.signals import read_dump_positions
+from analysis.spectral import fit_pulse_waves
+from analysis.theory import q_hat_lattice, q_hat_lattice_verlet
+from analysis.waves import fit_field, fit_waves
+from grainsound.common.decks import render_deck
+from grainsound.packing.data import write_bonded_data
+from grainsound.common.runner import atomic_write_text, run_and_record
+from grainsound.waves.spec import WavesRun
+from grainsound.common.specs import spec_from_dict
+from grainsound.waves.plan import (WALL_SKIP, absorber_damping, check_against_packing, deck_variables,
+                             packing_bounds, plan_waves_run)
+
+__all__ = ["RUN_OUTPUTS", "render_run", "execute_run", "extract_run", "solve_linear_run", "aggregate", "make_figures",
+           "run_point", "LINEAR_ROUNDOFF", "LINEAR_ENERGY_TOLERANCE"]
+
+log = logging.getLogger("grainsound")
+
+#: Files the waves deck writes, moved into the run folder only when the deck completes.
+RUN_OUTPUTS = ["initial.dump", "signal.dump", "final.dump", "contacts.txt", "wall_force.txt"]
+#: The fixed name under which the packing's data file is handed to the deck.
+DATA_NAME = "packing.data"
+#: ... and the bonded one (``network: bonds``).
+BONDED_DATA_NAME = "bonded.data"
+#: Linear engine: the solve's relative round-off (SuperLU, residual ~1e-15), as the "noise" of its
+#: SNR; with the extraction's MIN_SNR = 1e3, grains above ~1e-10 of the largest amplitude are used.
+LINEAR_ROUNDOFF = 1.0e-13
+#: Linear engine: the energy balance of the solve is flagged above this relative residual.
+LINEAR_ENERGY_TOLERANCE = 1.0e-9
+
+
+def render_run(run_params: dict, template: Path, packing_h5: Path, deck_out: Path, params_out: Path) -> None:
+    """Check the run against its packing (before any LAMMPS time), plan it, render deck and params.
+
+    Raises :class:`~grainsound.common.specs.ConfigError` if the amplitude is too large for the packing's
+    mean overlap or the channel too short for the schedule.
+    """
+    run = spec_from_dict(WavesRun, run_params)
+    packing = load_packing(packing_h5)
+    bounds = packing_bounds(packing)
+    plan = plan_waves_run(run, bounds)  # runs check_against_packing first
+    text = render_deck(Path(template).read_text(encoding="utf-8"), deck_variables(run, plan),
+                       source=f"lammps_inputs/{Path(template).name}")
+    payload = {"run": run.as_dict(), "plan": plan.as_dict(), "template": Path(template).name}
+    atomic_write_text(Path(params_out), json.dumps(payload, indent=2, sort_keys=True))
+    atomic_write_text(Path(deck_out), text)
+    log.info("render %s: Δt̂=%.4g (%s), %d steps, duration %.4g, fit target %.4g d, reflection-free %.4g d",
+             run.run_id, plan.timestep.dt_hat, plan.timestep.limited_by, plan.n_steps, plan.duration,
+             plan.fit_length_target, plan.reflection_free_length)
+
+
+def execute_run(deck: Path, params: Path, packing_data: Path, run_json: Path, log_path: Path,
+                mpi_ranks: int = 1, packing_h5: Path | None = None) -> None:
+    """Run a rendered deck on the packing's data file; ``run.json`` is written last.
+
+    ``network: bonds`` runs on ``bonded.data``, the packing with a bond at every contact
+    (:func:`grainsound.packing.data.write_bonded_data`, from ``packing_h5``), written for this run.
+    """
+    payload = json.loads(Path(params).read_text())
+    with tempfile.TemporaryDirectory() as scratch:
+        inputs = {DATA_NAME: Path(packing_data)}
+        if payload["run"].get("network", "contacts") == "bonds":
+            if packing_h5 is None:
+                raise ValueError("network: bonds needs the packing's packing.h5 (its contact network)")
+            bonded = Path(scratch) / BONDED_DATA_NAME
+            n_bonds = write_bonded_data(Path(packing_h5), Path(packing_data), bonded)
+            log.info("run %s: %d bonds (the fixed network)", payload["run"]["run_id"], n_bonds)
+            inputs = {BONDED_DATA_NAME: bonded}
+        info = run_and_record(Path(deck), RUN_OUTPUTS, Path(run_json), Path(log_path), mpi_ranks=mpi_ranks,
+                              inputs=inputs)
+    log.info("run %s: %.1f s wall on %d rank(s), %.3g atom-steps/s", payload["run"]["run_id"],
+             info.wall_seconds, mpi_ranks, info.atom_steps_per_second)
+
+
+def _read_final(path: Path) -> np.ndarray:
+    """final.dump rows (id type x vx fx ncontact0 ncontact changed closed), sorted by id."""
+    return np.loadtxt(path, skiprows=9, ndmin=2)
+
+
+def _packing_info(run_id: str, packing, packing_h5: Path, result: Path, system: LinearSystem | None = None) -> dict:
+    """The packing's identity, statistics and quasi-static longitudinal speed for the result file.
+
+    ``c_L_hat`` = √(M/ρ) from the relaxed uniaxial strain of the packing between its walls
+    (:func:`analysis.elastic.longitudinal_modulus`, ρ of the grains with contacts): the
+    independent speed that ĉ(ω̂ → 0) must reach (issue 11, item 4).  One static sparse solve
+    (~0.02 s for 3000 grains).
+    """
+    results_root = Path(result).resolve().parents[2]
+    stats = packing.stats
+    elastic = longitudinal_modulus(system if system is not None else LinearSystem.from_packing(packing),
+                                   wall_skip=WALL_SKIP)
+    return {"packing_id": run_id, "n_grains": len(packing.grains["diameters"]),
+            "packing_h5": os.path.relpath(Path(packing_h5).resolve(), results_root),
+            "pressure": stats["pressure"], "phi": stats["phi"], "z": stats["z"],
+            "z_no_rattlers": stats["z_no_rattlers"], "rattler_fraction": stats["rattler_fraction"],
+            "c_L_hat": elastic.c_longitudinal, "c_L_all_hat": elastic.c_all, "modulus_M": elastic.modulus,
+            "density": elastic.density, "density_coupled": elastic.density_coupled,
+            "modulus_strain_residual": elastic.strain_residual}
+
+
+def extract_run(params: Path, run_json: Path, deck: Path, packing_h5: Path, result: Path) -> None:
+    """Lock-in amplitudes, slab fit of α̂ and k̂ with errors, health flags → ``result.h5``.
+
+    A pulse run (``mode: pulse``) goes through :func:`analysis.spectral.fit_pulse_waves` instead: the
+    summary values at the carrier, the whole band in the result's ``fit/slabs/spectral_*`` arrays."""
+    payload = json.loads(Path(params).read_text())
+    run, plan = payload["run"], payload["plan"]
+    folder = Path(run_json).parent
+    info = json.loads(Path(run_json).read_text())
+    packing = load_packing(packing_h5)
+    g = packing.grains
+    _, ids0, x_initial = read_dump_positions(folder / "initial.dump")
+    steps, ids, x = read_dump_positions(folder / "signal.dump")
+    n = len(g["diameters"])
+    if not (np.array_equal(ids0, np.arange(1, n + 1)) and np.array_equal(ids, ids0)):
+        raise ValueError(f"{folder}: dump ids do not match the packing's {n} grains")
+    x0 = x_initial[0]
+    time = steps * plan["dt_hat"]
+    displacement = x - x0
+    finite_ok = bool(np.isfinite(displacement).all())
+    walls, rattler = np.asarray(g["walls"]), np.asarray(g["rattler"], bool)
+    clean = np.where(np.isfinite(displacement), displacement, 0.0)
+    if run["mode"] == "pulse":
+        # the spectral ratios of coherent slab means over the whole band; summary values at the carrier
+        fit, _ = fit_pulse_waves(time, clean, x0, walls, rattler, run["omega_hat"], x_left=plan["packing_x_left"],
+                                 x_right=plan["packing_x_right"], d_max=plan["packing_d_max"],
+                                 amplitude=run["amplitude"], slab_width=run["slab_width"], wall_skip=WALL_SKIP,
+                                 absorber_length=run["absorber_length"],
+                                 reflection_free_length=plan["reflection_free_length"], c_max=plan["packing_c_max"])
+    else:
+        # waves.record = run keeps every frame from t̂ = 0 (the grain-motion figure); the lock-in uses the last periods
+        lock = steps >= plan.get("lockin_start", plan["sample_start"])
+        fit = fit_waves(time[lock], clean[lock], x0, walls == 0, rattler, run["omega_hat"],
+                        x_left=plan["packing_x_left"], x_right=plan["packing_x_right"], d_max=plan["packing_d_max"],
+                        slab_width=run["slab_width"], wall_skip=WALL_SKIP, absorber_length=run["absorber_length"],
+                        reflection_free_length=plan["reflection_free_length"], average=run.get("slab_average", "median"))
+    final = _read_final(folder / "final.dump")
+    changed = final[:, 7] > 0
+    changed_backbone = int((changed & ~rattler).sum())
+    closed_backbone = int(((final[:, 8] > 0) & ~rattler).sum()) if final.shape[1] > 8 else 0
+    bonded = run.get("network", "contacts") == "bonds"
+    # contacts: any change of a non-rattler's contact count breaks the linear model.  bonds: the bonded
+    # pairs stay linear springs whatever their distance (their crossings of r_i + r_j are counted and
+    # flagged, not fatal); only a pair that was not bonded and closed (pair granular acts) breaks it.
+    health = {"finite_ok": finite_ok, "contacts_changed": int(changed.sum()),
+              "contacts_changed_backbone": changed_backbone, "contacts_closed_backbone": closed_backbone,
+              "contacts_ok": (closed_backbone == 0) if bonded else changed_backbone == 0}
+    health["valid"] = bool(finite_ok and health["contacts_ok"])
+    health["reason"] = ("ok" if health["valid"] else "non-finite signal" if not finite_ok else
+                        f"{closed_backbone} non-rattler grains touched a grain they are not bonded to" if bonded
+                        else f"{changed_backbone} non-rattler grains changed their contact count")
+    # its own flag (energy_ok), not part of valid: the lock-in balance holds for a window steady to
+    # first order; an unsteady far field fails it even where the near-field fit is good (docs/waves.md)
+    health.update(_energy_balance(folder, run, plan, packing, steps, time, x0))
+    if not health["energy_ok"]:
+        log.warning("extract %s: energy balance off by %.3g (allowed %g)", run["run_id"], health["energy_residual"],
+                    WAVES_ENERGY_RTOL)
+    theory = {}
+    if packing.protocol.get("lattice"):
+        a = float(packing.protocol["spacing"])  # q̂ is per spacing a; α̂, k̂ here are per d
+        # the time-discrete lattice with the coefficients the deck integrated (κ̂', γ̂' when corrected)
+        qv = complex(q_hat_lattice_verlet(run["omega_hat"], plan.get("gamma_deck", run["gamma_hat"]), plan["dt_hat"],
+                                          plan.get("kappa_deck", 1.0)))
+        ql = complex(q_hat_lattice(run["omega_hat"], run["gamma_hat"]))
+        theory = {"spacing": a, "k_hat_verlet": qv.real / a, "alpha_hat_verlet": qv.imag / a,
+                  "k_hat_lattice": ql.real / a, "alpha_hat_lattice": ql.imag / a}
+    packing_info = _packing_info(run["packing_id"], packing, packing_h5, result)
+    slabs = dict(fit.fit.slabs)
+    grains = {**fit.grains, "walls": walls, "rattler": rattler}
+    write_waves_run(result, parameters=run, plan=plan, deck_text=Path(deck).read_text(), packing=packing_info,
+                    time=time, displacement=displacement, grains=grains, fit=fit.scalars(), slabs=slabs,
+                    theory=theory, health=health, run_info=info, prov=provenance(info.get("lammps_version", "")))
+    f = fit.fit
+    log.info("extract %s: k̂=%.6g±%.2g α̂=%.6g±%.2g over x∈[%.4g, %.4g) (%d slabs, %d grains), reliable=%s (%s); "
+             "contacts changed %d (backbone %d)", run["run_id"], f.k_hat, f.k_hat_err, f.alpha_hat, f.alpha_hat_err,
+             f.fit_x_min, f.fit_x_max, f.n_slabs, f.n_fit, fit.reliable, fit.reason, health["contacts_changed"],
+             changed_backbone)
+
+
+def _energy_balance(folder: Path, run: dict, plan: dict, packing, steps, time, x0) -> dict:
+    """The run's power budget over the recorded window (:func:`analysis.health.waves_energy_balance`)
+    from ``signal.dump`` (all components), ``initial.dump`` and ``wall_force.txt``."""
+    dim = packing.dimension
+    axes = "xyz"[:dim]
+    _, _, xyz0 = read_dump_positions(folder / "initial.dump", axes=axes)
+    _, _, xyz = read_dump_positions(folder / "signal.dump", axes=axes)
+    disp = xyz - xyz0[0][None]
+    lengths = np.asarray(packing.box_lengths, float)
+    disp[..., 1:] -= lengths[1:dim] * np.round(disp[..., 1:] / lengths[1:dim])  # periodic y (z): minimum image
+    g = packing.grains
+    walls = np.asarray(g["walls"])
+    network = run.get("network", "contacts")
+    # the balance is an identity of the simulated system: the coefficients the deck integrated
+    # (κ̂', γ̂' when the dashpot is corrected, grainsound.common.timestep), not the physical ones
+    kappa_deck = float(plan.get("kappa_deck", 1.0))
+    touching = LinearSystem.from_packing(packing, network="bonds", kappa=kappa_deck)  # every pair with δ > 0
+    system = touching if network == "bonds" else LinearSystem.from_packing(packing, kappa=kappa_deck)
+    eta = absorber_damping(spec_from_dict(WavesRun, run), x0, walls)
+    force_steps, wall_force = read_wall_force(folder / "wall_force.txt")
+    return waves_energy_balance(time, disp, force_steps, wall_force, steps, omega_hat=run["omega_hat"],
+                                dt_hat=plan["dt_hat"], gamma_hat=float(plan.get("gamma_deck", run["gamma_hat"])),
+                                masses=np.asarray(g["masses"], float), walls=walls, pairs=touching.network.pairs,
+                                normals=touching.network.normal, eta=eta, stiffness=system.stiffness)
+
+
+def solve_linear_run(run_params: dict, packing_h5: Path, result: Path) -> None:
+    """``engine: linear``: the continuous-time steady state of the run's packing, fitted like a run.
+
+    The packing's linearised equations (``analysis.linear_response``: Hookean contacts with their
+    pre-stress, normal dashpots γ̂, masses, the deck's absorber as per-grain viscous damping
+    (:func:`grainsound.waves.plan.absorber_damping`), left wall driven rigidly along x, right wall
+    fixed) are solved at ω̂; the field goes through the same window, slabs, fit and reliability
+    criteria as a LAMMPS run (:func:`analysis.waves.fit_field`), with no unsteadiness (it is the
+    steady state) and an SNR against round-off.  The result file has the waves schema with an
+    empty time signal, so ``summary.csv`` has the same columns.
+    """
+    run = spec_from_dict(WavesRun, run_params)
+    packing = load_packing(packing_h5)
+    bounds = packing_bounds(packing)
+    check_against_packing(run, bounds)  # the amplitude against the mean overlap, as for LAMMPS
+    g = packing.grains
+    walls, rattler = np.asarray(g["walls"]), np.asarray(g["rattler"], bool)
+    x0 = np.asarray(g["positions"], float)[:, 0]
+    system = LinearSystem.from_packing(packing, network=run.network)
+    eta = absorber_damping(run, x0, walls)
+    response = driven_response(system, run.omega_hat, run.gamma_hat, eta=eta)
+    balance = energy_balance(system, response)
+    z = run.amplitude * 1j * response.x_amplitude  # the deck's drive A sin ω̂t̂ has lock-in amplitude iA
+    finite_ok = bool(np.isfinite(z).all())
+    snr = np.abs(z) / (LINEAR_ROUNDOFF * np.abs(z).max())
+    fit = fit_field(z, x0, walls == 0, rattler, run.omega_hat, x_left=bounds.x_left, x_right=bounds.x_right,
+                    d_max=bounds.d_max, slab_width=run.slab_width, wall_skip=WALL_SKIP,
+                    absorber_length=run.absorber_length, snr=snr, average=run.slab_average)
+    energy_ok = abs(balance.relative_residual) < LINEAR_ENERGY_TOLERANCE
+    health = {"finite_ok": finite_ok, "contacts_changed": 0, "contacts_changed_backbone": 0,
+              "contacts_closed_backbone": 0, "contacts_ok": True,  # the linear model's contact network is fixed by construction
+              "power_in": balance.power_in, "energy_residual": balance.relative_residual, "energy_ok": energy_ok,
+              "valid": bool(finite_ok and energy_ok),
+              "reason": "ok" if finite_ok and energy_ok else
+              f"solve energy residual {balance.relative_residual:.3g}" if finite_ok else "non-finite solve"}
+    packing_info = _packing_info(run.packing_id, packing, packing_h5, result, system)
+    plan = {"dt_hat": float("nan"), "integrator_error": 0.0, "duration": float("nan"),
+            **{f"packing_{k}": v for k, v in asdict(bounds).items()}}
+    info = {"wall_seconds": response.solve_seconds, "n_steps": 0, "loop_seconds": float("nan"),
+            "atom_steps_per_second": float("nan"), "solve_residual": response.residual,
+            "n_unknowns": response.n_unknowns}
+    grains = {**fit.grains, "walls": walls, "rattler": rattler}
+    write_waves_run(result, parameters=run.as_dict(), plan=plan, deck_text="", packing=packing_info,
+                    time=np.zeros(0), displacement=np.zeros((0, len(x0))), grains=grains, fit=fit.scalars(),
+                    slabs=dict(fit.fit.slabs), theory={}, health=health, run_info=info, prov=provenance())
+    f = fit.fit
+    log.info("linear %s: k̂=%.6g±%.2g α̂=%.6g±%.2g over x∈[%.4g, %.4g) (%d slabs), reliable=%s (%s); energy "
+             "residual %.2e; %.3f s", run.run_id, f.k_hat, f.k_hat_err, f.alpha_hat, f.alpha_hat_err, f.fit_x_min,
+             f.fit_x_max, f.n_slabs, fit.reliable, fit.reason, balance.relative_residual, response.solve_seconds)
+
+
+def aggregate(results: list[Path], summary: Path, timings: Path | None = None,
+              by_pressure: Path | None = None) -> pd.DataFrame:
+    """Collect waves results into ``summary.csv`` (deterministic), ``timings.csv`` and the
+    over-seed table ``waves_by_pressure.csv`` (:func:`analysis.results.waves_by_pressure`)."""
+    loaded = [load_waves_run(path) for path in results]
+    order = ["dimension", "pressure", "seed", "omega_hat", "gamma_hat"]
+    frame = pd.DataFrame([waves_row(r) for r in loaded], columns=WAVES_COLUMNS)
+    frame = frame.sort_values(order).reset_index(drop=True)
+    atomic_write_csv(frame, summary)
+    times = pd.DataFrame([waves_timing_row(r) for r in loaded], columns=WAVES_TIMING_COLUMNS)
+    times = times.sort_values(["pressure", "seed", "omega_hat", "gamma_hat"]).reset_index(drop=True)
+    atomic_write_csv(times, Path(timings) if timings else Path(summary).with_name("timings.csv"))
+    atomic_write_csv(waves_by_pressure(frame),
+                     Path(by_pressure) if by_pressure else Path(summary).with_name("waves_by_pressure.csv"))
+    return frame
+
+
+def make_figures(summary: Path, by_pressure: Path, field_results: list[Path], out_dir: Path, name: str) -> None:
+    """Figures of a waves sweep (PNG and PDF): α̂, ĉ, ĉ/c_L against ω̂γ̂ by pressure (Figs. 4.8/4.9),
+    Re Z against x₀ (Figs. 4.6/4.7), |Z| against x₀ with the fit (Fig. 5.2) and grain x(t) (Fig. 5.1)
+    for ``field_results``."""
+    out_dir = Path(out_dir)
+    frame, table = pd.read_csv(summary), pd.read_csv(by_pressure)
+    loaded = [load_waves_run(p) for p in field_results]
+    prov = {key: value for key, value in (loaded[0].provenance if loaded else {}).items() if key != "created_utc"}
+    prov["sweep"] = name
+    engine = ", ".join(sorted(set(frame["engine"])))
+    save_figure(waves_dispersion_figure(table, frame, title=f"{name} ({engine}): mean ± std over seeds; hollow grey: "
+                                        "unreliable fits (flags, not data)"), out_dir / "waves_dispersion", prov)
+    save_figure(waves_field_figure(loaded, "displacement", title=f"{name}: in-phase displacement Re Z/A"),
+                out_dir / "waves_displacement", prov)
+    save_figure(waves_field_figure(loaded, "amplitude", title=f"{name}: amplitude |Z|/A and the slab fit"),
+                out_dir / "waves_amplitude", prov)
+    save_figure(waves_grain_motion_figure(loaded, title=f"{name}: grain motion x(t), four depths in the fit window"),
+                out_dir / "waves_grain_motion", prov)
+
+
+def run_point(run: WavesRun, folder: Path, template: Path, packing_h5: Path, packing_data: Path,
+              mpi_ranks: int = 1) -> Path:
+    """Render, run and extract one run in ``folder`` (outside Snakemake); return the result path."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    deck, params = folder / "in.waves.lmp", folder / "params.json"
+    render_run(run.as_dict(), Path(template), Path(packing_h5), deck, params)
+    execute_run(deck, params, Path(packing_data), folder / "run.json", folder / "log.lammps", mpi_ranks=mpi_ranks,
+                packing_h5=Path(packing_h5))
+    extract_run(params, folder / "run.json", deck, Path(packing_h5), folder / "result.h5")
+    return folder / "result.h5"

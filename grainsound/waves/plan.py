@@ -1,0 +1,588 @@
+"""System ``waves``: sound through a jammed 2D/3D packing, driven by its left wall.
+
+What this module owns (see ``docs/architecture.md`` and ``docs/waves.md``):
+
+* the expansion of a validated config into :class:`~grainsound.common.specs.WavesRun` specs
+  (:func:`expand`): the packings of :func:`grainsound.packing.plan.packings_of` (pressure outer,
+  seed inner) × ω̂ × γ̂; each packing is built once (by ``packing.smk``) for all its runs;
+* the config-level checks (:func:`check_config`); the checks that need the packing itself
+  (the drive amplitude against its mean overlap, the channel long enough for the schedule)
+  run in the render job, before LAMMPS starts (:func:`check_against_packing`);
+* the plan of a run from its packing (:func:`plan_waves_run`): the timestep (the chain's rule
+  capped by a Gershgorin bound on the packing's stiffest mode), the duration (ramp, transit of
+  the fit window at a lower bound of the sound speed, lock-in) and the reflection guard (an
+  upper bound of the signal speed), and the deck variables (:func:`deck_variables`);
+* the targets and the guarded result files.
+
+Units: κ = m_small = d_small = 1; ω̂ = ω√(m_small/κ), γ̂ = γ/√(κ m_small); lengths in d_small.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import os
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from analysis.results import IncompleteResult, PackingResult, load_packing, read_packing_parameters
+from analysis import layout
+from grainsound.packing.plan import check as check_packing
+from grainsound.packing.plan import complete_config, initial_configuration, packing_sweep, packings_of, reuses_packings
+from grainsound.common.specs import ConfigError
+from grainsound.packing.spec import PackingRun
+from grainsound.waves.spec import WavesRun
+from grainsound.common.timestep import (DT_HAT_CEILING, DT_HAT_CEILING_CORRECTED, STABILITY_SAFETY, TimestepPlan, deck_coefficients, integrator_error,
+                                 jury_limit, timestep_from_limit)
+
+__all__ = ["SYSTEM", "CONSUMES", "consumed_runs", "cost_jobs", "estimate_inputs", "ENGINES", "MODES", "complete_config", "expand", "check_config", "check_reused_packings",
+           "packing_sweep", "check_against_packing", "targets", "result_files",
+           "run_results", "figure_runs", "figure_files", "absorber_damping",
+           "PackingBounds", "packing_bounds", "WavesPlan", "plan_waves_run", "deck_variables",
+           "prestress_residual", "AMPLITUDE_OVERLAP_FRACTION", "MIN_FIT_LENGTH", "WALL_SKIP"]
+
+SYSTEM = "waves"
+#: Systems this one consumes: its runs drive packings, which ``packing.smk`` builds once for all
+#: the runs that use them (the registry asks :func:`consumed_runs` which).
+CONSUMES: tuple[str, ...] = ("packing",)
+#: Engines a waves run may use: LAMMPS (waves.lmp) or the frequency-domain solve of the same packing.
+ENGINES = ("lammps", "linear")
+#: Drive modes of waves.lmp: the ramped sine (lock-in extraction) or a Gaussian-enveloped carrier
+#: (one broadband record, :mod:`analysis.spectral`).
+MODES = ("continuous", "pulse")
+#: Pulse width τ in carrier periods: 1 is broadband (σ_ω/ω̂ ≈ 0.27, about two decades of band on the
+#: chain); above 10 the band is narrower than a continuous sweep's spacing and a pulse saves nothing.
+PULSE_CYCLES_RANGE = (1.0, 10.0)
+#: Envelope peak at t_max = factor·τ: from 2 (the envelope starts at 2^(−8) of its peak) to 6.
+PULSE_PEAK_RANGE = (2.0, 6.0)
+#: Largest relative displacement of neighbouring grains (bounded by 2A) as a fraction of the
+#: packing's mean contact overlap (as for the chain: contacts stay closed and linear).
+AMPLITUDE_OVERLAP_FRACTION = 0.1
+#: The planned fit window must be at least this long (d_small).
+MIN_FIT_LENGTH = 5.0
+#: Skip this many large diameters next to the driven wall (its layering) in the fit.
+WALL_SKIP = 2.0
+#: Extra periods between the end of the ramp and the lock-in (as the chain's two settling periods).
+SETTLE_PERIODS = 2
+#: Corrected dashpot, pre-stress residual (:func:`prestress_residual`): the wave's transverse against
+#: longitudinal relative contact motion.  The slab-fitted residual of the time-discrete solve against
+#: the continuous one on the 600-disc P̂ = 10⁻² packing is 0.8–4.2 × the estimate without it
+#: (tests/test_waves_vs_linear.py); 10 keeps the estimate an upper bound with margin.
+PRESTRESS_FACTOR = 10.0
+#: The affine estimate of the longitudinal speed over-estimates the relaxed one (non-affine
+#: relaxation lowers the modulus); half of it is the lower bound used for the transit time.
+C_LOW_FRACTION = 0.5
+
+
+def expand(config: dict) -> list[WavesRun]:
+    """All runs of a validated config, in a stable order (packing outer, then ω̂, then γ̂)."""
+    if config.get("system") != SYSTEM:
+        return []
+    drive, sweep, block = config["drive"], config["sweep"], config["waves"]
+    runs, seen = [], set()
+    for packing, omega_hat, gamma_hat in itertools.product(packings_of(config), sweep["omega_hat"],
+                                                           sweep["gamma_hat"]):
+        run = WavesRun(
+            name=config["name"], packing_id=packing.run_id, dimension=packing.dimension,
+            pressure=packing.pressure_target, seed=packing.seed, omega_hat=float(omega_hat),
+            gamma_hat=float(gamma_hat), mode=drive["mode"], amplitude=float(drive["amplitude"]),
+            ramp_periods=int(drive["ramp_periods"]), lockin_periods=int(drive["lockin_periods"]),
+            samples_per_period=int(drive["samples_per_period"]), tolerance=float(config["timestep"]["tolerance"]),
+            dashpot_correction=bool(config["timestep"].get("dashpot_correction", True)),
+            pulse_cycles=float(drive["pulse_cycles"]), pulse_peak_factor=float(drive["pulse_peak_factor"]),
+            absorber_length=float(block["absorber_length"]), absorber_strength=float(block["absorber_strength"]),
+            absorber_slabs=int(block["absorber_slabs"]), slab_width=float(block["slab_width"]),
+            slab_average=str(block["slab_average"]), record=str(block["record"]),
+            engine=config["engine"], network=str(block["network"]),
+        )
+        if run.run_id in seen:
+            raise ConfigError(f"sweep: ω̂={omega_hat}, γ̂={gamma_hat} appears twice for packing "
+                              f"{packing.run_id} (run {run.run_id})")
+        seen.add(run.run_id)
+        runs.append(run)
+    return runs
+
+
+def check_config(config: dict) -> None:
+    """Config-level checks (no packing needed yet); each error names the key and the range."""
+    if config.get("system") != SYSTEM:
+        return
+    drive = config["drive"]
+    if drive["mode"] not in MODES:
+        raise ConfigError(f"drive.mode = {drive['mode']!r} is not available for system waves. "
+                          f"Allowed: {', '.join(MODES)}")
+    if drive["mode"] == "pulse" and config["engine"] == "linear":
+        raise ConfigError("drive.mode = 'pulse' with engine = 'linear': the linear solve is one frequency's "
+                          "steady state, it has no pulse. Allowed: drive.mode = 'continuous' with engine linear "
+                          "(or engine lammps for a pulse)")
+    if drive["mode"] == "pulse":
+        for key, lo, hi in (("pulse_cycles", *PULSE_CYCLES_RANGE), ("pulse_peak_factor", *PULSE_PEAK_RANGE)):
+            if not lo <= float(drive[key]) <= hi:
+                raise ConfigError(f"drive.{key} = {drive[key]}: outside the range of a waves pulse. "
+                                  f"Allowed: {lo} <= {key} <= {hi}")
+    if config["engine"] not in ENGINES:
+        raise ConfigError(f"engine = {config['engine']!r} is not available for system waves. "
+                          f"Allowed: {', '.join(ENGINES)}")
+    block = config["waves"]
+    if config["engine"] == "linear" and not (block["absorber_length"] > 0 and block["absorber_strength"] > 0):
+        # Without a layer the steady state is that of a closed cavity: the right wall's reflection
+        # is in the whole field, whereas a LAMMPS run fits only the outgoing wave before it returns.
+        raise ConfigError(
+            f"engine = 'linear' with waves.absorber_length = {block['absorber_length']} and "
+            f"waves.absorber_strength = {block['absorber_strength']}: the steady state of a channel with a "
+            "reflecting far wall is a standing wave, not the outgoing wave the fit measures. Allowed: "
+            "waves.absorber_length > 0 and waves.absorber_strength > 0 with engine linear")
+    for packing in packings_of(config):
+        check_packing(packing)
+        length = float(initial_configuration(packing)["box"][0])  # the final box is within a few %
+        if block["absorber_length"] > 0 and block["absorber_length"] > 0.5 * length:
+            raise ConfigError(
+                f"waves.absorber_length = {block['absorber_length']} d is more than half the channel "
+                f"(about {length:.3g} d long for packing {packing.run_id}). Allowed: absorber_length <= "
+                f"{0.5 * length:.3g} (or more grains)")
+        if block["absorber_length"] > 0 and block["absorber_strength"] <= 0:
+            raise ConfigError("waves.absorber_strength must be > 0 when waves.absorber_length > 0 "
+                              "(or set absorber_length: 0 to disable the absorber)")
+    check_reused_packings(config)
+    for omega_hat in config["sweep"]["omega_hat"]:
+        period = 2 * math.pi / float(omega_hat)
+        if period * (config["drive"]["ramp_periods"] + config["drive"]["lockin_periods"]) > 1e5:
+            raise ConfigError(f"sweep.omega_hat = {omega_hat}: ramp and lock-in alone last more than 1e5 "
+                              "time units. Allowed: a larger omega_hat or fewer periods")
+
+
+#: Packing parameters that are not its identity: the sweep it was built for.
+_NOT_IDENTITY = ("name",)
+
+
+def check_reused_packings(config: dict) -> None:
+    """``packings_from``: every packing this config defines must already exist in that sweep's folder
+    (``packing.h5`` and ``packing.data``), built with exactly this config's identity (dimension,
+    n_grains, the ``packing`` block, pressure, seed).  Runs before any LAMMPS time; relative to the
+    working directory, as every results path; :class:`ConfigError` naming the key otherwise."""
+    if not reuses_packings(config):
+        return
+    source = packing_sweep(config)
+    if source == config["name"]:
+        raise ConfigError(f"packings_from = {source!r} names this sweep itself. Allowed: the name of another "
+                          "sweep whose results folder holds the packings, or null to build them here")
+    for packing in packings_of(config):
+        h5 = layout.PACKING_H5.format(name=source, packing_id=packing.run_id)
+        data = layout.PACKING_DATA.format(name=source, packing_id=packing.run_id)
+        missing = [p for p in (h5, data) if not os.path.exists(p)]
+        if missing:
+            raise ConfigError(
+                f"packings_from = {source!r}: packing {packing.run_id} (P̂ = {packing.pressure_target:g}, seed "
+                f"{packing.seed}) is not in that sweep: {', '.join(missing)} missing (in {os.getcwd()}). Allowed: "
+                f"a sweep that built every packing of sweep.pressure × sweep.seed with these packing values, "
+                "or packings_from: null to build them here")
+        try:
+            stored = read_packing_parameters(h5)
+        except IncompleteResult as exc:
+            raise ConfigError(f"packings_from = {source!r}: {exc}. Rebuild it in sweep {source!r}, or "
+                              "packings_from: null") from None
+        wanted = packing.as_dict()
+        differ = sorted(k for k in set(wanted) | set(stored) if k not in _NOT_IDENTITY
+                        and stored.get(k, "<absent>") != wanted.get(k, "<absent>"))
+        if differ:
+            detail = ", ".join(f"{k} = {stored.get(k, '<absent>')!r} there, {wanted.get(k, '<absent>')!r} here"
+                               for k in differ)
+            raise ConfigError(
+                f"packings_from = {source!r}: packing {packing.run_id} in {h5} was built with other values "
+                f"({detail}). Allowed: the same dimension, n_grains, packing block, pressure and seed as "
+                "that sweep, or packings_from: null to build these packings here")
+
+
+def targets(config: dict) -> list[str]:
+    """Everything ``rule all`` builds for a waves sweep: the summary, the over-seed table, the
+    figures and every run result."""
+    name = config["name"]
+    return [layout.SUMMARY.format(name=name), layout.WAVES_BY_PRESSURE.format(name=name),
+            *figure_files(config), *result_files(config)]
+
+
+def figure_files(config: dict) -> list[str]:
+    """The sweep's figures, PNG and PDF (``layout.WAVES_FIGURE_NAMES``)."""
+    return [layout.figure(stem, ext).format(name=config["name"]) for stem in layout.WAVES_FIGURE_NAMES
+            for ext in ("png", "pdf")]
+
+
+def figure_runs(config: dict) -> list[str]:
+    """The runs drawn grain by grain (Figs. 4.6/4.7, 5.2): the highest and the lowest pressure
+    (one if the sweep has one), first seed, the middle ω̂ and γ̂ of the sorted sweep lists."""
+    runs = expand(config)
+    if not runs:
+        return []
+    sweep = config["sweep"]
+    omega = sorted(float(w) for w in sweep["omega_hat"])[len(sweep["omega_hat"]) // 2]
+    gamma = sorted(float(g) for g in sweep["gamma_hat"])[len(sweep["gamma_hat"]) // 2]
+    seed = sweep["seed"][0]
+    pressures = sorted({run.pressure for run in runs}, reverse=True)
+    pattern = layout.WAVES_LINEAR_RESULT if config.get("engine") == "linear" else layout.WAVES_RESULT
+    chosen = []
+    for p in dict.fromkeys([pressures[0], pressures[-1]]):
+        run = next(r for r in runs if r.pressure == p and r.seed == seed and r.omega_hat == omega
+                   and r.gamma_hat == gamma)
+        chosen.append(pattern.format(name=config["name"], waves_id=run.run_id))
+    return chosen
+
+
+def result_files(config: dict) -> list[str]:
+    """The per-run HDF5 results of the sweep and the packings it builds (corruption guard; another
+    sweep's packings, ``packings_from``, are never moved aside from here: check_config refuses them)."""
+    if reuses_packings(config):
+        return run_results(config)
+    name = config["name"]
+    packings = sorted({run.packing_id for run in expand(config)})
+    return run_results(config) + [layout.PACKING_H5.format(name=name, packing_id=pid) for pid in packings]
+
+
+def run_results(config: dict) -> list[str]:
+    """The per-run result files of the sweep, of its engine (what summary.csv is built from)."""
+    pattern = layout.WAVES_LINEAR_RESULT if config.get("engine") == "linear" else layout.WAVES_RESULT
+    return [pattern.format(name=config["name"], waves_id=run.run_id) for run in expand(config)]
+
+
+# ----------------------------------------------------------------------------------------------
+#  What the packing sets: the stiffest mode, the speeds, the geometry
+# ----------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class PackingBounds:
+    """Bounds read off one packing (κ = m_small = d_small = 1).
+
+    Attributes
+    ----------
+    mu_max : float
+        Gershgorin bound on the largest eigenvalue of M^(-1/2) K M^(-1/2), K the contact
+        stiffness matrix (normal springs plus the geometric term f/ℓ of each preloaded
+        contact): ω_max² ≤ μ_max κ/m_small.  A chain has exactly 4.
+    stiffness_scale : float
+        s = √(μ_max/4): the packing's top mode is at most s times the chain's.
+    branch_max : float
+        Longest contact branch ℓ (centre distance).
+    c_max : float
+        Upper bound of the signal speed, s·ℓ_max (a chain: a per time unit, its largest group speed).
+    c_affine : float
+        Affine estimate of the longitudinal speed along x, √(M_aff/ρ) with
+        M_aff = (1/V) Σ_c κ ℓ_c² n_x⁴ and ρ = Σ m / V (exact for the square lattice: a).
+    c_low : float
+        Lower bound used for the transit time, ``C_LOW_FRACTION`` · c_affine.
+    mean_overlap : float
+        Mean contact overlap δ̄ (d_small).
+    x_left, x_right : float
+        Inner faces: largest x of a left-wall grain, smallest x of a right-wall grain.
+    d_max : float
+        Largest diameter.
+    n_species : int
+        S, the number of bulk types (walls are S+1..2S and 2S+1..3S).
+    """
+
+    mu_max: float
+    stiffness_scale: float
+    branch_max: float
+    c_max: float
+    c_affine: float
+    c_low: float
+    mean_overlap: float
+    x_left: float
+    x_right: float
+    d_max: float
+    n_species: int
+
+    @property
+    def length(self) -> float:
+        """Distance between the walls' inner faces (d_small)."""
+        return self.x_right - self.x_left
+
+
+def packing_bounds(packing: PackingResult) -> PackingBounds:
+    """The bounds of :class:`PackingBounds` from a loaded packing."""
+    g, c = packing.grains, packing.contacts
+    pairs = np.asarray(c["pairs"], int)
+    overlap = np.asarray(c["overlap"], float)
+    normal = np.asarray(c["normal"], float)
+    diam = np.asarray(g["diameters"], float)
+    mass = np.asarray(g["masses"], float)
+    walls = np.asarray(g["walls"])
+    x = np.asarray(g["positions"], float)[:, 0]
+    if len(pairs) == 0:
+        raise ConfigError(f"packing {packing.path}: no contacts")
+    i, j = pairs[:, 0], pairs[:, 1]
+    branch = 0.5 * (diam[i] + diam[j]) - overlap
+    # per contact, |K_ij| ≤ κ(1 + δ/ℓ): the normal spring plus the geometric stiffness f/ℓ of the preload
+    k_c = 1.0 + overlap / branch
+    row = np.zeros(len(diam))
+    off = k_c / np.sqrt(mass[i] * mass[j])
+    np.add.at(row, i, k_c / mass[i] + off)
+    np.add.at(row, j, k_c / mass[j] + off)
+    mu_max = float(row[walls == 0].max())
+    scale = math.sqrt(mu_max / 4.0)
+    volume = float(np.prod(packing.box_lengths))
+    modulus = float(np.sum(branch**2 * normal[:, 0] ** 4)) / volume
+    density = float(mass.sum()) / volume
+    c_aff = math.sqrt(modulus / density)
+    n_species = PackingRun(**{k: v for k, v in packing.parameters.items() if k != "run_id"}).n_species_types
+    return PackingBounds(mu_max=mu_max, stiffness_scale=scale, branch_max=float(branch.max()),
+                         c_max=scale * float(branch.max()), c_affine=c_aff, c_low=C_LOW_FRACTION * c_aff,
+                         mean_overlap=float(overlap.mean()), x_left=float(x[walls == -1].max()),
+                         x_right=float(x[walls == 1].min()), d_max=float(diam.max()), n_species=n_species)
+
+
+def check_against_packing(run: WavesRun, bounds: PackingBounds) -> None:
+    """The checks that need the packing, run before LAMMPS starts (:class:`ConfigError`)."""
+    strain = 2.0 * run.amplitude  # |u_i − u_j| ≤ 2A for any phase difference
+    limit = AMPLITUDE_OVERLAP_FRACTION * bounds.mean_overlap
+    if strain >= limit:
+        raise ConfigError(
+            f"drive.amplitude = {run.amplitude} d can move neighbouring grains by up to 2A = {strain:.3g} d, "
+            f"more than {AMPLITUDE_OVERLAP_FRACTION:.0%} of the mean overlap {bounds.mean_overlap:.3g} d of "
+            f"packing {run.packing_id} (P̂ = {run.pressure:g}): contacts would open or turn nonlinear. "
+            f"Allowed: amplitude < {limit / 2.0:.3g} for this packing")
+    if run.absorber_length >= bounds.length - MIN_FIT_LENGTH - WALL_SKIP * bounds.d_max:
+        raise ConfigError(
+            f"waves.absorber_length = {run.absorber_length} d leaves less than {MIN_FIT_LENGTH} d to fit in "
+            f"packing {run.packing_id} ({bounds.length:.4g} d between the walls). Allowed: absorber_length < "
+            f"{bounds.length - MIN_FIT_LENGTH - WALL_SKIP * bounds.d_max:.4g}")
+
+
+# ----------------------------------------------------------------------------------------------
+#  The plan of one run
+# ----------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class WavesPlan:
+    """Derived schedule of one waves run (steps are LAMMPS timesteps; x from the driven face)."""
+
+    timestep: TimestepPlan
+    n_periods: int
+    n_steps: int
+    sample_start: int
+    thermo_every: int
+    lockin_start: int
+    settle_time: float
+    fit_length_target: float
+    reflection_free_length: float
+    bounds: PackingBounds
+
+    @property
+    def duration(self) -> float:
+        return self.n_steps * self.timestep.dt_hat
+
+    def as_dict(self) -> dict:
+        t = self.timestep
+        out = {"dt_hat": t.dt_hat, "steps_per_period": t.steps_per_period, "sample_every": t.sample_every,
+               "samples_per_period": t.samples_per_period, "integrator_error": t.error_estimate,
+               "limited_by": t.limited_by, "dashpot_correction": t.dashpot_correction,
+               "kappa_deck": t.kappa_deck, "gamma_deck": t.gamma_deck, "n_periods": self.n_periods,
+               "n_steps": self.n_steps, "sample_start": self.sample_start, "thermo_every": self.thermo_every,
+               "lockin_start": self.lockin_start,
+               "duration": self.duration, "settle_time": self.settle_time,
+               "fit_length_target": self.fit_length_target,
+               "reflection_free_length": self.reflection_free_length}
+        out.update({f"packing_{k}": v for k, v in asdict(self.bounds).items()})
+        return out
+
+
+def prestress_residual(omega_hat: float, gamma_hat: float, dt_hat: float, prestress_ratio: float) -> float:
+    """Estimated relative error of k̂ and α̂ that the corrected dashpot leaves in a packing.
+
+    The deck's κ̂' scales the normal springs and, through the fixed overlaps, the geometric term
+    G (block −(f/r)(I − n nᵀ), f = κ̂'δ) alike, while the correction needs only the normal part
+    to absorb γ̂' Re ŝ: the time-discrete operator is the exact one times Ω̂²/ω̂² plus
+    −γ̂' Re ŝ · G/κ, Re ŝ = (1 − cos ω̂Δt̂)/Δt̂ ≈ ω̂²Δt̂/2.  With G/κ of relative size
+    ``prestress_ratio`` (δ/ℓ of the contacts) against the modulus |1 − iω̂γ̂|, q̂ ∝ modulus^(−1/2)
+    moves by half of it.  G acts on the transverse relative motion of the contacts, which a
+    disordered packing's (non-affine) wave field has more of than an affine strain, hence the
+    factor ``PRESTRESS_FACTOR``.  First order in Δt̂, but times δ/ℓ ~ P̂: the uncorrected error
+    × δ/ℓ, a few 10⁻⁵ at Δt̂ = 0.05 and P̂ = 10⁻² (tests/test_waves_vs_linear.py).
+    """
+    _, gamma = deck_coefficients(omega_hat, gamma_hat, dt_hat, corrected=True)
+    re_s = 2.0 * math.sin(0.5 * omega_hat * dt_hat) ** 2 / dt_hat
+    return PRESTRESS_FACTOR * 0.5 * gamma * re_s * prestress_ratio / abs(1.0 - 1j * omega_hat * gamma_hat)
+
+
+def _packing_timestep(run: WavesRun, bounds: PackingBounds) -> TimestepPlan:
+    """The chain's rule (``grainsound.common.timestep``) on the packing's stability and pre-stress.
+
+    A mode of M^(-1/2) L M^(-1/2) with eigenvalue μ obeys ü + γμu̇ + κμu = 0 (springs and
+    dashpots share the contact geometry).  The chain's top mode has μ = 4; with μ = 4s² the
+    Jury condition of :func:`grainsound.common.timestep.jury_limit` is s²(κ̂'Δt̂² + 2γ̂'Δt̂) < 1 (uncorrected:
+    Δt̂ < stability_limit(sγ̂)/s); we keep the chain's factor ``STABILITY_SAFETY`` and take s from
+    the Gershgorin bound (never below 1).  Accuracy: the chain's integrator error plus, when the
+    dashpot is corrected, :func:`prestress_residual` with δ/ℓ ≤ the mean overlap (ℓ ≳ d_small).
+    """
+    # a pulse is broadband: the correction is exact at one frequency only, so pulses run uncorrected
+    w, g, corrected = run.omega_hat, run.gamma_hat, bool(run.dashpot_correction) and run.mode == "continuous"
+    s = max(1.0, bounds.stiffness_scale)
+    ratio = bounds.mean_overlap
+
+    def error(dt: float) -> float:
+        err = integrator_error(w, g, dt, corrected)
+        return err + prestress_residual(w, g, dt, ratio) if corrected else err
+
+    candidates = {"packing stability": STABILITY_SAFETY * jury_limit(w, g, corrected, scale=s),
+                  "ceiling": DT_HAT_CEILING_CORRECTED if corrected else DT_HAT_CEILING}
+    hi = min(candidates.values())
+    if error(hi) > run.tolerance:
+        lo = hi * 1e-6
+        for _ in range(80):
+            mid = math.sqrt(lo * hi)
+            if error(mid) > run.tolerance:
+                hi = mid
+            else:
+                lo = mid
+        candidates["accuracy"] = lo
+    limited_by = min(candidates, key=candidates.get)
+    plan = timestep_from_limit(w, g, candidates[limited_by], limited_by, run.samples_per_period, corrected)
+    return replace(plan, error_estimate=error(plan.dt_hat))
+
+
+def plan_waves_run(run: WavesRun, bounds: PackingBounds) -> WavesPlan:
+    """Timestep and duration of ``run`` on a packing; :class:`ConfigError` if the channel is too short.
+
+    The wave must have crossed the fit window, x ≤ x_fit from the driven face, at the lower speed
+    bound c_low and then have lasted through ramp, settling and lock-in:
+    T ≥ t_settle + x_fit/c_low.  Without an absorber, no reflection from the right wall (at
+    distance L) may reach the window before the record ends: x_fit ≤ 2L − c_max·T.  Both hold
+    for T = (2L + c_low t_settle)/(c_low + c_max), which gives the largest window,
+    x_fit = c_low (T − t_settle).  With the absorber the window ends at its start (less a margin
+    of two diameters) and T follows from the first condition alone.
+
+    A pulse (``mode: pulse``) has t_settle = 2·t_max (the pulse has left the wall) instead of the
+    ramp, settling and lock-in, and is recorded from step 0 (:mod:`analysis.spectral` needs the
+    record from rest).
+    """
+    check_against_packing(run, bounds)
+    tplan = _packing_timestep(run, bounds)
+    period = 2.0 * math.pi / run.omega_hat
+    if run.mode == "pulse":
+        # the whole pulse leaves the wall by 2·t_max (its envelope is then 2^(−2 factor²) of the peak);
+        # the record starts at rest (step 0) and must hold the pulse's passage of the window
+        settle = 2.0 * run.pulse_peak_factor * run.pulse_cycles * period
+    else:
+        settle = (run.ramp_periods + SETTLE_PERIODS + run.lockin_periods) * period
+    length = bounds.length
+    skip = WALL_SKIP * bounds.d_max
+    if run.mode == "pulse":
+        # A pulse's spectral ratios need every receiver's whole passage without any reflection: the
+        # nearest reflector (the absorber's entrance, or the wall) bounds the window as the wall does
+        # for an unabsorbed continuous run (its record would otherwise ring with what the layer sends
+        # back).  Shorter than the continuous plan with an absorber: only the window is crossed.
+        reflector = length - run.absorber_length if run.absorber_length > 0 else length
+        duration = (2.0 * reflector + bounds.c_low * settle) / (bounds.c_low + bounds.c_max)
+        fit_target = bounds.c_low * (duration - settle)
+    elif run.absorber_length > 0:
+        fit_target = length - run.absorber_length - 2.0 * bounds.d_max
+        duration = settle + fit_target / bounds.c_low
+    else:
+        duration = (2.0 * length + bounds.c_low * settle) / (bounds.c_low + bounds.c_max)
+        fit_target = bounds.c_low * (duration - settle)
+    if fit_target - skip < MIN_FIT_LENGTH:
+        need = settle * bounds.c_low * bounds.c_max / (bounds.c_low + bounds.c_max)
+        raise ConfigError(
+            f"packing {run.packing_id} is too short for ω̂ = {run.omega_hat}: the "
+            f"{'pulse' if run.mode == 'pulse' else 'ramp, settling and lock-in'} last(s) {settle:.4g} time units, "
+            f"and with the speed bounds c_low = {bounds.c_low:.3g}, c_max = "
+            f"{bounds.c_max:.3g} the reflection-free steady window is {fit_target:.3g} d long, less than "
+            f"{MIN_FIT_LENGTH:g} d beyond the wall layer ({skip:.3g} d). Allowed: a channel longer than about "
+            f"{length + (MIN_FIT_LENGTH + skip + need - fit_target) / 2:.4g} d (more grains), a larger "
+            "omega_hat, " + ("fewer pulse_cycles or a smaller pulse_peak_factor, or a shorter waves.absorber_length"
+                             if run.mode == "pulse" else
+                             "fewer ramp_periods/lockin_periods, or waves.absorber_length > 0"))
+    n_periods = int(math.ceil(duration / period - 1e-9))
+    n_steps = n_periods * tplan.steps_per_period
+    duration = n_steps * tplan.dt_hat
+    if run.mode == "pulse":
+        reflection_free = 2.0 * reflector - bounds.c_max * duration
+    else:
+        reflection_free = (math.inf if run.absorber_length > 0 else 2.0 * length - bounds.c_max * duration)
+    lockin_start = (n_periods - run.lockin_periods) * tplan.steps_per_period
+    sample_start = 0 if (run.mode == "pulse" or run.record == "run") else lockin_start
+    thermo_every = max(tplan.sample_every, (n_steps // 20) // tplan.sample_every * tplan.sample_every)
+    return WavesPlan(timestep=tplan, n_periods=n_periods, n_steps=n_steps, sample_start=sample_start,
+                     thermo_every=thermo_every, lockin_start=lockin_start, settle_time=settle, fit_length_target=fit_target,
+                     reflection_free_length=reflection_free, bounds=bounds)
+
+
+def deck_variables(run: WavesRun, plan: WavesPlan) -> dict:
+    """The value of every ``index`` variable of ``lammps_inputs/waves.lmp`` for this run."""
+    return {
+        "dimension": run.dimension,
+        "n_species": plan.bounds.n_species,
+        "kappa": plan.timestep.kappa_deck,   # κ̂', γ̂': the corrected coefficients (or 1, γ̂)
+        "gamma": plan.timestep.gamma_deck,
+        "omega": run.omega_hat,
+        "amplitude": run.amplitude,
+        "drive_mode": run.mode,
+        "ramp_periods": run.ramp_periods,
+        "pulse_cycles": run.pulse_cycles,
+        "pulse_peak_factor": run.pulse_peak_factor,
+        "absorber_length": run.absorber_length,
+        "absorber_strength": run.absorber_strength,
+        "absorber_slabs": run.absorber_slabs,
+        "dt": plan.timestep.dt_hat,
+        "n_steps": plan.n_steps,
+        "sample_start": plan.sample_start,
+        "sample_every": plan.timestep.sample_every,
+        "thermo_every": plan.thermo_every,
+        "network": run.network,
+    }
+
+
+def absorber_damping(run: WavesRun, x0: np.ndarray, walls: np.ndarray) -> np.ndarray:
+    """The ``fix viscous`` coefficient γ_i of every grain in ``lammps_inputs/waves.lmp``'s absorber.
+
+    The same layer as the deck's: bulk grains with initial x in slab s = 1 … n of
+    [x_R − L, x_R] (x_R the right wall's innermost grain centre, L = ``absorber_length``) get
+    γ_s = ``absorber_strength`` ((s − ½)/n)²; every other grain 0.  The linear engine applies it as
+    the per-grain ``eta`` of :func:`analysis.linear_response.driven_response`.
+    """
+    x0 = np.asarray(x0, dtype=float)
+    walls = np.asarray(walls)
+    eta = np.zeros(len(x0))
+    if run.absorber_length <= 0 or run.absorber_strength <= 0:
+        return eta
+    x_right = float(x0[walls == 1].min())
+    start, width = x_right - run.absorber_length, run.absorber_length / run.absorber_slabs
+    slab = np.floor((x0 - start) / width).astype(int)  # 0-based slab index
+    inside = (walls == 0) & (x0 >= start) & (slab < run.absorber_slabs)
+    eta[inside] = run.absorber_strength * ((slab[inside] + 0.5) / run.absorber_slabs) ** 2
+    return eta
+
+
+def consumed_runs(config: dict) -> dict[str, list]:
+    """The runs of each consumed system this sweep needs built: its packings, none when it reuses
+    another sweep's (``packings_from``: they are inputs then, never planned as ``build_packing`` jobs)."""
+    return {"packing": [] if reuses_packings(config) else packings_of(config)}
+
+
+def estimate_inputs(config: dict) -> list[str]:
+    """The files the cost estimate reads before any run: the packings (their bounds set each plan)."""
+    return [layout.PACKING_H5.format(name=packing_sweep(config), packing_id=p.run_id) for p in packings_of(config)]
+
+
+def cost_jobs(runs: list[WavesRun], config: dict, results_root) -> list[tuple[str, str, float, dict]]:
+    """``(rule, job, work, disk work)`` of every job that computes ``runs`` (for
+    :mod:`grainsound.common.cost`), planned on the sweep's packings: work is atom-steps (every grain
+    of the packing, walls too) for LAMMPS, grain-frames for extraction."""
+    out, loaded = [], {}
+    for run in runs:
+        if run.packing_id not in loaded:
+            h5 = Path(results_root) / layout.PACKING_H5.format(name=packing_sweep(config), packing_id=run.packing_id)
+            if not h5.exists():
+                raise FileNotFoundError(f"{h5}: a waves estimate needs the sweep's packings (build them first: "
+                                        f"snakemake --configfile ... estimate does)")
+            result = load_packing(h5)
+            loaded[run.packing_id] = (packing_bounds(result), len(result.grains["diameters"]))
+        bounds, atoms = loaded[run.packing_id]
+        if run.engine == "linear":
+            out.append(("solve_waves_linear", run.run_id, 0.0, {}))
+            continue
+        plan = plan_waves_run(run, bounds)
+        frames = (plan.n_steps - plan.sample_start) // plan.timestep.sample_every + 1
+        out += [("render_waves_deck", run.run_id, 0.0, {}),
+                ("run_waves", run.run_id, float(atoms * plan.n_steps), {"run": (atoms * frames, atoms)}),
+                ("extract_waves", run.run_id, float(atoms * frames), {})]
+    out += [("aggregate_waves", config["name"], 0.0, {}), ("waves_figures", config["name"], 0.0, {})]
+    return out

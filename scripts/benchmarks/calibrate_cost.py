@@ -1,0 +1,229 @@
+"""Refresh the cost model's calibration, ``workflow/cost_rates.json`` (issue 12 item 7).
+
+    PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/calibrate_cost.py [--out workflow/cost_rates.json]
+
+Runs small calibration sweeps (not the demo sweeps the model is checked on) through Snakemake with
+``--cores 2`` in a scratch folder, reads every job's Snakemake benchmark file (``cpu_time``) and the
+sizes of what the jobs wrote, and fits per rule cpu = overhead + work / rate (work from the same plans the estimate uses): the
+overhead of a job with work is the Python job start-up that the system's render job measures (a
+render job does nothing else).  The LAMMPS and extraction rates are measured directly: the sweep's
+largest run is re-run with ``getrusage`` CPU of the LAMMPS process and its extraction re-done in
+this process (``time.process_time``), because the benchmark's ``cpu_time`` of a job of a few seconds
+is sampled and can miss a short child's CPU; the packing build's rate is Σ work / Σ (cpu − overhead)
+(:func:`grainsound.common.cost.fit_rate`); rules without work cost their mean.  A free two-parameter fit
+was tried first: on sweeps whose jobs are mostly start-up it gave rates 50× off.  The raw
+(work, CPU s) samples are kept in the file.
+The file records its provenance: the command, the date, the commit, the load average and the
+calibration sweeps.  Rates are CPU seconds: under load a job's wall time includes the time it waited
+for a core, its CPU time does not.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import json
+import os
+import resource
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+from scipy.optimize import nnls
+
+from grainsound.chain import jobs as chain_jobs
+
+from analysis import layout
+
+from grainsound.waves import jobs as waves_jobs
+from grainsound.common.config import load_schema, validate_config
+from grainsound.common.cost import _RULE_OF_BENCHMARK, LAMMPS_RULES, RATES_FILE, fit_rate, sweep_jobs
+from grainsound.common.lammps_shim import lmp_binary
+
+ROOT = Path(__file__).resolve().parents[2]
+#: Rules with work (and the system whose Python job start-up is their overhead).
+WORK_RULES = {"run_chain": "chain", "extract_chain": "chain", "build_packing": "waves", "run_waves": "waves",
+              "extract_waves": "waves"}
+#: Calibration sweeps: chains of several lengths and dashpots; waves on 2D packings of two sizes.
+CALIBRATION = {
+    "cal_chain": {"name": "cal_chain", "system": "chain", "n_grains": 700,
+                  "sweep": {"omega_hat": [0.3, 1.2], "gamma_hat": [0.05, 0.5, 5.0]}},
+    "cal_waves_a": {"name": "cal_waves_a", "system": "waves", "dimension": 2, "n_grains": 250,
+                    "packing": {"width_factor": 5}, "drive": {"amplitude": 1e-6, "ramp_periods": 2},
+                    "timestep": {"tolerance": 1e-2},
+                    "waves": {"absorber_length": 12.0, "absorber_strength": 1.0},
+                    "sweep": {"pressure": [0.03], "seed": [2], "omega_hat": [0.7], "gamma_hat": [1.0]}},
+    "cal_waves_b": {"name": "cal_waves_b", "system": "waves", "dimension": 2, "n_grains": 600,
+                    "packing": {"width_factor": 5}, "drive": {"amplitude": 1e-6, "ramp_periods": 2},
+                    "timestep": {"tolerance": 1e-2},
+                    "waves": {"absorber_length": 15.0, "absorber_strength": 1.0},
+                    "sweep": {"pressure": [0.03], "seed": [2], "omega_hat": [0.7], "gamma_hat": [0.3]}},
+}
+
+
+def full_config(extra: dict) -> dict:
+    """The demo config with ``extra`` merged over it (as ``--configfile`` does), validated."""
+    base = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+
+    def merge(a, b):
+        for k, v in b.items():
+            a[k] = merge(dict(a.get(k, {})), v) if isinstance(v, dict) else v
+        return a
+
+    return validate_config(merge(base, extra), load_schema(ROOT / "workflow/schemas/config.schema.yaml"))
+
+
+def benchmark_file(results: Path, rule: str, job: str) -> Path:
+    folder = {v: k for k, v in _RULE_OF_BENCHMARK.items()}.get(rule, rule)
+    per_job = results / "benchmarks" / folder / f"{job}.tsv"
+    return per_job if per_job.exists() else results / "benchmarks" / f"{folder}.tsv"
+
+
+def cpu_of(tsv: Path) -> float:
+    lines = tsv.read_text().strip().splitlines()
+    head, last = lines[0].split("\t"), lines[-1].split("\t")
+    return float(last[head.index("cpu_time")])
+
+
+def folder_bytes(folder: Path) -> int:
+    return sum(p.stat().st_size for p in folder.rglob("*") if p.is_file())
+
+
+def lammps_cpu(deck: Path, inputs: list[Path], folder: Path) -> float:
+    """CPU seconds (user + sys) of one serial LAMMPS run of ``deck`` in a fresh ``folder``."""
+    folder.mkdir(parents=True)
+    shutil.copy(deck, folder / "in.lmp")
+    for extra in inputs:
+        shutil.copy(extra, folder / extra.name)
+    binary, env = lmp_binary()
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    subprocess.run([binary, "-in", "in.lmp", "-log", "none", "-screen", "none", "-nocite"], cwd=folder, env=env,
+                   check=True)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def direct_rates(config: dict, work: Path, jobs: list, scratch: Path) -> dict:
+    """Rates measured on the sweep's largest run and extraction, re-run here with the CPU clock of the
+    process itself: LAMMPS by ``getrusage`` of the child, the extraction in this process.  The Snakemake
+    benchmark's ``cpu_time`` of a short job is a sampled figure that can miss a child's CPU."""
+    system, name = config["system"], config["name"]
+    out = {}
+    runs = [j for j in jobs if j[0].startswith("run_")]
+    rule, job, amount, _ = max(runs, key=lambda j: j[2])
+    if system == "chain":
+        folder = work / layout.RUN_DIR.format(name=name, run_id=job)
+        cpu = lammps_cpu(folder / "in.chain.lmp", [], scratch / f"{job}_lmp")
+    else:
+        folder = work / layout.WAVES_DIR.format(name=name, waves_id=job)
+        pid = json.loads((folder / "params.json").read_text())["run"]["packing_id"]
+        data = work / layout.PACKING_DATA.format(name=name, packing_id=pid)
+        cpu = lammps_cpu(folder / "in.waves.lmp", [data], scratch / f"{job}_lmp")
+    out[rule] = {"rate": amount / cpu, "measured_on": job, "work": amount, "cpu_s": cpu}
+    extracts = [j for j in jobs if j[0].startswith("extract_")]
+    rule, job, amount, _ = max(extracts, key=lambda j: j[2])
+    t0 = time.process_time()
+    if system == "chain":
+        folder = work / layout.RUN_DIR.format(name=name, run_id=job)
+        chain_jobs.extract_run(folder / "params.json", folder / "run.json", folder / "in.chain.lmp",
+                               scratch / f"{job}.h5")
+    else:
+        folder = work / layout.WAVES_DIR.format(name=name, waves_id=job)
+        pid = json.loads((folder / "params.json").read_text())["run"]["packing_id"]
+        waves_jobs.extract_run(folder / "params.json", folder / "run.json", folder / "in.waves.lmp",
+                               work / layout.PACKING_H5.format(name=name, packing_id=pid), scratch / f"{job}.h5")
+    cpu = time.process_time() - t0
+    out[rule] = {"rate": amount / cpu, "measured_on": job, "work": amount, "cpu_s": cpu}
+    return out
+
+
+def run_sweep(config: dict, work: Path) -> Path:
+    cfg = work / f"{config['name']}.yaml"
+    cfg.write_text(yaml.safe_dump(config))
+    subprocess.run([sys.executable, "-m", "snakemake", "--cores", "2", "--snakefile", str(ROOT / "Snakefile"),
+                    "--directory", str(work), "--configfile", str(cfg), "--quiet"], check=True,
+                   env={**os.environ, "PYTHONPATH": str(ROOT)})
+    return work / "results" / config["name"]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--out", type=Path, default=ROOT / RATES_FILE)
+    args = parser.parse_args()
+    load = [os.getloadavg()]
+    samples: dict[str, list[tuple[float, float]]] = {}
+    disk_runs = {"chain": [], "waves": []}
+    disk_packings, sweep_bytes = [], []
+    direct: dict[str, list[dict]] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for key, extra in CALIBRATION.items():
+            config = full_config(extra)
+            work = Path(tmp) / key
+            work.mkdir()
+            results = run_sweep(config, work)
+            load.append(os.getloadavg())
+            accounted = 0
+            for rule, job, amount, disk_work in sweep_jobs(config, work):
+                samples.setdefault(rule, []).append((amount, cpu_of(benchmark_file(results, rule, job))))
+                if "run" in disk_work:
+                    pattern = layout.RUN_DIR if config["system"] == "chain" else layout.WAVES_DIR
+                    folder = work / pattern.format(name=config["name"], run_id=job, waves_id=job)
+                    size = folder_bytes(folder)
+                    disk_runs[config["system"]].append((*disk_work["run"], size))
+                    accounted += size
+                if "packing" in disk_work:
+                    folder = work / layout.PACKING_DIR.format(name=config["name"], packing_id=job)
+                    size = folder_bytes(folder)
+                    disk_packings.append((disk_work["packing"], size))
+                    accounted += size
+            sweep_bytes.append(folder_bytes(results) - accounted)
+            for rule, entry in direct_rates(config, work, sweep_jobs(config, work), Path(tmp) / f"{key}_direct").items():
+                direct.setdefault(rule, []).append(entry)
+    jobs = {}
+    startup = {system: float(np.mean([c for _, c in samples[rule]]))
+               for system, rule in (("chain", "render_chain_deck"), ("waves", "render_waves_deck"))}
+    for rule, pairs in samples.items():
+        measured_directly = None
+        if rule in direct:  # LAMMPS and extraction: the rate of the process itself, the start-up from render
+            overhead = startup[WORK_RULES[rule]]
+            measured_directly = direct[rule]
+            rate = sum(d["work"] for d in direct[rule]) / sum(d["cpu_s"] for d in direct[rule])
+        elif rule in WORK_RULES:
+            overhead, rate = fit_rate([p[0] for p in pairs], [p[1] for p in pairs], startup[WORK_RULES[rule]])
+        else:
+            overhead, rate = float(np.mean([p[1] for p in pairs])), None
+        jobs[rule] = {"overhead_s": overhead, "rate": rate, "samples": pairs, "direct": measured_directly,
+                      "work": "atom-steps" if rule in LAMMPS_RULES else "grain-frames" if rule.startswith("extract")
+                      else "grains" if rule == "build_packing" else "none"}
+    disk = {}
+    for system, rows in disk_runs.items():
+        a = np.array(rows, float)
+        (per_gf, per_grain, per_run), _ = nnls(np.column_stack([a[:, 0], a[:, 1], np.ones(len(a))]), a[:, 2])
+        disk[f"{system}_run"] = {"bytes_per_grain_frame": per_gf, "bytes_per_grain": per_grain, "bytes_per_run": per_run}
+    a = np.array(disk_packings, float)
+    (per_grain, per_run), _ = nnls(np.column_stack([a[:, 0], np.ones(len(a))]), a[:, 1])
+    disk["packing"] = {"bytes_per_grain": per_grain, "bytes_per_run": per_run}
+    disk["sweep"] = {"bytes": float(np.mean(sweep_bytes))}
+    commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
+                            text=True).stdout.strip()
+    payload = {
+        "provenance": {"command": "PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/calibrate_cost.py",
+                       "date": dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "commit": commit,
+                       "load_average": load, "cpus": os.cpu_count(), "sweeps": CALIBRATION,
+                       "note": "CPU seconds per job (Snakemake benchmark cpu_time), one core per job"},
+        "jobs": jobs, "disk": disk}
+    args.out.write_text(json.dumps(payload, indent=2) + "\n")
+    for rule, entry in jobs.items():
+        rate = f"{entry['rate']:.3g} {entry['work']}/CPU s" if entry["rate"] else "constant"
+        print(f"  {rule:22s} overhead {entry['overhead_s']:.2f} s, rate {rate} ({len(entry['samples'])} jobs)")
+    print(f"  disk: {json.dumps(disk)}")
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,108 @@
+"""A LAMMPS subset of the campaign, against the linear engine on the same packings.
+
+    .venv/bin/python scripts/studies/waves_lammps_subset.py
+
+For each pressure of ``--config`` (seed ``--seed``) and each (ω̂, γ̂) of ``--points``: one LAMMPS run
+through the real jobs (render → run → extract, :func:`grainsound.waves.jobs.run_point`) on the
+campaign's packing, with the config's drive and absorber; then the same run's linear solutions,
+continuous time (what ``engine: linear`` reports) and time-discrete at the run's Δt̂ (the exact model
+of the deck), fitted by the pipeline's :func:`analysis.waves.fit_field` with the same window rules.
+Writes ``--out`` and prints the table of docs/waves.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from analysis.linear_response import LinearSystem, driven_response
+from analysis.results import load_packing, load_waves_run
+from analysis.waves import fit_field, fit_slabs
+from grainsound.common.config import validate_config
+from grainsound.waves.plan import WALL_SKIP, absorber_damping, expand, packing_bounds
+from grainsound.waves.jobs import run_point
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _linear_fit(run, packing, dt_hat=None):
+    g = packing.grains
+    walls, rattler = np.asarray(g["walls"]), np.asarray(g["rattler"], bool)
+    x0 = np.asarray(g["positions"], float)[:, 0]
+    system = LinearSystem.from_packing(packing)
+    b = packing_bounds(packing)
+    resp = driven_response(system, run.omega_hat, run.gamma_hat, dt_hat=dt_hat, eta=absorber_damping(run, x0, walls))
+    z = 1j * run.amplitude * resp.x_amplitude
+    return fit_field(z, x0, walls == 0, rattler, run.omega_hat, x_left=b.x_left, x_right=b.x_right, d_max=b.d_max,
+                     slab_width=run.slab_width, wall_skip=WALL_SKIP, absorber_length=run.absorber_length,
+                     snr=np.abs(z) / (1e-13 * np.abs(z).max()))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--config", type=Path, default=ROOT / "config" / "thesis_2d_subset.yaml")
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--points", type=str, nargs="+", default=["0.5:1", "1:0.3"], help="omega:gamma")
+    parser.add_argument("--out", type=Path, default=ROOT / "results" / "thesis_2d_subset" / "lammps_subset.csv")
+    args = parser.parse_args()
+    raw = yaml.safe_load(args.config.read_text())
+    raw["engine"] = "lammps"
+    raw["sweep"]["seed"] = [args.seed]
+    config = validate_config(raw)
+    points = {tuple(float(v) for v in p.split(":")) for p in args.points}
+    base = ROOT / "results" / config["name"]
+    rows = []
+    for run in expand(config):
+        if (run.omega_hat, run.gamma_hat) not in points:
+            continue
+        folder = base / "packings" / run.packing_id
+        start = time.perf_counter()
+        done = base / "lammps_subset" / run.run_id / "result.h5"
+        if done.exists():  # rerun the comparison only
+            result = load_waves_run(done)
+        else:
+            result = load_waves_run(run_point(run, base / "lammps_subset" / run.run_id,
+                                              ROOT / "lammps_inputs" / "waves.lmp", folder / "packing.h5",
+                                              folder / "packing.data"))
+        wall = float(result.run.get("wall_seconds", time.perf_counter() - start))
+        packing = load_packing(folder / "packing.h5")
+        lin = _linear_fit(run, packing).fit
+        disc_field = _linear_fit(run, packing, dt_hat=result.plan["dt_hat"])
+        disc = disc_field.fit
+        f = result.fit
+        # the time-discrete solve fitted over the LAMMPS run's own window (the engines' like-for-like test)
+        g = result.grains()
+        z_disc = disc_field.grains["amplitude_real"] + 1j * disc_field.grains["amplitude_imag"]
+        same = fit_slabs(g["x0"], z_disc, (g["walls"] == 0) & ~g["rattler"].astype(bool), run.slab_width,
+                         f["fit_x_min"], f["fit_x_max"], omega_hat=run.omega_hat)
+        row = {"pressure": run.pressure, "seed": run.seed, "omega_hat": run.omega_hat, "gamma_hat": run.gamma_hat,
+               "dt_hat": result.plan["dt_hat"], "n_steps": result.run["n_steps"], "wall_seconds": wall,
+               "reliable": f["reliable"] and result.health["valid"], "contacts_changed_backbone":
+               result.health["contacts_changed_backbone"], "fit_x_max": f["fit_x_max"],
+               "k_lammps": f["k_hat"], "k_lammps_err": f["k_hat_err"], "alpha_lammps": f["alpha_hat"],
+               "alpha_lammps_err": f["alpha_hat_err"], "k_linear": lin.k_hat, "alpha_linear": lin.alpha_hat,
+               "k_discrete": disc.k_hat, "alpha_discrete": disc.alpha_hat, "linear_fit_x_max": lin.fit_x_max,
+               "k_discrete_same_window": same.k_hat, "alpha_discrete_same_window": same.alpha_hat,
+               "k_rel_diff_same_window": f["k_hat"] / same.k_hat - 1,
+               "alpha_rel_diff_same_window": f["alpha_hat"] / same.alpha_hat - 1}
+        rows.append(row)
+        print(f"P̂={run.pressure:g} ω̂={run.omega_hat:g} γ̂={run.gamma_hat:g}: LAMMPS k̂={f['k_hat']:.5g}±{f['k_hat_err']:.2g} "
+              f"α̂={f['alpha_hat']:.5g}±{f['alpha_hat_err']:.2g} window to {f['fit_x_max']:.4g} (reliable "
+              f"{row['reliable']}); linear k̂={lin.k_hat:.5g} α̂={lin.alpha_hat:.5g} (to {lin.fit_x_max:.4g}); "
+              f"time-discrete k̂={disc.k_hat:.5g} α̂={disc.alpha_hat:.5g}; same window: k̂ {row['k_rel_diff_same_window']:+.2e}, "
+              f"α̂ {row['alpha_rel_diff_same_window']:+.2e}; {wall:.0f} s, {row['n_steps']} steps",
+              flush=True)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    with open(args.out, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+if __name__ == "__main__":
+    main()
