@@ -1,4 +1,4 @@
-"""An effective 1D medium per pressure: κ_eff and γ_eff fitted to a packing's α̂(ω̂), k̂(ω̂) (issue 11, item 7).
+"""An effective 1D medium per pressure: κ_eff and γ_eff fitted to a packing's α̂(ω̂), k̂(ω̂) (docs/waves.md).
 
 The thesis's hypothesis (Swartz 2023, ch. 5): a packing behaves like the 1D Kelvin–Voigt chain of
 its contacts with an effective stiffness and an effective, larger dashpot, more so at lower

@@ -1,6 +1,6 @@
 """Quasi-static longitudinal modulus M and speed c_L = √(M/ρ) of a packing (no LAMMPS).
 
-The independent speed of issue 11, item 4: the ω → 0 limit of exactly the operator the waves
+The independent speed of docs/waves.md, 'Independent speed c_L': the ω → 0 limit of exactly the operator the waves
 runs drive.  The packing's linearised stiffness K (:class:`analysis.linear_response.LinearSystem`:
 normal springs plus the pre-stress term, x open with the wall grains at the ends, y (and z)
 periodic) is loaded by a small uniform displacement u_w of the left wall along x (rigid: zero in
@@ -18,7 +18,7 @@ M is the P-wave (longitudinal) modulus, the one a plane longitudinal wave along 
   non-rattler bulk grains with x ∈ [x_left + skip, x_right − skip] (skip = ``wall_skip`` d_max, as
   the wave fits).  The bulk gradient, not u_w/L, so the compliance of the layered grains next to
   the flat walls does not enter (``end_to_end_strain`` gives u_w/L for comparison).
-* **Density**: ρ = Σm/V over the box (the issue's definition), and ``density_coupled`` = the
+* **Density**: ρ = Σm/V over the box (the specified definition), and ``density_coupled`` = the
   mass of the grains with at least one contact over V.  Grains without any contact (rattlers
   whose overlaps are round-off) are not coupled to the network in the linear model, so they do
   not move with a wave of the linear engine (nor in LAMMPS at amplitudes small against the

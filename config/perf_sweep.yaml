@@ -1,4 +1,4 @@
-# The performance sweep of issue 12 (docs/performance.md): 9 continuous-drive chain points,
+# The performance sweep (docs/performance.md, 'Benchmark table'): 9 continuous-drive chain points,
 # n_grains 2500 as the upper bound (each run simulates the grains its fit needs), on 2 cores.
 #   PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/perf.py            # times it, checks accuracy
 #   .venv/bin/snakemake --cores 2 --configfile config/perf_sweep.yaml     # the sweep alone

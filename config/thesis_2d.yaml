@@ -1,4 +1,4 @@
-# The thesis-scale 2D campaign (issue 11, item 8; Swartz 2023 ch. 4-5): 10,000 bidisperse discs,
+# The thesis-scale 2D campaign (docs/waves.md, 'Campaign'; Swartz 2023 ch. 4-5): 10,000 bidisperse discs,
 # width factor W = 10 (a ~1000 d x 14 d channel), three pressures, five seeds, a frequency sweep
 # at three dashpots.  Both engines from the same packings:
 #   snakemake --cores 2 --configfile config/thesis_2d.yaml                          # LAMMPS

@@ -1,4 +1,4 @@
-"""LAMMPS chains against the exact lattice dispersion (issue 2's acceptance matrix).
+"""LAMMPS chains against the exact lattice dispersion (the acceptance matrix: README, 'What is validated (1D chain)').
 
 The matrix spans ω̂γ̂ from 10⁻² to 10², γ̂ from 0.01 to 100 and ω̂ up to 1.5.
 Each point runs the production path (render → LAMMPS → extract), so this

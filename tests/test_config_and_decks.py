@@ -180,7 +180,7 @@ def test_injection_is_refused_in_every_packing_field(payload):
                 render_deck(text, dict(values, **{name: payload}), template)
 
 
-# ---- non-finite numbers (issue 9, item 8): JSON Schema ranges let NaN through, so they are refused first
+# ---- non-finite numbers: JSON Schema ranges let NaN through, so they are refused first
 
 NON_FINITE_CASES = [
     ({"sweep": {"gamma_hat": [float("nan")]}}, r"sweep\.gamma_hat\[0\] = nan"),
@@ -222,7 +222,7 @@ def test_nan_from_yaml_is_refused_with_the_key():
         validate_config(config)
 
 
-# ---- defaults that depend on the dimension (issue 9, item 8)
+# ---- defaults that depend on the dimension
 
 def test_packing_defaults_follow_the_dimension():
     """The 2D default channel factor W = 10 would give 1000 spheres a 10 d channel (refused: shorter

@@ -1,4 +1,4 @@
-"""The cost model (issue 12 item 7): ``snakemake estimate`` needs no LAMMPS and follows the plans;
+"""The cost model (docs/performance.md, 'Cost model'): ``snakemake estimate`` needs no LAMMPS and follows the plans;
 a tiny sweep's estimate is within 30 % of what its Snakemake benchmark files then measure."""
 
 from __future__ import annotations
@@ -73,7 +73,7 @@ def test_snakemake_estimate_runs_without_lammps(tmp_path):
 @pytest.mark.slow
 def test_tiny_sweep_estimate_is_within_30_percent_of_its_benchmarks(tmp_path):
     """The estimate, then the sweep; CPU seconds (benchmark cpu_time) summed over the jobs the estimate
-    names, and the bytes of the results folder, within 30 % (the issue's target)."""
+    names, and the bytes of the results folder, within 30 % (the target)."""
     (tmp_path / "tiny.yaml").write_text(TINY)
     assert _snakemake(tmp_path, "estimate").returncode == 0
     proc = _snakemake(tmp_path)

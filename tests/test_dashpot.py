@@ -1,4 +1,4 @@
-"""The corrected dashpot (issue 12, item 2): deck coefficients κ̂', γ̂' for which LAMMPS' velocity
+"""The corrected dashpot (docs/timestep.md): deck coefficients κ̂', γ̂' for which LAMMPS' velocity
 Verlet with the half-step-velocity dashpot is exact at the drive frequency.
 
 References, each independent of the closed form it checks:
@@ -121,7 +121,7 @@ def test_corrected_plan_is_stable_exact_and_never_finer_than_uncorrected(omega_h
 
 
 def test_target_five_times_fewer_steps_near_the_crossover():
-    """Issue 12 item 2: ≥ 5× fewer steps per point at tolerance 1e-3 for ω̂γ̂ ≈ 1 (measured 14.8–21×)."""
+    """The corrected dashpot's target: ≥ 5× fewer steps per point at tolerance 1e-3 for ω̂γ̂ ≈ 1 (measured 14.8–21×)."""
     for w, g in [(0.9, 0.7), (1.3, 0.7), (1.0, 1.0), (0.5, 2.0)]:
         new = plan_timestep(w, g, 1e-3, 32).steps_per_period
         old = plan_timestep(w, g, 1e-3, 32, corrected=False).steps_per_period

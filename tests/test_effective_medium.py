@@ -1,4 +1,4 @@
-"""The effective 1D medium fit (analysis.effective_medium, issue 11 item 7)."""
+"""The effective 1D medium fit (analysis.effective_medium; docs/waves.md, 'Campaign')."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The quasi-static longitudinal modulus M and speed c_L (analysis.elastic, issue 11 item 4)."""
+"""The quasi-static longitudinal modulus M and speed c_L (analysis.elastic; docs/waves.md, 'Independent speed c_L')."""
 
 from __future__ import annotations
 
@@ -105,10 +105,10 @@ def test_c_L_reaches_summary_csv(tmp_path):
 
 @pytest.mark.lammps
 def test_low_frequency_phase_speed_reaches_c_L(tmp_path):
-    """Issue 11's must-show on a small packing: the linear engine's phase speed at ω̂ = 0.02 (γ̂ = 0.1,
+    """The low-frequency must-show on a small packing (docs/waves.md): the linear engine's phase speed at ω̂ = 0.02 (γ̂ = 0.1,
     the packing replicated along x so that the fit window holds ≥ 4 wavelengths before a designed
     absorbing layer; the pipeline's window and slab fit) equals the static c_L of the relaxed uniaxial
-    strain within 5 % (the issue's bound), and the fit is flagged reliable.  The two are independent
+    strain within 5 % (the required bound), and the fit is flagged reliable.  The two are independent
     routes to the same modulus: a static strain line-fit and a dynamic phase slope."""
     import math
 

@@ -1,4 +1,4 @@
-"""Engine settings (issue 12 item 4): the deck variants of grainsound.common.deck_variants and the equivalence of
+"""Engine settings (docs/performance.md): the deck variants of grainsound.common.deck_variants and the equivalence of
 ``pair gran/hooke`` with ``pair granular`` for grains of equal mass."""
 
 from __future__ import annotations

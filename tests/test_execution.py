@@ -1,4 +1,4 @@
-"""How a run is executed is not what it is (issue 9): execution settings, logs, templates as inputs,
+"""How a run is executed is not what it is (docs/architecture.md): execution settings, logs, templates as inputs,
 a non-editable install, and --directory elsewhere.  Each test drives real Snakemake."""
 
 from __future__ import annotations
@@ -52,7 +52,7 @@ def _with_resources(work: Path, name: str, **resources) -> str:
     return name
 
 
-# ---- item 2: execution settings reach threads:/resources:, never params or the run identity
+# ---- execution settings reach threads:/resources:, never params or the run identity
 
 
 def test_changing_execution_settings_reruns_nothing(tiny):
@@ -92,7 +92,7 @@ def test_a_run_on_n_ranks_reserves_n_cores_and_runs_on_n_ranks(tiny, tmp_path):
         assert ((two[column] / one[column] - 1).abs() < 1e-6).all(), (one[column], two[column])
 
 
-# ---- item 3: each rule's script log is its own file and gets stderr; LAMMPS's log is untouched
+# ---- each rule's script log is its own file and gets stderr; LAMMPS's log is untouched
 
 
 def test_script_log_and_lammps_log_are_separate(tiny):
@@ -133,7 +133,7 @@ def test_script_log_receives_stderr_from_python_and_from_c(tmp_path):
     assert not (tmp_path / "log.lammps").exists()  # the LAMMPS log is not the script log
 
 
-# ---- item 4: every rule reads the template it declares; non-editable install; --directory
+# ---- every rule reads the template it declares; non-editable install; --directory
 
 
 def test_an_edited_packing_template_takes_effect(tmp_path):

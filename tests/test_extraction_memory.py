@@ -1,4 +1,4 @@
-"""Issue 12 item 6: the block-wise dump reader and lock-in are the plain ones to rounding, and the
+"""Extraction (docs/performance.md): the block-wise dump reader and lock-in are the plain ones to rounding, and the
 lock-in extraction holds no second copy of the signal (speed: scripts/benchmarks/extraction.py)."""
 
 from __future__ import annotations

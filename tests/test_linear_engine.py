@@ -47,7 +47,7 @@ def test_linear_engine_matches_the_exact_lattice(matrix_rows, omega_hat, gamma_h
     chain); what the pipeline adds is the absorbing layer behind the configured chain (200 continuum
     wavelengths), whose reflection is the only systematic error of the fitted slopes.  Measured on
     this matrix: |k̂ err| ≤ 1.3e-11 and |α̂ err| ≤ 1.5e-10 (with 20, 40, 100 wavelengths α̂ reached
-    1e-7, 1.5e-8, 1.1e-9: the error is the layer's).  The issue asks for 1e-9: that is the
+    1e-7, 1.5e-8, 1.1e-9: the error is the layer's).  The target is 1e-9: that is the
     tolerance for both, 7x above the α̂ reached."""
     row = matrix_rows[(omega_hat, gamma_hat)]
     assert row["engine"] == "linear" and row["fit_status"] == "ok" and row["valid"]

@@ -30,7 +30,7 @@ N_CHAIN = 200
 
 #: (ω̂, γ̂) of the chain checks: the thesis's physical cases (ω̂ = 1e-3 with γ̂ = 40 and 550),
 #: undamped standing waves below the band edge, evanescent waves above it (ω̂ > 2), and
-#: under- to over-damped points in between (14 points; the issue asks for at least 12).
+#: under- to over-damped points in between (14 points; at least 12 are required).
 CHAIN_POINTS = [(1e-3, 550.0), (1e-3, 40.0), (0.01, 0.0), (0.05, 1.0), (0.3, 0.0), (0.3, 10.0), (0.7, 3.0),
                 (1.0, 0.01), (1.0, 1.0), (1.9, 0.0), (1.9, 0.1), (2.5, 0.0), (2.5, 1.0), (4.0, 0.3)]
 #: Velocity-Verlet timestep of the time-discrete checks (ω̂Δt̂ ≤ 0.2 over CHAIN_POINTS).
@@ -67,7 +67,7 @@ def test_chain_solve_is_the_exact_lattice_solution(chain_2d, omega, gamma, dt):
     """The 2D solve of the chain equals the exact finite-chain solution built from
     q_hat_lattice (continuous time) or q_hat_lattice_verlet (Δt̂ = 0.05), grain by grain.
 
-    Tolerance 1e-10 relative per grain (the issue asks 1e-9).  Round-off of a backward-stable
+    Tolerance 1e-10 relative per grain (the target is 1e-9).  Round-off of a backward-stable
     solve is ε × cond(A); at low ω̂ the condition number is that of K, 4/(π/N)² ≈ 1.6e4 for
     N = 200, i.e. ~4e-12; the largest error measured over these points is 4.2e-12 (continuous)
     and 1.4e-11 (Verlet).  Grains whose exact amplitude is below 1e-250 (deep evanescent tails)

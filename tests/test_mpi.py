@@ -1,4 +1,4 @@
-"""MPI (issue 13): a packing built on 2 ranks meets the same checks as on 1 rank, a wave run on
+"""MPI (docs/cluster.md): a packing built on 2 ranks meets the same checks as on 1 rank, a wave run on
 1 and 2 ranks gives the same α̂ and k̂, and the rank count follows the system size unless the config
 sets it.  The chain's 1-vs-2-rank agreement is in test_execution.py.
 
@@ -99,7 +99,7 @@ def test_a_failure_on_two_ranks_is_reported_once_with_its_reason(tmp_path):
 @pytest.mark.lammps
 def test_a_wave_run_on_one_and_two_ranks_gives_the_same_fit(tmp_path):
     """The same wave run (a tiny waves_demo: 200 discs, W = 4, P̂ = 0.1, ω̂ = γ̂ = 1) on one packing,
-    on 1 and 2 ranks: the extracted k̂ and α̂ agree within 1e-6 relative (issue 13, item 5).
+    on 1 and 2 ranks: the extracted k̂ and α̂ agree within 1e-6 relative (the target, docs/performance.md).
 
     Two ranks only reorder the force sums: a round-off change (~1e-16) in a linear, damped system
     that the lock-in fit carries through unamplified, so 1e-6 is far above what they can differ

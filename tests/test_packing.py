@@ -182,7 +182,7 @@ def small_packings(tmp_path_factory):
 @pytest.mark.parametrize("dim", [2, 3])
 @pytest.mark.parametrize("pressure", PRESSURES)
 def test_pressure_on_target_and_static(small_packings, dim, pressure):
-    """The issue's requirements, on every packing:
+    """The requirements (docs/packings.md, 'Results'), on every packing:
     - the virial pressure and each periodic-direction stress within 1 % of the target
       (the protocol aims at 0.2 %), also after a free run with the barostat off;
     - static: KE per grain (mean over grains, the thesis criterion) < 1e-20 κd² during the

@@ -1,4 +1,4 @@
-"""The packing deck runs by hand (issue 9, item 5): `lmp -in lammps_inputs/packing.lmp -var ...`
+"""The packing deck runs by hand (lammps_inputs/README.md): `lmp -in lammps_inputs/packing.lmp -var ...`
 creates the seeded random state, compresses it with `fix deform` + FIRE to the target virial
 pressure and writes compressed.data; an edited copy of the deck does what the edit says; and the
 pipeline (build_packing: deck, then the Python refiner) lands where it did before and records
@@ -75,7 +75,7 @@ def test_the_deck_declares_every_documented_variable_and_refuses_bad_words():
 def test_hand_run_lands_on_its_target_pressure(tmp_path, dimension):
     """A hand run, no Python in the loop: 200 grains at P̂ = 1e-2 (2D; 3D: φ_init 0.68 and a
     4-wide channel), well under a second each.  The data file, re-read in a fresh instance,
-    is within 2 % of the target (the issue's requirement).  Why 2 % holds with margin: the deck
+    is within 2 % of the target (the requirement).  Why 2 % holds with margin: the deck
     stops only when every diagonal component is within its `tolerance` (1 %) at a FIRE minimum,
     and write_data keeps 16 significant digits, so the re-read can differ from the deck's own
     last measurement by round-off only; the residual force (1e-5 P̂, the deck's ftol) moves P̂ by
@@ -127,7 +127,7 @@ def test_an_edit_to_the_deck_takes_effect(tmp_path):
 def test_pipeline_refines_the_deck_and_records_where_it_landed(tmp_path):
     """build_packing (through run_packing_job, as Snakemake runs it): the deck compresses the
     numpy-seeded initial.data to within its tolerance (5 × 0.2 % = 1 %) and the refiner takes it
-    to the 0.2 % pressure_tolerance.  Checked: every diagonal component within 1 % (the issue's
+    to the 0.2 % pressure_tolerance.  Checked: every diagonal component within 1 % (the
     requirement; it is within 0.2 % by construction of the stopping rule), and the deck's own
     landing pressure, stored as /protocol deck_pressure, within 2 % (it is within 1 % unless the
     deck ran out of cycles, which it does not here)."""

@@ -1,4 +1,4 @@
-"""``packings_from``: a waves sweep reuses the packings another sweep built, with no rebuild (issue 11).
+"""``packings_from``: a waves sweep reuses the packings another sweep built, with no rebuild (docs/waves.md).
 
 One tiny packing is built by the real packing job in a first sweep's folder (where its rule puts it);
 a second sweep names it (and runs the bonded network, so the pipeline's bonds path runs too).  Its dry run plans no ``build_packing`` job, its real LAMMPS run reads the

@@ -1,4 +1,4 @@
-"""Issue 12: per-point chain size and sampled health sums.
+"""Performance (docs/performance.md, 'What changed'): per-point chain size and sampled health sums.
 
 * The sizing rule (:func:`grainsound.chain.plan.sized_chain`): n_grains is an upper bound, the plan
   records the simulated N and why, the deck simulates exactly that N.

@@ -1,4 +1,4 @@
-"""The slurm profile against a real scheduler (issue 13): a one-node SLURM cluster on localhost
+"""The slurm profile against a real scheduler (docs/cluster.md): a one-node SLURM cluster on localhost
 (``tests/slurm_cluster.py``: munged, slurmctld, slurmd as root, every file in a scratch folder)
 runs the tiny sweep through ``snakemake --profile workflow/profiles/slurm``; its ``summary.csv`` is
 byte-identical to a local run of the same config.  A second test runs a chain on 2 MPI ranks as one

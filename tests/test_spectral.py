@@ -1,4 +1,4 @@
-"""Broadband extraction (issue 12, item 5): q̂(ω̂) = k̂ + iα̂ over a whole band from one pulse record,
+"""Broadband extraction (docs/performance.md): q̂(ω̂) = k̂ + iα̂ over a whole band from one pulse record,
 by spectral ratios between positions (analysis.spectral).
 
 References: the exact lattice q_hat_lattice (what the chain is), its time-discrete form
@@ -158,7 +158,7 @@ def chain_pulses(tmp_path_factory):
 @pytest.mark.lammps
 @pytest.mark.parametrize("gamma_hat", [g for _, g, _ in CHAIN_PULSES])
 def test_one_pulse_run_gives_the_lattice_over_its_band(chain_pulses, gamma_hat):
-    """Issue 12 item 5: within 2 % of the exact lattice over the whole band, which spans more than a
+    """The broadband target: within 2 % of the exact lattice over the whole band, which spans more than a
     decade of ω̂ (measured: γ̂ = 0.1, ω̂ 0.039–1.92: k̂ 1.4e-3, α̂ 6.9e-3; γ̂ = 1, ω̂ 0.039–1.16: 4.3e-4,
     3.1e-3).  Against the time-discrete chain the same fit is within 2e-3 of α̂ and 5e-4 of k̂ (measured
     1.9e-3 and 6.8e-5 at worst): the rest of the lattice deviation is the integrator's first-order dashpot
@@ -229,7 +229,7 @@ def packing_pulse(tmp_path_factory):
 
 @pytest.mark.lammps
 def test_packing_pulse_matches_the_time_discrete_linear_solve(packing_pulse):
-    """Issue 12 item 5 on a 2D packing: the slab-averaged spectral ratios of one pulse record against the
+    """The broadband target on a 2D packing: the slab-averaged spectral ratios of one pulse record against the
     linear solve of the same packing (time-discrete with the run's Δt̂, the deck's absorber), both fitted
     over the same coherent slabs, at five frequencies across the pulse's band.
 

@@ -1,4 +1,4 @@
-"""``waves.network: bonds`` — the contact network held fixed (issue 11, item 2).
+"""``waves.network: bonds`` — the contact network held fixed (docs/waves.md, 'Fixed contact network').
 
 The bonded deck (``lammps_inputs/waves.lmp``, ``bond_style bpm/spring``: a bond at every pair with a
 positive overlap, unstressed, spring κ and normal dashpot γ) and the time-discrete linear solve of

@@ -1,4 +1,4 @@
-"""The over-seed table and the figures of a waves sweep (issue 11, items 3 and 6), on synthetic
+"""The over-seed table and the figures of a waves sweep (docs/waves.md, 'Over seeds and figures'), on synthetic
 summaries and fields (no LAMMPS, < 10 s)."""
 
 from __future__ import annotations

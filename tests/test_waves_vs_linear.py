@@ -1,9 +1,9 @@
-"""The two engines validate each other (issues 10 and 11): on the same 2D packing, a continuously
+"""The two engines validate each other (docs/linear_response.md): on the same 2D packing, a continuously
 driven LAMMPS run (lammps_inputs/waves.lmp) and the time-discrete linear solve of that packing's
 linearised equations (analysis.linear_response with the run's Δt̂, the deck's coefficients κ̂', γ̂'
 and the deck's absorber) agree grain by grain and in the slab-fitted α̂ and k̂.
 
-With the corrected dashpot (issue 12, the default) the run also matches the *continuous-time*
+With the corrected dashpot (docs/timestep.md, the default) the run also matches the *continuous-time*
 solve with the true κ = 1, γ̂, up to the pre-stress residual that the time-discrete solve predicts
 (docs/timestep.md)."""
 
@@ -63,7 +63,7 @@ def test_grain_by_grain_within_one_percent(compared, omega_hat, gamma_hat):
     is exact for the fixed network and the run's Δt̂; what remains is the LAMMPS run's own
     departure from a steady linear response: the ramp's transient left in the lock-in (the
     extraction admits 1e-3 unsteadiness per slab) and the O(A/δ) geometric nonlinearity of the
-    contacts (A/δ̄ ≈ 1e-3 here).  The issue's bound is 1 %; the measured value is printed."""
+    contacts (A/δ̄ ≈ 1e-3 here).  The bound is 1 %; the measured value is printed."""
     result, z_lmp, z_lin, used, *_ = compared[(omega_hat, gamma_hat)]
     assert used.sum() > 50
     err = np.linalg.norm(z_lmp[used] - z_lin[used]) / np.linalg.norm(z_lin[used])
@@ -90,7 +90,7 @@ def test_slab_fits_agree_within_half_a_percent(compared, omega_hat, gamma_hat):
 
 @pytest.mark.parametrize("omega_hat,gamma_hat", POINTS)
 def test_corrected_run_matches_the_continuous_solve(compared, omega_hat, gamma_hat):
-    """(issue 12 item 2, on a packing) The corrected LAMMPS run against the CONTINUOUS-time solve
+    """(the corrected dashpot, docs/timestep.md, on a packing) The corrected LAMMPS run against the CONTINUOUS-time solve
     with the true coefficients, slab-fitted on the run's window.  The time-discrete solve with the
     deck's κ̂', γ̂' predicts the residual: the pre-stress term −γ̂' Re ŝ · G (G ∝ f/r is scaled with
     κ̂', the correction needs it unscaled) plus the absorber's half-step viscous force (uncorrected;

@@ -1,4 +1,4 @@
-"""Broadband dispersion curves of the chain from a few pulse runs (issue 12, item 5).
+"""Broadband dispersion curves of the chain from a few pulse runs (docs/performance.md, 'Broadband pulses').
 
 One pulse record gives q̂(ω̂) over a band (:func:`analysis.spectral.chain_spectral_ratio`), but the
 band of one run is limited from both sides by the same trade-off:

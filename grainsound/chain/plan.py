@@ -21,7 +21,7 @@ the lattice is c₀), so nothing the drive emits can reach the fixed far end and
 return to any grain: the records are free of the far-end reflection by
 construction.  Extraction still checks this from the signal.
 
-Per-point size (continuous drive, issue 12): the configured ``n_grains`` is an
+Per-point size (continuous drive, docs/performance.md, 'Per-point size'): the configured ``n_grains`` is an
 upper bound.  Each run simulates the N that its fit needs, from the exact lattice
 q̂ = k̂ + iα̂ (:func:`sized_chain`): the grains until the wave reaches the
 extraction's noise floor (float64 round-off of the positions against the drive

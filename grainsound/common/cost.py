@@ -1,4 +1,4 @@
-"""The cost model of a sweep (issue 12 item 7): core-seconds and disk per rule, before anything runs.
+"""The cost model of a sweep (docs/performance.md, 'Cost model'): core-seconds and disk per rule, before anything runs.
 
 Every job of a sweep costs ``overhead + work / rate`` CPU seconds on one core, where *work* comes
 from the plans the jobs themselves will use (:func:`grainsound.chain.plan.plan_chain_run`,

@@ -1,4 +1,4 @@
-"""Engine settings of the LAMMPS decks, and the deck variants that measure them (issue 12 item 4).
+"""Engine settings of the LAMMPS decks, and the deck variants that measure them (docs/performance.md, 'Engine').
 
 The production decks are rendered by :mod:`grainsound.common.decks` only.  This module holds what the
 engine benchmark (``scripts/benchmarks/engine.py``) and its tests need to compare a rendered deck

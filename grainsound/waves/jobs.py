@@ -107,7 +107,7 @@ def _packing_info(run_id: str, packing, packing_h5: Path, result: Path, system: 
 
     ``c_L_hat`` = √(M/ρ) from the relaxed uniaxial strain of the packing between its walls
     (:func:`analysis.elastic.longitudinal_modulus`, ρ of the grains with contacts): the
-    independent speed that ĉ(ω̂ → 0) must reach (issue 11, item 4).  One static sparse solve
+    independent speed that ĉ(ω̂ → 0) must reach (docs/waves.md, 'Independent speed c_L').  One static sparse solve
     (~0.02 s for 3000 grains).
     """
     results_root = Path(result).resolve().parents[2]

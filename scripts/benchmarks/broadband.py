@@ -1,4 +1,4 @@
-"""Issue 12 item 5 benchmark: a 20-point chain curve over 3 decades of ω̂γ̂ from pulses, against one
+"""A 20-point chain curve over 3 decades of ω̂γ̂ from pulses (docs/performance.md, 'Broadband pulses'), against one
 continuous run per frequency.
 
     PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/broadband.py [--gamma-hat 1] [--skip-lowest]

@@ -1,4 +1,4 @@
-"""Refresh the cost model's calibration, ``workflow/cost_rates.json`` (issue 12 item 7).
+"""Refresh the cost model's calibration, ``workflow/cost_rates.json`` (docs/performance.md, 'Cost model').
 
     PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/calibrate_cost.py [--out workflow/cost_rates.json]
 

@@ -1,4 +1,4 @@
-"""Issue 12 item 7: the cost estimate against what the sweep then measures (target within 30 %).
+"""The cost estimate against what the sweep then measures (target within 30 %; docs/performance.md, 'Cost model').
 
     PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/cost_model.py [--configs config/config.yaml config/waves_demo.yaml]
 

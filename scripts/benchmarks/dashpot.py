@@ -1,4 +1,4 @@
-"""Issue 12 item 2 benchmark: the corrected dashpot against the uncorrected one, same points, same run.
+"""The corrected dashpot against the uncorrected one, same points, same run (docs/performance.md, 'The corrected dashpot').
 
     PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/dashpot.py [--workers 2] [--json out.json]
 

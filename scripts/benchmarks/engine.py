@@ -1,4 +1,4 @@
-"""Issue 12 item 4: what a production chain run costs against the bare LAMMPS system, and engine settings.
+"""What a production chain run costs against the bare LAMMPS system, and engine settings (docs/performance.md, 'Engine').
 
     PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/engine.py [--points demo] [--repeat 3] [--part output pair neighbor]
 
@@ -90,12 +90,12 @@ def _production(w: float, g: float, n: int, folder: Path) -> str:
 
 
 def _granular(text: str) -> str:
-    """The deck with ``pair granular`` (the contact model before issue 12 item 4)."""
+    """The deck with ``pair granular`` (the contact model before the engine work, docs/performance.md, 'Engine')."""
     return text.replace("variable contact_model     index gran/hooke", "variable contact_model     index granular")
 
 
 def _one_run_drive(text: str) -> str:
-    """The deck with the ramp formula evaluated for the whole run (one ``run``; before item 4)."""
+    """The deck with the ramp formula evaluated for the whole run (one ``run``; the deck before the engine work)."""
     return "".join(c for c in commands(text) if "run             ${ramp_end} upto" not in c)
 
 

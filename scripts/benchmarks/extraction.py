@@ -1,4 +1,4 @@
-"""Issue 12 item 6: extraction throughput against the thesis's per-grain sine fit, and its memory.
+"""Extraction throughput against the thesis's per-grain sine fit, and its memory (docs/performance.md, 'Extraction').
 
     PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/extraction.py [--grains 2000] [--frames 1280] \
         [--fit-grains 200] [--memory-grains 10000 --memory-frames 5000]

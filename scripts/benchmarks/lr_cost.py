@@ -1,7 +1,7 @@
 """Cost of the exact linear response: against LAMMPS for the same curve, and against channel length.
 
-    PYTHONPATH=. /work/main/.venv/bin/python scripts/benchmarks/lr_cost.py curve --split results/lrphys/attenuation_split.csv
-    PYTHONPATH=. /work/main/.venv/bin/python scripts/benchmarks/lr_cost.py length --copies 1 5 50 500
+    PYTHONPATH=. .venv/bin/python scripts/benchmarks/lr_cost.py curve --split results/lrphys/attenuation_split.csv
+    PYTHONPATH=. .venv/bin/python scripts/benchmarks/lr_cost.py length --copies 1 5 50 500
 
 ``curve``: for the ω̂ of the attenuation-split curve (P̂, γ̂ chosen) on the same packing and the same
 replicated channels, the measured assembly + solve time against the *estimated* LAMMPS cost

@@ -1,4 +1,4 @@
-"""Issue 12 benchmark: the 9-point chain sweep through the pipeline, and the cost of the health sums.
+"""The 9-point chain sweep through the pipeline, and the cost of the health sums (docs/performance.md, 'Benchmark table').
 
     PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/perf.py [--skip-sweep] [--skip-health] [--breakdown] [--repeat 3]
 

@@ -8,8 +8,8 @@ reuses it afterwards; then runs the production job (render → LAMMPS → extrac
 ``grainsound.waves.jobs.run_point``) on each rank count, started as every run is
 (``lammps_shim.mpi_argv``: ``mpiexec`` here, ``srun`` inside a SLURM allocation).  Prints
 atom-steps/s from LAMMPS's loop time, the wall time, the speedup over the first rank count and the
-fits' relative difference (issue 13: ≤ 1e-6).  Run it on an idle machine: ranks that share cores
-with other work measure the load, not the scaling.  The issue's target is ≥ 1.7× on 2 ranks at
+fits' relative difference (target ≤ 1e-6).  Run it on an idle machine: ranks that share cores
+with other work measure the load, not the scaling.  The target is ≥ 1.7× on 2 ranks at
 10,000 grains (docs/cluster.md, docs/performance.md).
 """
 

@@ -1,6 +1,6 @@
-"""Attenuation of the coherent wave split into viscous and scattering parts (issue 10, item 4).
+"""Attenuation of the coherent wave split into viscous and scattering parts (docs/linear_response.md, 'Physics and cost').
 
-    PYTHONPATH=. /work/main/.venv/bin/python scripts/studies/lr_attenuation_split.py \
+    PYTHONPATH=. .venv/bin/python scripts/studies/lr_attenuation_split.py \
         --packings results/lrphys/packings --pressures 1e-3 1e-2 1e-1 --seeds 1 2 3 4 5 6 7 8
 
 For every packing (2000 discs, one channel of length L0) and ω̂ the system is the packing followed

@@ -1,6 +1,6 @@
-"""ω* against pressure: the boson peak of D(ω̂)/ω̂ and the excess coordination ΔZ (issue 10, item 4).
+"""ω* against pressure: the boson peak of D(ω̂)/ω̂ and the excess coordination ΔZ (docs/linear_response.md).
 
-    PYTHONPATH=. /work/main/.venv/bin/python scripts/studies/lr_boson_peak.py --seeds 1 2 --split results/lrphys/attenuation_split.csv
+    PYTHONPATH=. .venv/bin/python scripts/studies/lr_boson_peak.py --seeds 1 2 --split results/lrphys/attenuation_split.csv
 
 For each 2D packing (fully periodic, as jammed; rattlers removed) every normal mode is computed
 (dense eigensolve, :func:`analysis.linear_response.normal_modes`), ω̂* is the maximum of the reduced

@@ -1,6 +1,6 @@
-"""The thesis's Table 2.1 cases at their real γ̂ and ω̂ on 2D packings, in SI units (issue 10, item 4).
+"""The thesis's Table 2.1 cases at their real γ̂ and ω̂ on 2D packings, in SI units (docs/linear_response.md).
 
-    PYTHONPATH=. /work/main/.venv/bin/python scripts/studies/lr_table21.py --seed 1 --ratios 0.1 0.3 1 3 10
+    PYTHONPATH=. .venv/bin/python scripts/studies/lr_table21.py --seed 1 --ratios 0.1 0.3 1 3 10
 
 For each case (γ̂ = γ/√(κm) ≈ 39 and ≈ 552), pressure and f/f* the drive is ω̂ = (f/f*)/γ̂ (since
 ω̂γ̂ = f/f*).  The channel is the packing replicated along x (``copies=``) until it holds the fit

@@ -1,4 +1,4 @@
-"""Effective 1D medium per pressure (and γ̂) from a waves sweep's waves_by_pressure.csv (issue 11, item 7).
+"""Effective 1D medium per pressure (and γ̂) from a waves sweep's waves_by_pressure.csv (docs/waves.md, 'Campaign').
 
     .venv/bin/python scripts/studies/waves_effective_medium.py \
         results/thesis_2d_subset/waves_by_pressure.csv --figure docs/figures/waves_effective_medium

@@ -1,6 +1,6 @@
 """Thesis Fig. 5.1 and its low-frequency envelope: what sets it, with controlled changes.
 
-    PYTHONPATH=$PWD .venv/bin/python scripts/studies/waves_envelope.py [--work /tmp/envelope]
+    PYTHONPATH=$PWD .venv/bin/python scripts/studies/waves_envelope.py [--work results/envelope]
 
 1. Builds one 2D packing in the thesis geometry (W = 10; ``--n-grains`` discs, P̂ = ``--pressure``).
 2. The thesis's set-up in LAMMPS: ``lammps_inputs/waves.lmp`` rendered with the drive's ramp 0 (the

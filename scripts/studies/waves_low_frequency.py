@@ -1,4 +1,4 @@
-"""Does the linear engine's low-frequency phase speed reach c_L?  (issue 11, must-show 2)
+"""Does the linear engine's low-frequency phase speed reach c_L?  (docs/waves.md, 'Independent speed c_L')
 
     .venv/bin/python scripts/studies/waves_low_frequency.py \
         --packings results/thesis_2d_subset/packings --pressures 0.1 0.01 0.001 --seeds 1 2 3
