@@ -18,7 +18,7 @@ M is the P-wave (longitudinal) modulus, the one a plane longitudinal wave along 
   non-rattler bulk grains with x ∈ [x_left + skip, x_right − skip] (skip = ``wall_skip`` d_max, as
   the wave fits).  The bulk gradient, not u_w/L, so the compliance of the layered grains next to
   the flat walls does not enter (``end_to_end_strain`` gives u_w/L for comparison).
-* **Density**: ρ = Σm/V over the box (the specified definition), and ``density_coupled`` = the
+* **Density**: ρ = Σm/V over the box (the bulk density), and ``density_coupled`` = the
   mass of the grains with at least one contact over V.  Grains without any contact (rattlers
   whose overlaps are round-off) are not coupled to the network in the linear model, so they do
   not move with a wave of the linear engine (nor in LAMMPS at amplitudes small against the

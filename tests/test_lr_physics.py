@@ -123,7 +123,7 @@ def test_copies_for_length():
 
 
 def test_physical_case_table_2_1_scales():
-    # γ̂ of Table 2.1: case 1 ≈ 39, case 2 ≈ 552 ("≈ 40 and ≈ 550" in the specification);
+    # γ̂ of Table 2.1: case 1 ≈ 39, case 2 ≈ 552 (≈ 40 and ≈ 550 in round numbers);
     # a wave ĉ = 1 at ω̂ maps to c = c₀ = d√(κ/m) and α̂ per d to α/d per metre.
     chain, curves = physical_case("case 1", [0.01], [0.01], [1e-3])
     assert chain.gamma_hat == pytest.approx(39.09, rel=1e-3)

@@ -38,7 +38,7 @@ def _sig(x: float, digits: int) -> float:
 
 
 def test_table_2_1_crossover_frequencies():
-    # Table 2.1 prints f* = 8 and 5.2 kHz; the specification quotes 7.96 and 5.25 kHz
+    # Table 2.1 prints f* = 8 and 5.2 kHz; the expected values are 7.96 and 5.25 kHz
     # (3 significant digits), so we compare at 3 significant digits.
     assert _sig(PhysicalChain(**CASE1).f_star_hz / 1e3, 3) == 7.96
     assert _sig(PhysicalChain(**CASE2).f_star_hz / 1e3, 3) == 5.25
