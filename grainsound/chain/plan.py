@@ -289,7 +289,8 @@ def deck_variables(run: ChainRun, plan: ChainPlan | None = None) -> dict:
 
 def cost_jobs(runs: list[ChainRun], config: dict, results_root) -> list[tuple[str, str, float, dict]]:
     """``(rule, job, work, disk work)`` of every job that computes ``runs`` (for
-    :mod:`grainsound.common.cost`): work is atom-steps for LAMMPS, grain-frames for extraction."""
+    :mod:`grainsound.common.cost`): work is atom-steps for LAMMPS, grain-frames for extraction; the disk
+    work of a run is its grain-frames and grains, priced by the calibration's ``chain_run`` entry."""
     out = []
     for run in runs:
         if run.engine == "linear":
@@ -299,7 +300,8 @@ def cost_jobs(runs: list[ChainRun], config: dict, results_root) -> list[tuple[st
         frames = (plan.n_steps - plan.sample_start) // plan.timestep.sample_every + 1
         grains = plan.n_grains
         out += [("render_chain_deck", run.run_id, 0.0, {}),
-                ("run_chain", run.run_id, float(grains * plan.n_steps), {"run": (grains * frames, grains)}),
+                ("run_chain", run.run_id, float(grains * plan.n_steps),
+                 {"chain_run": {"grain_frame": grains * frames, "grain": grains}}),
                 ("extract_chain", run.run_id, float(grains * frames), {})]
     out += [("aggregate_sweep", config["name"], 0.0, {}), ("sweep_figures", config["name"], 0.0, {})]
     return out

@@ -7,8 +7,9 @@ This module knows no system: what a system checks is its own module's business
    ``nan >= 0`` and ``nan <= 1000`` are both false, so neither bound fails);
 2. the JSON schema ``workflow/schemas/config.schema.yaml`` (types, ranges,
    allowed words, unknown keys), whose defaults are filled in first;
-3. the system's ``complete_config``: defaults that depend on other keys (on
-   ``dimension``, for example);
+3. ``complete_config`` of the systems it consumes, then of the system itself: defaults
+   that depend on other keys (on ``dimension``, for example), so that a consumer of packings
+   gets the packing block completed as a packing sweep does;
 4. the system's ``check_config``: physical checks the schema cannot express (an
    undamped chain driven above its cut-off, an amplitude that would open contacts,
    a packing channel too narrow for its walls).
@@ -28,7 +29,7 @@ import jsonschema
 import yaml
 
 from grainsound.common.specs import ConfigError
-from grainsound.common.registry import get_system
+from grainsound.common.registry import get_system, systems_built
 
 __all__ = ["ConfigError", "SCHEMA_PATH", "load_schema", "validate_config", "load_config", "check_finite"]
 
@@ -127,10 +128,11 @@ def validate_config(config: dict, schema: dict | None = None) -> dict:
     if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_-]{0,63}", config["name"]):
         raise ConfigError(f"name = {config['name']!r} is invalid. Allowed: letters, digits, '_' and '-' "
                           "(it becomes a folder name)")
-    system = get_system(config["system"])
-    if hasattr(system, "complete_config"):
-        config = system.complete_config(config)
-    system.check_config(config)
+    for name in systems_built(config["system"]):
+        complete = getattr(get_system(name), "complete_config", None)
+        if complete is not None:
+            config = complete(config)
+    get_system(config["system"]).check_config(config)
     return config
 
 

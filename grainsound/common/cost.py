@@ -1,8 +1,9 @@
-"""The cost model of a sweep (issue 12 item 7): core-seconds and disk per rule, before anything runs.
+"""The cost model of a sweep: core-seconds and disk per rule, before anything runs.
 
-Every job of a sweep costs ``overhead + work / rate`` CPU seconds on one core, where *work* comes
-from the plans the jobs themselves will use (:func:`grainsound.chain.plan.plan_chain_run`,
-:func:`grainsound.waves.plan.plan_waves_run`):
+The model knows no system: each system lists the jobs of its runs (its ``cost_jobs``, from the
+plans the jobs themselves will use: :func:`grainsound.chain.plan.plan_chain_run`,
+:func:`grainsound.waves.plan.plan_waves_run`), and every job costs ``overhead + work / rate`` CPU
+seconds on one core:
 
 ==================  =====================================================  =====================
 rule                work                                                   rate
@@ -14,16 +15,18 @@ build_packing       grains                                                 grain
 the others          none (render, aggregate, figures: Python start-up)     –
 ==================  =====================================================  =====================
 
-Disk: a run folder holds ``bytes_per_grain_frame`` × grain-frames (the text dump and the result
-file) + ``bytes_per_grain`` × N (initial/final dumps) + ``bytes_per_run``; a packing
-``bytes_per_grain`` × N + a constant; a sweep adds its summaries, figures, logs.
+Disk: a job's disk work names an entry of the calibration's ``disk`` section and its amounts,
+``{"chain_run": {"grain_frame": …, "grain": …}}``; it costs ``bytes_per_run`` + Σ
+``bytes_per_<quantity>`` × amount (a run folder: the text dump and the result file per
+grain-frame, initial/final dumps per grain; a packing: per grain); a sweep adds its summaries,
+figures, logs.
 
 The overheads and rates are not constants of this module: they are read from a calibration file
 (``workflow/cost_rates.json``) that ``scripts/benchmarks/calibrate_cost.py`` writes from the Snakemake benchmark
 files of calibration sweeps run on this machine, with its provenance (command, date, commit, load).
 A waves sweep's plans need its packings (the speed bounds and the timestep come from the packing),
-so for waves the estimate is made once the packings exist; their own cost is estimated from the
-calibrated rate and reported with the rest.
+so for waves the estimate is made once the packings exist (the system's ``estimate_inputs``); their
+own cost is estimated from the calibrated rate and reported with the rest.
 """
 
 from __future__ import annotations
@@ -37,16 +40,13 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import nnls
 
-from grainsound.common.registry import SYSTEMS, get_system, runs_to_build
+from grainsound.common.registry import SYSTEMS, get_system, runs_to_build, systems_built
 
 __all__ = ["JobCost", "load_rates", "sweep_jobs", "estimate", "format_estimate", "measured", "fit_linear",
-           "estimate_inputs", "sweep_identity", "by_rule", "fit_rate",
-           "RATES_FILE", "LAMMPS_RULES"]
+           "estimate_inputs", "sweep_identity", "by_rule", "fit_rate", "disk_bytes", "RATES_FILE"]
 
 #: The calibration file, relative to the repository root.
 RATES_FILE = Path("workflow") / "cost_rates.json"
-#: Rules whose work is atom-steps (one core each: the rank count is an execution setting).
-LAMMPS_RULES = ("run_chain", "run_waves")
 
 
 @dataclass(frozen=True)
@@ -81,9 +81,8 @@ def sweep_jobs(config: dict, results_root: str | Path = ".") -> list[tuple[str, 
     """``(rule, job, work, disk work)`` for every job of the validated ``config`` (no LAMMPS): each
     system the sweep builds runs of (the systems it consumes, then itself) lists the jobs of its runs
     (its ``cost_jobs``)."""
-    active = get_system(config["system"])
     out = []
-    for name in (*getattr(active, "CONSUMES", ()), active.SYSTEM):
+    for name in systems_built(config["system"]):
         system = get_system(name)
         if not hasattr(system, "cost_jobs"):
             raise ValueError(f"system = {name!r} has no cost model (no cost_jobs); the estimate covers "
@@ -95,20 +94,26 @@ def sweep_jobs(config: dict, results_root: str | Path = ".") -> list[tuple[str, 
 def estimate(config: dict, rates: dict, results_root: str | Path = ".") -> list[JobCost]:
     """The cost of every job of ``config`` from the calibration ``rates``."""
     disk = rates["disk"]
-    jobs = []
-    for rule, job, work, disk_work in sweep_jobs(config, results_root):
-        size = 0.0
-        if "run" in disk_work:
-            grain_frames, grains = disk_work["run"]
-            d = disk[f"{config['system']}_run"]
-            size = d["bytes_per_grain_frame"] * grain_frames + d["bytes_per_grain"] * grains + d["bytes_per_run"]
-        elif "packing" in disk_work:
-            d = disk["packing"]
-            size = d["bytes_per_grain"] * disk_work["packing"] + d["bytes_per_run"]
-        jobs.append(JobCost(rule=rule, job=job, work=work, cpu_s=_cost(rates, rule, work), disk_bytes=size))
+    jobs = [JobCost(rule=rule, job=job, work=work, cpu_s=_cost(rates, rule, work),
+                    disk_bytes=disk_bytes(disk, disk_work))
+            for rule, job, work, disk_work in sweep_jobs(config, results_root)]
     jobs.append(JobCost(rule="(sweep files)", job=config["name"], work=0.0, cpu_s=0.0,
                         disk_bytes=float(disk["sweep"]["bytes"])))
     return jobs
+
+
+def disk_bytes(disk: dict, disk_work: dict) -> float:
+    """Bytes a job leaves: for each calibration entry its disk work names, ``bytes_per_run`` plus
+    ``bytes_per_<quantity>`` × amount of each quantity (``disk`` is the calibration's section)."""
+    size = 0.0
+    for entry, amounts in disk_work.items():
+        if entry not in disk:
+            raise ValueError(f"the cost calibration has no disk entry {entry!r}; rerun "
+                             "scripts/benchmarks/calibrate_cost.py")
+        rates = disk[entry]
+        size += float(rates["bytes_per_run"]) + sum(float(rates[f"bytes_per_{quantity}"]) * amount
+                                                    for quantity, amount in amounts.items())
+    return size
 
 
 def estimate_inputs(config: dict, basedir: str | Path) -> dict:

@@ -18,10 +18,12 @@ A system module provides
     returning those runs by system; a system never names its consumers;
 
 and optionally ``complete_config(config)``, which fills defaults that depend on other keys
-(for example on ``dimension``), and ``cost_jobs(runs, config, results_root)`` (plus
-``estimate_inputs(config)`` when the estimate reads files), which the cost model
-(:mod:`grainsound.common.cost`) asks for the jobs of a system's runs.  Its rules are ``workflow/rules/<system>.smk``; its config
-block is in ``workflow/schemas/config.schema.yaml``.
+(for example on ``dimension``; it also runs when a consumer of the system is the active one), and
+``cost_jobs(runs, config, results_root)`` (plus ``estimate_inputs(config)`` when the estimate
+reads files), which the cost model (:mod:`grainsound.common.cost`) asks for the jobs of a system's
+runs.  Its rules are ``workflow/rules/<system>.smk`` (the Snakefile includes one per registered
+system); its config block and its ``system`` enum value are in
+``workflow/schemas/config.schema.yaml``.  ``tests/test_toy_system.py`` adds a system this way.
 """
 
 from __future__ import annotations
@@ -29,18 +31,25 @@ from __future__ import annotations
 import re
 from types import ModuleType
 
-from grainsound import chain, fit, packing, waves
 from grainsound.common.specs import ConfigError
 
-__all__ = ["SYSTEMS", "get_system", "runs_to_build", "SpecTable"]
+# The systems: one import line each.  Importing a system package here registers it (SYSTEMS).
+from grainsound import chain
+from grainsound import fit
+from grainsound import packing
+from grainsound import waves
 
-#: Every system, by the value of the config key ``system``: one line per system.
-SYSTEMS: dict[str, ModuleType] = {module.SYSTEM: module for module in (
-    chain,
-    fit,
-    packing,
-    waves,
-)}
+__all__ = ["SYSTEMS", "get_system", "systems_built", "runs_to_build", "SpecTable"]
+
+
+def _imported_systems(namespace: dict) -> dict[str, ModuleType]:
+    """The system packages among the names of ``namespace`` (modules with a ``SYSTEM``), by name."""
+    found = [value for value in namespace.values() if isinstance(value, ModuleType) and hasattr(value, "SYSTEM")]
+    return {module.SYSTEM: module for module in sorted(found, key=lambda module: module.SYSTEM)}
+
+
+#: Every system, by the value of the config key ``system``: the packages imported above.
+SYSTEMS: dict[str, ModuleType] = _imported_systems(dict(globals()))
 
 
 def get_system(name: str) -> ModuleType:
@@ -49,6 +58,12 @@ def get_system(name: str) -> ModuleType:
         return SYSTEMS[name]
     except KeyError:
         raise ConfigError(f"system = {name!r} is invalid. Allowed: one of {', '.join(sorted(SYSTEMS))}") from None
+
+
+def systems_built(name: str) -> tuple[str, ...]:
+    """The systems whose runs a sweep of system ``name`` builds: those it consumes, then itself (the
+    order their configs are completed in and their jobs are listed by the cost model)."""
+    return (*getattr(get_system(name), "CONSUMES", ()), name)
 
 
 def runs_to_build(name: str, config: dict) -> list:

@@ -229,5 +229,6 @@ def wall_flags(x: np.ndarray, xlo: float, xhi: float, thickness: float) -> np.nd
 
 def cost_jobs(runs: list[PackingRun], config: dict, results_root) -> list[tuple[str, str, float, dict]]:
     """``(rule, job, work, disk work)`` of every build of ``runs`` (for :mod:`grainsound.common.cost`):
-    work is grains."""
-    return [("build_packing", run.run_id, float(run.n_grains), {"packing": int(run.n_grains)}) for run in runs]
+    work is grains, and so is the disk work (the calibration's ``packing`` entry)."""
+    return [("build_packing", run.run_id, float(run.n_grains), {"packing": {"grain": int(run.n_grains)}})
+            for run in runs]

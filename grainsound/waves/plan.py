@@ -30,14 +30,14 @@ import numpy as np
 from analysis.results import IncompleteResult, PackingResult, load_packing, read_packing_parameters
 from analysis import layout
 from grainsound.packing.plan import check as check_packing
-from grainsound.packing.plan import complete_config, initial_configuration, packing_sweep, packings_of, reuses_packings
+from grainsound.packing.plan import initial_configuration, packing_sweep, packings_of, reuses_packings
 from grainsound.common.specs import ConfigError
 from grainsound.packing.spec import PackingRun
 from grainsound.waves.spec import WavesRun
 from grainsound.common.timestep import (DT_HAT_CEILING, DT_HAT_CEILING_CORRECTED, STABILITY_SAFETY, TimestepPlan, deck_coefficients, integrator_error,
                                  jury_limit, timestep_from_limit)
 
-__all__ = ["SYSTEM", "CONSUMES", "consumed_runs", "cost_jobs", "estimate_inputs", "ENGINES", "MODES", "complete_config", "expand", "check_config", "check_reused_packings",
+__all__ = ["SYSTEM", "CONSUMES", "consumed_runs", "cost_jobs", "estimate_inputs", "ENGINES", "MODES", "expand", "check_config", "check_reused_packings",
            "packing_sweep", "check_against_packing", "targets", "result_files",
            "run_results", "figure_runs", "figure_files", "absorber_damping",
            "PackingBounds", "packing_bounds", "WavesPlan", "plan_waves_run", "deck_variables",
@@ -565,7 +565,8 @@ def estimate_inputs(config: dict) -> list[str]:
 def cost_jobs(runs: list[WavesRun], config: dict, results_root) -> list[tuple[str, str, float, dict]]:
     """``(rule, job, work, disk work)`` of every job that computes ``runs`` (for
     :mod:`grainsound.common.cost`), planned on the sweep's packings: work is atom-steps (every grain
-    of the packing, walls too) for LAMMPS, grain-frames for extraction."""
+    of the packing, walls too) for LAMMPS, grain-frames for extraction; the disk work of a run is its
+    grain-frames and grains, priced by the calibration's ``waves_run`` entry."""
     out, loaded = [], {}
     for run in runs:
         if run.packing_id not in loaded:
@@ -582,7 +583,8 @@ def cost_jobs(runs: list[WavesRun], config: dict, results_root) -> list[tuple[st
         plan = plan_waves_run(run, bounds)
         frames = (plan.n_steps - plan.sample_start) // plan.timestep.sample_every + 1
         out += [("render_waves_deck", run.run_id, 0.0, {}),
-                ("run_waves", run.run_id, float(atoms * plan.n_steps), {"run": (atoms * frames, atoms)}),
+                ("run_waves", run.run_id, float(atoms * plan.n_steps),
+                 {"waves_run": {"grain_frame": atoms * frames, "grain": atoms}}),
                 ("extract_waves", run.run_id, float(atoms * frames), {})]
     out += [("aggregate_waves", config["name"], 0.0, {}), ("waves_figures", config["name"], 0.0, {})]
     return out

@@ -42,10 +42,12 @@ from analysis import layout
 
 from grainsound.waves import jobs as waves_jobs
 from grainsound.common.config import load_schema, validate_config
-from grainsound.common.cost import _RULE_OF_BENCHMARK, LAMMPS_RULES, RATES_FILE, fit_rate, sweep_jobs
+from grainsound.common.cost import _RULE_OF_BENCHMARK, RATES_FILE, fit_rate, sweep_jobs
 from grainsound.common.lammps_shim import lmp_binary
 
 ROOT = Path(__file__).resolve().parents[2]
+#: Rules whose work is atom-steps (one core each: the rank count is an execution setting).
+LAMMPS_RULES = ("run_chain", "run_waves")
 #: Rules with work (and the system whose Python job start-up is their overhead).
 WORK_RULES = {"run_chain": "chain", "extract_chain": "chain", "build_packing": "waves", "run_waves": "waves",
               "extract_waves": "waves"}
@@ -157,7 +159,7 @@ def main() -> None:
     args = parser.parse_args()
     load = [os.getloadavg()]
     samples: dict[str, list[tuple[float, float]]] = {}
-    disk_runs = {"chain": [], "waves": []}
+    disk_runs = {"chain_run": [], "waves_run": []}
     disk_packings, sweep_bytes = [], []
     direct: dict[str, list[dict]] = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -170,16 +172,16 @@ def main() -> None:
             accounted = 0
             for rule, job, amount, disk_work in sweep_jobs(config, work):
                 samples.setdefault(rule, []).append((amount, cpu_of(benchmark_file(results, rule, job))))
-                if "run" in disk_work:
-                    pattern = layout.RUN_DIR if config["system"] == "chain" else layout.WAVES_DIR
-                    folder = work / pattern.format(name=config["name"], run_id=job, waves_id=job)
-                    size = folder_bytes(folder)
-                    disk_runs[config["system"]].append((*disk_work["run"], size))
-                    accounted += size
-                if "packing" in disk_work:
-                    folder = work / layout.PACKING_DIR.format(name=config["name"], packing_id=job)
-                    size = folder_bytes(folder)
-                    disk_packings.append((disk_work["packing"], size))
+                for entry, amounts in disk_work.items():
+                    if entry == "packing":
+                        folder = work / layout.PACKING_DIR.format(name=config["name"], packing_id=job)
+                        size = folder_bytes(folder)
+                        disk_packings.append((amounts["grain"], size))
+                    else:
+                        pattern = layout.RUN_DIR if entry == "chain_run" else layout.WAVES_DIR
+                        folder = work / pattern.format(name=config["name"], run_id=job, waves_id=job)
+                        size = folder_bytes(folder)
+                        disk_runs[entry].append((amounts["grain_frame"], amounts["grain"], size))
                     accounted += size
             sweep_bytes.append(folder_bytes(results) - accounted)
             for rule, entry in direct_rates(config, work, sweep_jobs(config, work), Path(tmp) / f"{key}_direct").items():
@@ -201,10 +203,10 @@ def main() -> None:
                       "work": "atom-steps" if rule in LAMMPS_RULES else "grain-frames" if rule.startswith("extract")
                       else "grains" if rule == "build_packing" else "none"}
     disk = {}
-    for system, rows in disk_runs.items():
+    for entry, rows in disk_runs.items():
         a = np.array(rows, float)
         (per_gf, per_grain, per_run), _ = nnls(np.column_stack([a[:, 0], a[:, 1], np.ones(len(a))]), a[:, 2])
-        disk[f"{system}_run"] = {"bytes_per_grain_frame": per_gf, "bytes_per_grain": per_grain, "bytes_per_run": per_run}
+        disk[entry] = {"bytes_per_grain_frame": per_gf, "bytes_per_grain": per_grain, "bytes_per_run": per_run}
     a = np.array(disk_packings, float)
     (per_grain, per_run), _ = nnls(np.column_stack([a[:, 0], np.ones(len(a))]), a[:, 1])
     disk["packing"] = {"bytes_per_grain": per_grain, "bytes_per_run": per_run}
