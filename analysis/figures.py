@@ -60,7 +60,7 @@ def _gamma_colours(gammas):
     return norm, plt.get_cmap("viridis")
 
 
-def plot_dispersion(summary, title: str = ""):
+def plot_dispersion(summary, title: str = "", axes=None):
     """α̂ and c/c₀ against ω̂γ̂, measured points coloured by γ̂, with both theory lines.
 
     Solid lines: exact lattice dispersion for each γ̂ of the sweep; dashed:
@@ -70,12 +70,21 @@ def plot_dispersion(summary, title: str = ""):
     ----------
     summary : pandas.DataFrame
         Rows of ``summary.csv``.
+    axes : (Axes, Axes), optional
+        The attenuation and phase-speed panels to draw on; a new figure if None.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     ok = summary[summary["fit_status"] == "ok"]
     if "valid" in ok:  # runs flagged by the health checks are not plotted as measurements
         ok = ok[ok["valid"].astype(bool)]
     norm, cmap = _gamma_colours(summary["gamma_hat"])
-    fig, (ax_a, ax_c) = plt.subplots(1, 2, figsize=(11, 4.3), constrained_layout=True)
+    if axes is None:
+        _, axes = plt.subplots(1, 2, figsize=(11, 4.3), constrained_layout=True)
+    ax_a, ax_c = axes
+    fig = ax_a.figure
     x_lo = float(summary.loc[summary["omega_gamma"] > 0, "omega_gamma"].min()) / 3
     x_hi = float(summary["omega_gamma"].max()) * 3
     w_max = float(summary["omega_hat"].max()) * 1.3
@@ -151,7 +160,7 @@ def plot_profiles(profiles, title: str = ""):
 
 # ---- packings ------------------------------------------------------------------------
 
-def plot_packing(packing, title: str = "", max_grains_drawn: int = 20000, x_window=None):
+def plot_packing(packing, title: str = "", max_grains_drawn: int = 20000, x_window=None, ax=None):
     """A 2D packing coloured by grain size, with the contact-force network on top.
 
     Line width ∝ normal force (the force chains of thesis Fig. 1.7); rattlers are drawn
@@ -163,6 +172,12 @@ def plot_packing(packing, title: str = "", max_grains_drawn: int = 20000, x_wind
     packing : analysis.results.PackingResult
     x_window : (float, float), optional
         Only draw grains with x in this range (long channels are unreadable whole).
+    ax : matplotlib Axes, optional
+        Draw on it; a new figure sized to the drawn box if None.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     from matplotlib.collections import LineCollection, PatchCollection
     from matplotlib.patches import Circle
@@ -180,7 +195,10 @@ def plot_packing(packing, title: str = "", max_grains_drawn: int = 20000, x_wind
     lx, ly = packing.box_lengths[0], packing.box_lengths[1]
     span_x = (x_window[1] - x_window[0]) if x_window is not None else lx
     width = float(np.clip(span_x / ly * 2.2, 6, 16))
-    fig, ax = plt.subplots(figsize=(width, min(width * ly / span_x + 1.2, 9)))
+    own_figure = ax is None
+    if own_figure:
+        _, ax = plt.subplots(figsize=(width, min(width * ly / span_x + 1.2, 9)))
+    fig = ax.figure
     # species boundary: the geometric mean of the two base diameters (robust to polydispersity)
     small = d[idx] < np.sqrt(float(packing.parameters.get("diameter_ratio", 1.4)))
     colours = np.where(small[:, None], np.array([[0.55, 0.75, 0.95]]), np.array([[0.98, 0.75, 0.45]]))
@@ -206,20 +224,24 @@ def plot_packing(packing, title: str = "", max_grains_drawn: int = 20000, x_wind
     ax.set_title(title or (f"{packing.parameters['run_id']}: P̂ = {s['pressure']:.3g}, φ = {s['phi']:.4f}, "
                            f"Z_nr = {s['z_no_rattlers']:.3f}, rattlers {100 * s['rattler_fraction']:.1f} %  "
                            "(line width ∝ contact force)"), fontsize=9)
-    fig.tight_layout()
+    if own_figure:
+        fig.tight_layout()
     return fig
 
 
 
 
-def plot_packing_sweep(table, title: str = ""):
+def plot_packing_sweep(table, title: str = "", axes=None):
     """φ, excess coordination Z_nr − 2D and measured P̂ against the target P̂.
 
     The reference lines are the jamming point (φ_J, Z_iso = 2D) and the harmonic-contact
-    scalings φ − φ_J ∝ P̂ and Z − Z_iso ∝ P̂^(1/2) (O'Hern et al. 2003).
+    scalings φ − φ_J ∝ P̂ and Z − Z_iso ∝ P̂^(1/2) (O'Hern et al. 2003).  ``axes``: three Axes to
+    draw on (a new figure if None); returns the Figure.
     """
-
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    own_figure = axes is None
+    if own_figure:
+        _, axes = plt.subplots(1, 3, figsize=(13, 4))
+    fig = axes[0].figure
     for dim, sub in table.groupby("dimension"):
         z_iso = 2.0 * dim
         p = sub["pressure_target"].to_numpy()
@@ -249,7 +271,8 @@ def plot_packing_sweep(table, title: str = ""):
         ax.grid(alpha=0.3, which="both")
     if title:
         fig.suptitle(title)
-    fig.tight_layout()
+    if own_figure:
+        fig.tight_layout()
     return fig
 
 
@@ -334,9 +357,12 @@ def plot_waves_dispersion(by_pressure, summary=None, quantity: str = "alpha_hat"
     return ax
 
 
-def waves_dispersion_figure(by_pressure, summary=None, title: str = ""):
-    """Thesis Figs. 4.8/4.9 for a waves sweep: α̂, ĉ and ĉ/c_L against ω̂γ̂ (three panels)."""
-    fig, axes = plt.subplots(1, 3, figsize=(16, 4.6), constrained_layout=True)
+def waves_dispersion_figure(by_pressure, summary=None, title: str = "", axes=None):
+    """Thesis Figs. 4.8/4.9 for a waves sweep: α̂, ĉ and ĉ/c_L against ω̂γ̂ (three panels, on
+    ``axes`` if given, else a new figure); returns the Figure."""
+    if axes is None:
+        _, axes = plt.subplots(1, 3, figsize=(16, 4.6), constrained_layout=True)
+    fig = axes[0].figure
     for ax, quantity in zip(axes, ("alpha_hat", "c_hat", "c_over_cL")):
         plot_waves_dispersion(by_pressure, summary, quantity, ax=ax)
     axes[2].axhline(1.0, color="k", lw=0.6, ls=":")

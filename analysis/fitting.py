@@ -51,7 +51,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -67,6 +67,8 @@ SPEED = "speed_ratio"
 ATTEN = "attenuation_db_per_m"
 SPEED_ERR = SPEED + "_err"
 ATTEN_ERR = ATTEN + "_err"
+#: The columns of a loaded data table, in order.
+DATA_COLUMNS = (FREQUENCY, SPEED, ATTEN, SPEED_ERR, ATTEN_ERR)
 
 
 def load_sediment_csv(path) -> pd.DataFrame:
@@ -103,7 +105,7 @@ def _normalise(raw: pd.DataFrame, source: str = "data") -> pd.DataFrame:
     if SPEED not in raw.columns and ATTEN not in raw.columns:
         raise ValueError(f"{source}: need at least one of the columns '{SPEED}' or '{ATTEN}'")
     out = pd.DataFrame(index=raw.index)
-    for col in (FREQUENCY, SPEED, ATTEN, SPEED_ERR, ATTEN_ERR):
+    for col in DATA_COLUMNS:
         if col in raw.columns:
             out[col] = pd.to_numeric(raw[col], errors="raise").astype(float)
         else:
@@ -178,15 +180,32 @@ class FitResult:
         return out
 
     def to_json(self, path=None, indent: int = 2) -> str:
-        """Serialise :meth:`as_dict`; if ``path`` is given, write it atomically.
+        """Serialise :meth:`as_dict` and the fitted data; if ``path`` is given, write it atomically.
 
-        The file is written to a temporary sibling and moved into place with
+        ``data`` holds the five columns of :func:`load_sediment_csv` (one list each, null where
+        blank), so the file alone reproduces the fit and its figure (:meth:`from_json`) wherever
+        it is moved.  The file is written to a temporary sibling and moved into place with
         :func:`os.replace`, so a reader never sees a half-written file.
         """
-        text = json.dumps(self.as_dict(), indent=indent, sort_keys=True) + "\n"
+        out = self.as_dict()
+        if self.data is not None:
+            out["data"] = {col: [None if not math.isfinite(v) else float(v) for v in self.data[col]]
+                           for col in DATA_COLUMNS}
+        text = json.dumps(out, indent=indent, sort_keys=True) + "\n"
         if path is not None:
             _atomic_write_text(Path(path), text)
         return text
+
+    @classmethod
+    def from_json(cls, path) -> "FitResult":
+        """The result written by :meth:`to_json` (``data`` None if the file has none)."""
+        stored = json.loads(Path(path).read_text())
+        names = {f.name for f in fields(cls)} - {"data"}
+        values = {k: (math.nan if v is None else v) for k, v in stored.items() if k in names}
+        data = stored.get("data")
+        frame = None if data is None else pd.DataFrame({col: np.array(data[col], dtype=float)
+                                                        for col in DATA_COLUMNS})
+        return cls(**values, data=frame)
 
     def plot(self, ax=None, frequency_hz=None):
         """Data with error bars and the fitted curve (thesis Figs. 2.3/2.4 style).
