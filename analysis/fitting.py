@@ -52,12 +52,12 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from scipy.optimize import least_squares
 
+from analysis.atomic import atomic_write_text
 from analysis.physical import C_WATER_M_S, granular_curves
 
 __all__ = ["FitResult", "load_sediment_csv", "fit_granular", "fit_csv", "FREQUENCY", "SPEED", "ATTEN"]
@@ -180,12 +180,12 @@ class FitResult:
     def to_json(self, path=None, indent: int = 2) -> str:
         """Serialise :meth:`as_dict`; if ``path`` is given, write it atomically.
 
-        The file is written to a temporary sibling and moved into place with
-        :func:`os.replace`, so a reader never sees a half-written file.
+        The file is written to a temporary sibling and moved into place
+        (:func:`analysis.atomic.atomic_write_text`), so a reader never sees a half-written file.
         """
         text = json.dumps(self.as_dict(), indent=indent, sort_keys=True) + "\n"
         if path is not None:
-            _atomic_write_text(Path(path), text)
+            atomic_write_text(path, text)
         return text
 
     def plot(self, ax=None, frequency_hz=None):
@@ -243,22 +243,6 @@ class FitResult:
         return fig
 
 
-def _atomic_write_text(path: Path, text: str) -> None:
-    import os
-    import tempfile
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as handle:
-            handle.write(text)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def _model(f, c0, f_star, c_water):

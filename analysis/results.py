@@ -19,10 +19,13 @@ Timings live in ``timings.csv`` (:data:`TIMING_COLUMNS`).  A run whose health is
 not ``valid`` keeps its row, flagged; a non-finite run has NaN for every fitted
 value and ``fit_status`` starting with ``invalid``.
 
-Files are written under a temporary name and renamed; ``complete`` is set
-just before closing, so a file without it (interrupted write, truncated copy)
-is refused by :func:`load_run` with :class:`IncompleteResult`.  Reading needs
-only h5py and numpy, never LAMMPS.
+Every schema (chain, linear chain, packing, waves) is a :class:`Layout`, the one
+description that the one writer (:func:`_write_result`) and the one loader
+(:func:`_read_result`) follow; the public ``write_*``/``load_*`` functions only say
+what goes where.  Files are written under a temporary name and renamed
+(:mod:`analysis.atomic`); ``complete`` is set just before closing, so a file without
+it (interrupted write, truncated copy) is refused by every loader with
+:class:`IncompleteResult`.  Reading needs only h5py and numpy, never LAMMPS.
 """
 
 from __future__ import annotations
@@ -31,7 +34,6 @@ import contextlib
 import datetime as _dt
 import json
 import math
-import os
 import platform
 import subprocess
 from dataclasses import dataclass
@@ -41,13 +43,14 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from analysis.atomic import atomic_path
 from analysis.extract import WaveFit
 from analysis.signals import ChainSignal
 
 __all__ = ["SCHEMA", "SUMMARY_COLUMNS", "TIMING_COLUMNS", "timing_row", "is_complete", "IncompleteResult",
            "RunResult", "write_run", "load_run",
            "PACKING_SCHEMA", "PACKING_COLUMNS", "PackingResult", "write_packing", "load_packing", "read_packing_parameters", "packing_row",
-           "summary_row", "provenance", "atomic_write_csv",
+           "summary_row", "provenance",
            "WAVES_SCHEMA", "WAVES_COLUMNS", "WAVES_TIMING_COLUMNS", "WavesResult", "write_waves_run", "load_waves_run",
            "waves_row", "waves_timing_row", "WAVES_BY_PRESSURE_COLUMNS", "waves_by_pressure"]
 
@@ -116,62 +119,196 @@ def _set_attrs(group, mapping: dict) -> None:
         group.attrs[key] = value
 
 
-def _write_arrays(group, arrays: dict) -> None:
-    """One dataset per entry of ``arrays`` (as numpy arrays)."""
-    for key, value in arrays.items():
-        group.create_dataset(key, data=np.asarray(value))
+@dataclass(frozen=True)
+class Layout:
+    """What one schema's file holds: the description the one writer and the one loader follow.
 
+    Every file has the root attributes ``schema``, ``system`` and ``complete`` (set last) and a
+    ``/parameters`` group whose ``json`` attribute holds every run parameter.  Group paths are
+    relative to the root; ``""`` is the root itself.
 
-def _write_attr_groups(h5, **groups: dict) -> None:
-    """One group of scalar attributes per keyword (``theory=…, health=…, run=…``)."""
-    for name, mapping in groups.items():
-        _set_attrs(h5.create_group(name), mapping or {})
+    Attributes
+    ----------
+    schema : str
+        The root ``schema`` attribute, with its version (``grainsound.run/1``).
+    system : str
+        The root ``system`` attribute.
+    what : str
+        What an error message calls the file (``waves result``).
+    root : tuple of str
+        The other root attributes (``run_id``, ``dimension``, ...).
+    attributes : tuple of str
+        Objects holding scalar attributes, each read into a dict on load (a dataset's path, such
+        as ``stress``, gives its attributes).
+    datasets : tuple of str
+        Groups holding datasets (a ``str`` value becomes a UTF-8 string dataset).
+    compressed : tuple of str
+        Those of ``datasets`` stored with gzip and shuffle (the signals, the only large arrays).
+    loaded : tuple of str
+        Those of ``datasets`` read on load; the others are read on access by the result's methods.
+    optional : tuple of str
+        Those of ``attributes`` that older files may lack (read as ``{}``).
+    parameter_attributes : bool
+        ``/parameters`` also holds every parameter as an attribute of its own (not only ``json``).
+    probe : str
+        A dataset whose shape the loader reads, so that a truncated file is refused on load.
+    """
+
+    schema: str
+    system: str
+    what: str
+    root: tuple[str, ...]
+    attributes: tuple[str, ...]
+    datasets: tuple[str, ...]
+    compressed: tuple[str, ...] = ()
+    loaded: tuple[str, ...] = ()
+    optional: tuple[str, ...] = ()
+    parameter_attributes: bool = True
+    probe: str = ""
 
 
 @contextlib.contextmanager
 def _atomic_result(path: Path, schema: str):
-    """Open ``.<name>.tmp-<pid>`` for writing with ``schema`` and ``complete = False``; on a clean
-    exit set ``complete = True`` last, close, and rename onto ``path`` (else remove the temporary)."""
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
+    """An HDF5 file open at a temporary sibling of ``path`` with ``schema`` and ``complete = False``;
+    on a clean exit ``complete = True`` is set last, the file closed and renamed onto ``path``
+    (:func:`analysis.atomic.atomic_path`: on an error nothing is left)."""
+    with atomic_path(path) as tmp:
         with h5py.File(tmp, "w") as h5:
             h5.attrs["schema"] = schema
             h5.attrs["complete"] = False
             yield h5
             h5.flush()
             h5.attrs["complete"] = True
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+
+
+def _write_result(path: str | Path, layout: Layout, parameters: dict, *, root: dict, attrs: dict[str, dict],
+                  data: dict[str, dict]) -> Path:
+    """Write one result file of ``layout`` atomically and mark it complete last.
+
+    ``root`` gives the layout's root attributes, ``attrs`` the mapping of every attribute object
+    and ``data`` the datasets (name → array or text) of every dataset group: exactly those the
+    layout names, so that a writer cannot drift from its description.
+    """
+    for part, given, declared in (("root attributes", root, layout.root),
+                                  ("attribute groups", attrs, layout.attributes),
+                                  ("dataset groups", data, layout.datasets)):
+        if set(given) != set(declared):
+            raise ValueError(f"{layout.schema}: {part} {sorted(given)} are not the layout's {sorted(declared)}")
+    path = Path(path)
+    with _atomic_result(path, layout.schema) as h5:
+        h5.attrs["system"] = layout.system
+        _set_attrs(h5, root)
+        par = h5.create_group("parameters")
+        if layout.parameter_attributes:
+            _set_attrs(par, parameters)
+        par.attrs["json"] = json.dumps(parameters, sort_keys=True)
+        for name, arrays in data.items():
+            group = h5.require_group(name) if name else h5
+            options = {"compression": "gzip", "shuffle": True} if name in layout.compressed else {}
+            for key, value in arrays.items():
+                if isinstance(value, str):
+                    group.create_dataset(key, data=value, dtype=h5py.string_dtype())
+                else:
+                    group.create_dataset(key, data=np.asarray(value), **options)
+        for name, mapping in attrs.items():
+            _set_attrs(h5[name] if name in h5 else h5.create_group(name), mapping or {})
+    return path
+
+
+def _value(value):
+    """An HDF5 scalar or array as Python reads it back: text decoded, numpy scalars as Python ones."""
+    if isinstance(value, bytes):
+        return value.decode()
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def _datasets(path: Path, group: str) -> dict:
+    """Every dataset of one group (``""``: the root) of an HDF5 file, read whole (text decoded)."""
+    with h5py.File(path, "r") as h5:
+        return _group_datasets(h5[group] if group else h5)
+
+
+def _group_datasets(group) -> dict:
+    return {key: _value(ds[()]) for key, ds in group.items() if isinstance(ds, h5py.Dataset)}
+
+
+def _attrs(group) -> dict:
+    return {key: _value(value) for key, value in group.attrs.items()}
+
+
+@contextlib.contextmanager
+def _refuse_unreadable(path: Path, what: str):
+    """Turn any read error of an HDF5 file into :class:`IncompleteResult` (never half-read it)."""
+    try:
+        yield
+    except IncompleteResult:
+        raise
+    except (OSError, KeyError, ValueError) as exc:
+        raise IncompleteResult(f"{path}: unreadable or corrupted {what} ({exc})") from exc
+
+
+@dataclass
+class _Content:
+    """What :func:`_read_result` found: the layout, the parameters, every attribute object as a dict
+    and the datasets of the layout's ``loaded`` groups."""
+
+    layout: Layout
+    parameters: dict
+    attrs: dict[str, dict]
+    data: dict[str, dict]
+
+
+def _read_result(path: str | Path, layouts: tuple[Layout, ...], arrays: bool = True) -> _Content:
+    """Open a result file of one of ``layouts``, refusing incomplete or corrupted ones.
+
+    Parameters
+    ----------
+    path : path
+    layouts : tuple of Layout
+        The schemas the caller reads (the file's ``schema`` attribute picks one).
+    arrays : bool
+        Read the layout's ``loaded`` datasets (False: the parameters and attributes only).
+
+    Raises
+    ------
+    IncompleteResult
+        If the file is missing, unreadable, of another schema or not marked complete.
+    """
+    path = Path(path)
+    with _refuse_unreadable(path, layouts[0].what):
+        with h5py.File(path, "r") as h5:
+            schema = h5.attrs.get("schema")
+            layout = next((layout for layout in layouts if layout.schema == schema), None)
+            if layout is None or not bool(h5.attrs.get("complete", False)):
+                raise IncompleteResult(f"{path}: not a complete {' or '.join(l.schema for l in layouts)} file")
+            attrs = {name: _attrs(h5[name]) if name in h5 or name not in layout.optional else {}
+                     for name in layout.attributes}
+            data = {name: _group_datasets(h5[name] if name else h5) for name in (layout.loaded if arrays else ())}
+            if layout.probe:
+                _ = h5[layout.probe].shape  # touch the data to detect truncation
+            return _Content(layout, json.loads(h5["parameters"].attrs["json"]), attrs, data)
+
+
+#: A chain run file (its groups: the module docstring).
+CHAIN_LAYOUT = Layout(
+    schema=SCHEMA, system="chain", what="result", root=("run_id", "dimension", "mode"),
+    attributes=("provenance", "plan", "signal", "fit", "theory", "health", "run"),
+    datasets=("", "signal", "fit/profile"), compressed=("signal",), loaded=("",), optional=("health",),
+    probe="signal/displacement")
 
 
 def write_run(path: str | Path, *, signal: ChainSignal, fit: WaveFit, parameters: dict, plan: dict,
               deck_text: str, theory: dict, run_info: dict, prov: dict, health: dict | None = None) -> Path:
     """Write one run's result atomically and mark it complete last."""
-    path = Path(path)
-    with _atomic_result(path, SCHEMA) as h5:
-        h5.attrs["run_id"] = parameters["run_id"]
-        h5.attrs["system"] = "chain"
-        h5.attrs["dimension"] = 1
-        h5.attrs["mode"] = parameters["mode"]
-        _set_attrs(h5.create_group("provenance"), prov)
-        par = h5.create_group("parameters")
-        _set_attrs(par, parameters)
-        par.attrs["json"] = json.dumps(parameters, sort_keys=True)
-        _set_attrs(h5.create_group("plan"), plan)
-        h5.create_dataset("deck", data=deck_text, dtype=h5py.string_dtype())
-        sig = h5.create_group("signal")
-        opts = {"compression": "gzip", "shuffle": True}
-        sig.create_dataset("time", data=signal.time, **opts)
-        sig.create_dataset("displacement", data=signal.displacement, **opts)
-        sig.create_dataset("x0", data=signal.x0, **opts)
-        sig.attrs.update({"spacing": signal.spacing, "duration": signal.duration})
-        grp = h5.create_group("fit")
-        _set_attrs(grp, fit.scalars())
-        _write_arrays(grp.create_group("profile"), fit.profile)
-        _write_attr_groups(h5, theory=theory, health=health, run=run_info)
-    return path
+    return _write_result(
+        path, CHAIN_LAYOUT, parameters,
+        root={"run_id": parameters["run_id"], "dimension": 1, "mode": parameters["mode"]},
+        attrs={"provenance": prov, "plan": plan, "signal": {"spacing": signal.spacing, "duration": signal.duration},
+               "fit": fit.scalars(), "theory": theory, "health": health, "run": run_info},
+        data={"": {"deck": deck_text}, "signal": {"time": signal.time, "displacement": signal.displacement,
+                                                  "x0": signal.x0}, "fit/profile": fit.profile})
 
 
 @dataclass
@@ -217,56 +354,22 @@ class RunResult:
 
     def profile(self) -> dict:
         """Per-grain fit profile arrays (amplitude, phase, used, ...)."""
-        with h5py.File(self.path, "r") as h5:
-            return {key: ds[()] for key, ds in h5["fit/profile"].items()}
-
-
-def _attrs(group) -> dict:
-    out = {}
-    for key, value in group.attrs.items():
-        if isinstance(value, bytes):
-            value = value.decode()
-        if isinstance(value, np.generic):
-            value = value.item()
-        out[key] = value
-    return out
-
-
-@contextlib.contextmanager
-def _refuse_unreadable(path: Path, what: str):
-    """Turn any read error of an HDF5 file into :class:`IncompleteResult` (never half-read it)."""
-    try:
-        yield
-    except IncompleteResult:
-        raise
-    except (OSError, KeyError, ValueError) as exc:
-        raise IncompleteResult(f"{path}: unreadable or corrupted {what} ({exc})") from exc
+        return _datasets(self.path, "fit/profile")
 
 
 def load_run(path: str | Path) -> RunResult:
-    """Open a run file, refusing incomplete or corrupted ones.
+    """Open a run file (either engine's schema), refusing incomplete or corrupted ones.
 
     Raises
     ------
     IncompleteResult
         If the file is missing, unreadable, of another schema or not marked complete.
     """
-    path = Path(path)
-    with _refuse_unreadable(path, "result"):
-        with h5py.File(path, "r") as h5:
-            schema = h5.attrs.get("schema")
-            if schema not in (SCHEMA, LINEAR_SCHEMA) or not bool(h5.attrs.get("complete", False)):
-                raise IncompleteResult(f"{path}: not a complete {SCHEMA} or {LINEAR_SCHEMA} file")
-            parameters = json.loads(h5["parameters"].attrs["json"])
-            deck = h5["deck"][()] if "deck" in h5 else ""
-            deck = deck.decode() if isinstance(deck, bytes) else deck
-            result = RunResult(path=path, parameters=parameters, plan=_attrs(h5["plan"]),
-                               fit=_attrs(h5["fit"]), theory=_attrs(h5["theory"]), run=_attrs(h5["run"]),
-                               provenance=_attrs(h5["provenance"]), deck=deck,
-                               health=_attrs(h5["health"]) if "health" in h5 else {})
-            # touch the data to detect truncation
-            _ = h5["signal/displacement" if schema == SCHEMA else "response/amplitude"].shape
-    return result
+    content = _read_result(path, (CHAIN_LAYOUT, LINEAR_LAYOUT))
+    a = content.attrs
+    return RunResult(path=Path(path), parameters=content.parameters, plan=a["plan"], fit=a["fit"],
+                     theory=a["theory"], run=a["run"], provenance=a["provenance"],
+                     deck=content.data.get("", {}).get("deck", ""), health=a["health"])
 
 
 # Linear engine (``engine: linear``): the frequency-domain solve of the same chain.  A linear run
@@ -277,27 +380,23 @@ def load_run(path: str | Path) -> RunResult:
 # /plan holds dt_hat = NaN (continuous time) and integrator_error = 0; /run the solve's wall time
 # and residual; /health the solve's energy balance.  load_run reads both schemas into RunResult.
 LINEAR_SCHEMA = "grainsound.linear/1"
+#: A linear-engine chain file: no /signal or /deck, per-parameter attributes or dimension.
+LINEAR_LAYOUT = Layout(
+    schema=LINEAR_SCHEMA, system="chain", what="result", root=("run_id", "mode"),
+    attributes=("plan", "provenance", "fit", "theory", "health", "run"), datasets=("response", "fit/profile"),
+    parameter_attributes=False, probe="response/amplitude")
 
 
 def write_linear_run(path: str | Path, *, x0, amplitude, fit: WaveFit, parameters: dict, plan: dict,
                      theory: dict, run_info: dict, prov: dict, health: dict) -> Path:
     """Write a linear-engine chain result atomically (``complete`` set last)."""
-    path = Path(path)
-    with _atomic_result(path, LINEAR_SCHEMA) as h5:
-        h5.attrs["run_id"] = parameters["run_id"]
-        h5.attrs["system"] = "chain"
-        h5.attrs["mode"] = parameters["mode"]
-        h5.create_group("parameters").attrs["json"] = json.dumps(parameters, sort_keys=True)
-        _set_attrs(h5.create_group("plan"), plan)
-        _set_attrs(h5.create_group("provenance"), prov)
-        resp = h5.create_group("response")
-        resp.create_dataset("x0", data=np.asarray(x0, dtype=np.float64))
-        resp.create_dataset("amplitude", data=np.asarray(amplitude, dtype=np.complex128))
-        grp = h5.create_group("fit")
-        _set_attrs(grp, fit.scalars())
-        _write_arrays(grp.create_group("profile"), fit.profile)
-        _write_attr_groups(h5, theory=theory, health=health, run=run_info)
-    return path
+    return _write_result(
+        path, LINEAR_LAYOUT, parameters, root={"run_id": parameters["run_id"], "mode": parameters["mode"]},
+        attrs={"plan": plan, "provenance": prov, "fit": fit.scalars(), "theory": theory, "health": health,
+               "run": run_info},
+        data={"response": {"x0": np.asarray(x0, dtype=np.float64),
+                           "amplitude": np.asarray(amplitude, dtype=np.complex128)},
+              "fit/profile": fit.profile})
 
 
 def summary_row(result: RunResult) -> dict:
@@ -353,22 +452,12 @@ def timing_row(result: RunResult) -> dict:
 
 
 def is_complete(path: str | Path) -> bool:
-    """True if ``path`` is a readable, complete run or packing file (of either schema)."""
-    for loader in (load_run, load_packing, load_waves_run):
-        try:
-            loader(path)
-        except IncompleteResult:
-            continue
-        return True
-    return False
-
-
-def atomic_write_csv(frame, path: str | Path) -> None:
-    """Write a DataFrame to CSV through a temporary file and a rename (17 significant digits)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    frame.to_csv(tmp, index=False, float_format="%.17g")
-    os.replace(tmp, path)
+    """True if ``path`` is a readable, complete result file of any schema (its arrays read too)."""
+    try:
+        _read_result(path, LAYOUTS)
+    except IncompleteResult:
+        return False
+    return True
 
 
 # ----------------------------------------------------------------------------------------
@@ -397,44 +486,31 @@ PACKING_COLUMNS = [
 ]
 
 
+#: A packing file (its groups: above).
+PACKING_LAYOUT = Layout(
+    schema=PACKING_SCHEMA, system="packing", what="packing", root=("run_id", "dimension"),
+    attributes=("provenance", "box", "stats", "stress", "check", "protocol"),
+    datasets=("", "box", "grains", "contacts", "protocol"), loaded=("", "box", "grains", "contacts"))
+
+
 def write_packing(path: str | Path, *, parameters: dict, positions, diameters, masses, types, walls,
                   box_lo, box_lengths, stats, network, rattlers, net_force, stress_lammps,
                   stress_after_check, check: dict, protocol: dict, decks: dict, prov: dict) -> Path:
     """Write one packing atomically and mark it complete last."""
-    path = Path(path)
     dim = int(parameters["dimension"])
-    with _atomic_result(path, PACKING_SCHEMA) as h5:
-        h5.attrs["run_id"] = parameters["run_id"]
-        h5.attrs["system"] = "packing"
-        h5.attrs["dimension"] = dim
-        _set_attrs(h5.create_group("provenance"), prov)
-        par = h5.create_group("parameters")
-        _set_attrs(par, parameters)
-        par.attrs["json"] = json.dumps(parameters, sort_keys=True)
-        box = h5.create_group("box")
-        box.create_dataset("lo", data=np.asarray(box_lo, float))
-        box.create_dataset("lengths", data=np.asarray(box_lengths, float))
-        box.attrs["periodic"] = " ".join("xyz"[:dim])
-        grains = h5.create_group("grains")
-        for key, value in (("positions", positions), ("diameters", diameters), ("masses", masses),
-                           ("types", types), ("walls", walls), ("rattler", rattlers), ("net_force", net_force)):
-            grains.create_dataset(key, data=np.asarray(value))
-        contacts = h5.create_group("contacts")
-        for key in ("pairs", "force", "overlap", "normal"):
-            contacts.create_dataset(key, data=np.asarray(getattr(network, key)))
-        st = h5.create_group("stats")
-        for key, value in vars(stats).items():
-            if key != "stress":
-                st.attrs[key] = value
-        stress = h5.create_dataset("stress", data=np.asarray(stats.stress))
-        stress.attrs["lammps"] = np.asarray(stress_lammps, float)
-        stress.attrs["after_check"] = np.asarray(stress_after_check, float)
-        _set_attrs(h5.create_group("check"), check)
-        proto = h5.create_group("protocol")
-        _set_attrs(proto, protocol)
-        for name, text in decks.items():
-            proto.create_dataset(name, data=text)
-    return path
+    return _write_result(
+        path, PACKING_LAYOUT, parameters, root={"run_id": parameters["run_id"], "dimension": dim},
+        attrs={"provenance": prov, "box": {"periodic": " ".join("xyz"[:dim])},
+               "stats": {key: value for key, value in vars(stats).items() if key != "stress"},
+               "stress": {"lammps": np.asarray(stress_lammps, float),
+                          "after_check": np.asarray(stress_after_check, float)},
+               "check": check, "protocol": protocol},
+        data={"": {"stress": stats.stress},
+              "box": {"lo": np.asarray(box_lo, float), "lengths": np.asarray(box_lengths, float)},
+              "grains": {"positions": positions, "diameters": diameters, "masses": masses, "types": types,
+                         "walls": walls, "rattler": rattlers, "net_force": net_force},
+              "contacts": {key: getattr(network, key) for key in ("pairs", "force", "overlap", "normal")},
+              "protocol": decks})
 
 
 @dataclass
@@ -460,19 +536,12 @@ class PackingResult:
 
 def load_packing(path: str | Path) -> PackingResult:
     """Open a packing file, refusing incomplete or corrupted ones (:class:`IncompleteResult`)."""
-    path = Path(path)
-    with _refuse_unreadable(path, "packing"):
-        with h5py.File(path, "r") as h5:
-            if h5.attrs.get("schema") != PACKING_SCHEMA or not bool(h5.attrs.get("complete", False)):
-                raise IncompleteResult(f"{path}: not a complete {PACKING_SCHEMA} file")
-            result = PackingResult(
-                path=path, parameters=json.loads(h5["parameters"].attrs["json"]), stats=_attrs(h5["stats"]),
-                check=_attrs(h5["check"]), protocol=_attrs(h5["protocol"]), provenance=_attrs(h5["provenance"]),
-                box_lo=h5["box/lo"][()], box_lengths=h5["box/lengths"][()],
-                grains={key: ds[()] for key, ds in h5["grains"].items()},
-                contacts={key: ds[()] for key, ds in h5["contacts"].items()},
-                stress=h5["stress"][()])
-    return result
+    content = _read_result(path, (PACKING_LAYOUT,))
+    a, d = content.attrs, content.data
+    return PackingResult(path=Path(path), parameters=content.parameters, stats=a["stats"], check=a["check"],
+                         protocol=a["protocol"], provenance=a["provenance"], box_lo=d["box"]["lo"],
+                         box_lengths=d["box"]["lengths"], grains=d["grains"], contacts=d["contacts"],
+                         stress=d[""]["stress"])
 
 
 def read_packing_parameters(path: str | Path) -> dict:
@@ -480,12 +549,7 @@ def read_packing_parameters(path: str | Path) -> dict:
 
     Raises :class:`IncompleteResult` for an incomplete, corrupted or foreign file, as :func:`load_packing`.
     """
-    path = Path(path)
-    with _refuse_unreadable(path, "packing"):
-        with h5py.File(path, "r") as h5:
-            if h5.attrs.get("schema") != PACKING_SCHEMA or not bool(h5.attrs.get("complete", False)):
-                raise IncompleteResult(f"{path}: not a complete {PACKING_SCHEMA} file")
-            return json.loads(h5["parameters"].attrs["json"])
+    return _read_result(path, (PACKING_LAYOUT,), arrays=False).parameters
 
 
 def packing_row(result: PackingResult) -> dict:
@@ -557,34 +621,26 @@ WAVES_FITTED = ["k_hat", "k_hat_err", "alpha_hat", "alpha_hat_err", "c_hat", "c_
                 "alpha_residual"]
 
 
+#: A waves run file (its groups: above).
+WAVES_LAYOUT = Layout(
+    schema=WAVES_SCHEMA, system="waves", what="waves result", root=("run_id", "dimension", "engine", "mode"),
+    attributes=("provenance", "plan", "packing", "fit", "theory", "health", "run"),
+    datasets=("", "signal", "grains", "fit/slabs"), compressed=("signal",), probe="signal/displacement")
+
+
 def write_waves_run(path: str | Path, *, parameters: dict, plan: dict, deck_text: str, packing: dict,
                     time, displacement, grains: dict, fit: dict, slabs: dict, theory: dict, health: dict,
                     run_info: dict, prov: dict) -> Path:
     """Write one waves run atomically and mark it complete last."""
-    path = Path(path)
-    opts = {"compression": "gzip", "shuffle": True}
-    with _atomic_result(path, WAVES_SCHEMA) as h5:
-        h5.attrs["run_id"] = parameters["run_id"]
-        h5.attrs["system"] = "waves"
-        h5.attrs["dimension"] = int(parameters["dimension"])
-        h5.attrs["engine"] = parameters["engine"]
-        h5.attrs["mode"] = parameters["mode"]
-        _set_attrs(h5.create_group("provenance"), prov)
-        par = h5.create_group("parameters")
-        _set_attrs(par, parameters)
-        par.attrs["json"] = json.dumps(parameters, sort_keys=True)
-        _set_attrs(h5.create_group("plan"), plan)
-        h5.create_dataset("deck", data=deck_text, dtype=h5py.string_dtype())
-        _set_attrs(h5.create_group("packing"), packing)
-        sig = h5.create_group("signal")
-        sig.create_dataset("time", data=np.asarray(time, float), **opts)
-        sig.create_dataset("displacement", data=np.asarray(displacement, float), **opts)
-        _write_arrays(h5.create_group("grains"), grains)
-        fgrp = h5.create_group("fit")
-        _set_attrs(fgrp, fit)
-        _write_arrays(fgrp.create_group("slabs"), slabs)
-        _write_attr_groups(h5, theory=theory, health=health, run=run_info)
-    return path
+    return _write_result(
+        path, WAVES_LAYOUT, parameters,
+        root={"run_id": parameters["run_id"], "dimension": int(parameters["dimension"]),
+              "engine": parameters["engine"], "mode": parameters["mode"]},
+        attrs={"provenance": prov, "plan": plan, "packing": packing, "fit": fit, "theory": theory, "health": health,
+               "run": run_info},
+        data={"": {"deck": deck_text},
+              "signal": {"time": np.asarray(time, float), "displacement": np.asarray(displacement, float)},
+              "grains": grains, "fit/slabs": slabs})
 
 
 @dataclass
@@ -603,14 +659,12 @@ class WavesResult:
 
     def grains(self) -> dict:
         """Per-grain arrays; ``amplitude`` is the complex lock-in Z."""
-        with h5py.File(self.path, "r") as h5:
-            out = {key: ds[()] for key, ds in h5["grains"].items()}
+        out = _datasets(self.path, "grains")
         out["amplitude"] = out["amplitude_real"] + 1j * out["amplitude_imag"]
         return out
 
     def slabs(self) -> dict:
-        with h5py.File(self.path, "r") as h5:
-            return {key: ds[()] for key, ds in h5["fit/slabs"].items()}
+        return _datasets(self.path, "fit/slabs")
 
     def signal(self) -> tuple[np.ndarray, np.ndarray]:
         """(time, displacement) of every grain, float64."""
@@ -620,17 +674,15 @@ class WavesResult:
 
 def load_waves_run(path: str | Path) -> WavesResult:
     """Open a waves run file, refusing incomplete or corrupted ones (:class:`IncompleteResult`)."""
-    path = Path(path)
-    with _refuse_unreadable(path, "waves result"):
-        with h5py.File(path, "r") as h5:
-            if h5.attrs.get("schema") != WAVES_SCHEMA or not bool(h5.attrs.get("complete", False)):
-                raise IncompleteResult(f"{path}: not a complete {WAVES_SCHEMA} file")
-            result = WavesResult(path=path, parameters=json.loads(h5["parameters"].attrs["json"]),
-                                 plan=_attrs(h5["plan"]), packing=_attrs(h5["packing"]), fit=_attrs(h5["fit"]),
-                                 theory=_attrs(h5["theory"]), health=_attrs(h5["health"]), run=_attrs(h5["run"]),
-                                 provenance=_attrs(h5["provenance"]))
-            _ = h5["signal/displacement"].shape  # touch the data to detect truncation
-    return result
+    content = _read_result(path, (WAVES_LAYOUT,))
+    a = content.attrs
+    return WavesResult(path=Path(path), parameters=content.parameters, plan=a["plan"], packing=a["packing"],
+                       fit=a["fit"], theory=a["theory"], health=a["health"], run=a["run"],
+                       provenance=a["provenance"])
+
+
+#: Every schema's layout: what :func:`is_complete` accepts.
+LAYOUTS = (CHAIN_LAYOUT, LINEAR_LAYOUT, PACKING_LAYOUT, WAVES_LAYOUT)
 
 
 def waves_row(result: WavesResult) -> dict:

@@ -239,16 +239,18 @@ def _no_trace_of(target: Path) -> None:
 
 @pytest.mark.parametrize("schema", sorted(WRITERS))
 def test_interrupted_result_write_leaves_nothing(schema, tmp_path, monkeypatch):
-    """An exception in the middle of an HDF5 write (here: while writing the fit) leaves no file."""
+    """An exception in the middle of an HDF5 write (at its third dataset) leaves no file."""
     writer, inputs, _ = WRITERS[schema]
-    original = h5py.Group.create_group
+    original = h5py.Group.create_dataset
+    written = []
 
     def failing(self, name, *args, **kwargs):
-        if name in ("fit", "stats"):
+        written.append(name)
+        if len(written) == 3:
             raise Interrupted(name)
         return original(self, name, *args, **kwargs)
 
-    monkeypatch.setattr(h5py.Group, "create_group", failing)
+    monkeypatch.setattr(h5py.Group, "create_dataset", failing)
     target = tmp_path / "out" / "result.h5"
     target.parent.mkdir()
     with pytest.raises(Interrupted):

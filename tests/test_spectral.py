@@ -190,11 +190,11 @@ def packing_pulse(tmp_path_factory):
 
     from tests.conftest import PACKING_TEMPLATES, TEMPLATES
 
+    from analysis.atomic import atomic_write_text
     from analysis.results import load_packing
     from analysis.signals import read_dump_positions
     from grainsound.common.decks import render_deck
     from grainsound.packing.jobs import run_packing_job
-    from grainsound.common.runner import atomic_write_text
     from grainsound.packing.spec import PackingRun
     from grainsound.waves.spec import WavesRun
     from grainsound.waves.plan import deck_variables, packing_bounds, plan_waves_run

@@ -21,14 +21,15 @@ from analysis.extract import WaveFit, fit_chain
 from analysis.figures import plot_dispersion, plot_profiles, plot_snapshots, save_figure
 from analysis.health import assess, signal_is_finite
 from analysis.linear_response import AbsorbingLayer, chain_system, driven_response, energy_balance
-from analysis.results import (SUMMARY_COLUMNS, TIMING_COLUMNS, atomic_write_csv, load_run, provenance,
-                              summary_row, timing_row, write_linear_run, write_run)
+from analysis.atomic import atomic_write_csv, atomic_write_text
+from analysis.results import (SUMMARY_COLUMNS, TIMING_COLUMNS, load_run, provenance, summary_row, timing_row,
+                              write_linear_run, write_run)
 from analysis.signals import ChainSignal
 from analysis.waves import fit_slabs
 from analysis.theory import q_hat_continuum, q_hat_lattice, q_hat_lattice_verlet
 from grainsound.chain.plan import deck_variables, plan_chain_run
 from grainsound.common.decks import render_deck
-from grainsound.common.runner import atomic_write_text, run_and_record
+from grainsound.common.runner import run_and_record
 from grainsound.chain.spec import ChainRun
 from grainsound.common.specs import spec_from_dict
 

@@ -19,9 +19,10 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from analysis.atomic import atomic_write_text
 from grainsound.common.lammps_shim import lmp_argv, lmp_binary
 
-__all__ = ["RunFailed", "RunInfo", "run_program", "first_error", "run_deck", "run_and_record", "COMPLETE_MARKER", "atomic_write_text"]
+__all__ = ["RunFailed", "RunInfo", "run_program", "first_error", "run_deck", "run_and_record", "COMPLETE_MARKER"]
 
 COMPLETE_MARKER = "GRAINSOUND_RUN_COMPLETE"
 
@@ -42,14 +43,6 @@ class RunInfo:
     @property
     def atom_steps_per_second(self) -> float:
         return self.n_atoms * self.n_steps / self.loop_seconds if self.loop_seconds > 0 else float("nan")
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
 
 
 def _die_with_parent() -> None:
@@ -170,7 +163,7 @@ def write_run_json(path: Path, info: RunInfo, extra: dict) -> None:
     payload = {"wall_seconds": info.wall_seconds, "loop_seconds": info.loop_seconds,
                "n_steps": info.n_steps, "n_atoms": info.n_atoms,
                "atom_steps_per_second": info.atom_steps_per_second, **extra}
-    atomic_write_text(Path(path), json.dumps(payload, indent=2, sort_keys=True))
+    atomic_write_text(path, json.dumps(payload, indent=2, sort_keys=True))
 
 
 def run_and_record(deck: Path, outputs: list[str], run_json: Path, log_path: Path, mpi_ranks: int = 1,

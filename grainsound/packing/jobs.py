@@ -11,8 +11,8 @@ import pandas as pd
 
 from analysis.figures import plot_packing, plot_packing_sweep, save_figure
 from analysis.packing import net_forces, packing_stats
-from analysis.results import (PACKING_COLUMNS, atomic_write_csv, load_packing, packing_row, provenance,
-                              write_packing)
+from analysis.atomic import atomic_write_csv
+from analysis.results import PACKING_COLUMNS, load_packing, packing_row, provenance, write_packing
 from grainsound.packing.plan import check as check_packing
 from grainsound.packing.protocol import (CHECK_DT, MAX_ITERATIONS, STATIC_KE_PER_GRAIN, PackingFailed,
                                          build_packing)

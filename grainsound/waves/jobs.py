@@ -21,16 +21,16 @@ from analysis.elastic import longitudinal_modulus
 from analysis.health import WAVES_ENERGY_RTOL, read_wall_force, waves_energy_balance
 from analysis.linear_response import LinearSystem, driven_response, energy_balance
 from analysis.figures import save_figure, waves_dispersion_figure, waves_field_figure, waves_grain_motion_figure
-from analysis.results import (WAVES_COLUMNS, WAVES_TIMING_COLUMNS, atomic_write_csv, load_packing,
-                              load_waves_run, provenance, waves_by_pressure, waves_row, waves_timing_row,
-                              write_waves_run)
+from analysis.atomic import atomic_write_csv, atomic_write_text
+from analysis.results import (WAVES_COLUMNS, WAVES_TIMING_COLUMNS, load_packing, load_waves_run, provenance,
+                              waves_by_pressure, waves_row, waves_timing_row, write_waves_run)
 from analysis.signals import read_dump_positions
 from analysis.spectral import fit_pulse_waves
 from analysis.theory import q_hat_lattice, q_hat_lattice_verlet
 from analysis.waves import fit_field, fit_waves
 from grainsound.common.decks import render_deck
 from grainsound.packing.data import write_bonded_data
-from grainsound.common.runner import atomic_write_text, run_and_record
+from grainsound.common.runner import run_and_record
 from grainsound.waves.spec import WavesRun
 from grainsound.common.specs import spec_from_dict
 from grainsound.waves.plan import (WALL_SKIP, absorber_damping, check_against_packing, deck_variables,
