@@ -10,6 +10,7 @@ from grainsound.chain.plan import deck_variables
 from grainsound.chain.plan import expand as expand_runs
 from grainsound.common.config import ConfigError, validate_config
 from grainsound.common.decks import DeckError, format_value, render_deck, template_variables
+from grainsound.common.registry import get_system
 from tests.conftest import TEMPLATE, TEMPLATES, make_run
 
 GOOD = {"name": "t", "system": "chain", "n_grains": 400,
@@ -220,6 +221,27 @@ def test_nan_from_yaml_is_refused_with_the_key():
     config = yaml.safe_load("name: t\nsweep:\n  gamma_hat: [.nan]\n")
     with pytest.raises(ConfigError, match=r"sweep\.gamma_hat\[0\] = nan"):
         validate_config(config)
+
+
+REPEATED_SWEEP_VALUES = [
+    # (config, the message naming the sweep values that repeat and the run they define)
+    ({**GOOD, "sweep": {"omega_hat": [0.5, 0.5], "gamma_hat": [0.1]}},
+     "sweep: ω̂=0.5, γ̂=0.1 appears twice (run continuous_w0.5_g0.1)"),
+    ({"name": "p", "system": "packing", "dimension": 2, "n_grains": 300,
+      "sweep": {"pressure": [0.001], "seed": [1, 1]}},
+     "sweep: pressure=0.001, seed=1 appears twice (packing d2_p0.001_s1)"),
+    ({"name": "w", "system": "waves", "n_grains": 200,
+      "sweep": {"pressure": [0.01], "seed": [1], "omega_hat": [0.5], "gamma_hat": [1.0, 1]}},
+     "sweep: ω̂=0.5, γ̂=1 for packing d2_p0.01_s1 appears twice (run d2_p0.01_s1_w0.5_g1)"),
+]
+
+
+@pytest.mark.parametrize("config,message", REPEATED_SWEEP_VALUES)
+def test_a_repeated_sweep_value_is_refused_naming_it(config, message):
+    """Every system's expand refuses two sweep points that are the same run, naming the values."""
+    with pytest.raises(ConfigError) as info:
+        get_system(config["system"]).expand(validate_config(config))
+    assert str(info.value) == message
 
 
 # ---- defaults that depend on the dimension (issue 9, item 8)

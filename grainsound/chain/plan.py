@@ -47,7 +47,7 @@ from analysis.extract import MIN_SNR
 from analysis.theory import LATTICE_CUTOFF_OMEGA_HAT, group_speed_hat_lattice, q_hat_lattice
 from analysis import layout
 from grainsound.chain.spec import ChainRun
-from grainsound.common.specs import ConfigError
+from grainsound.common.specs import ConfigError, unique_runs
 from grainsound.common.timestep import TimestepPlan, plan_timestep
 
 __all__ = ["SYSTEM", "ChainPlan", "expand", "check", "check_config", "targets", "result_files",
@@ -82,10 +82,14 @@ def expand(config: dict) -> list[ChainRun]:
     """All runs of a validated config, in a stable order (ω̂ outer, γ̂ inner)."""
     if config.get("system") != SYSTEM:
         return []
+    return unique_runs(_sweep_points(config))
+
+
+def _sweep_points(config: dict):
+    """Each (ω̂, γ̂) of the sweep as the config spells it, with its run."""
     drive, sweep = config["drive"], config["sweep"]
-    runs, seen = [], set()
     for omega_hat, gamma_hat in itertools.product(sweep["omega_hat"], sweep["gamma_hat"]):
-        run = ChainRun(
+        yield f"ω̂={omega_hat}, γ̂={gamma_hat}", ChainRun(
             name=config["name"], n_grains=int(config["n_grains"]), overlap=float(config["overlap"]),
             omega_hat=float(omega_hat), gamma_hat=float(gamma_hat), mode=drive["mode"],
             amplitude=float(drive["amplitude"]), ramp_periods=int(drive["ramp_periods"]),
@@ -95,11 +99,6 @@ def expand(config: dict) -> list[ChainRun]:
             tolerance=float(config["timestep"]["tolerance"]), engine=config["engine"],
             dashpot_correction=bool(config["timestep"].get("dashpot_correction", True)),
         )
-        if run.run_id in seen:
-            raise ConfigError(f"sweep: ω̂={omega_hat}, γ̂={gamma_hat} appears twice (run {run.run_id})")
-        seen.add(run.run_id)
-        runs.append(run)
-    return runs
 
 
 def check_config(config: dict) -> None:

@@ -13,8 +13,11 @@ Units are the project's dimensionless ones (κ = m_small = d_small = 1):
 from __future__ import annotations
 
 from dataclasses import fields
+from typing import Iterable, TypeVar
 
-__all__ = ["ConfigError", "spec_from_dict"]
+__all__ = ["ConfigError", "spec_from_dict", "unique_runs"]
+
+Run = TypeVar("Run")
 
 
 class ConfigError(ValueError):
@@ -28,3 +31,28 @@ def spec_from_dict(cls, params: dict):
     if extra:
         raise ConfigError(f"{cls.__name__}: unknown parameter(s) {extra}")
     return cls(**{k: v for k, v in params.items() if k in known})
+
+
+def unique_runs(points: Iterable[tuple[str, Run]], noun: str = "run") -> list[Run]:
+    """The runs of a sweep in order, refusing two sweep points that define the same run.
+
+    Parameters
+    ----------
+    points : iterable of (str, run)
+        Each sweep point as the config spells it (``"ω̂=0.5, γ̂=1"``) with the run it defines
+        (anything with a ``run_id``).
+    noun : str
+        What the message calls a run (``run``, ``packing``).
+
+    Raises
+    ------
+    ConfigError
+        ``sweep: <point> appears twice (<noun> <run_id>)``, naming the sweep values that repeat.
+    """
+    runs, seen = [], set()
+    for point, run in points:
+        if run.run_id in seen:
+            raise ConfigError(f"sweep: {point} appears twice ({noun} {run.run_id})")
+        seen.add(run.run_id)
+        runs.append(run)
+    return runs

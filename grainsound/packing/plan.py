@@ -30,7 +30,7 @@ import numpy as np
 # JAMMING_PHI sizes the initial box only; the protocol finds the real φ
 from analysis.packing import JAMMING_PHI, grain_volume
 from analysis import layout
-from grainsound.common.specs import ConfigError
+from grainsound.common.specs import ConfigError, unique_runs
 from grainsound.packing.spec import PackingRun
 
 __all__ = ["SYSTEM", "DIMENSION_DEFAULTS", "complete_config", "expand", "reuses_packings", "packing_sweep", "check",
@@ -92,10 +92,14 @@ def packings_of(config: dict) -> list[PackingRun]:
 
     Separate from :func:`expand` so that other systems (waves) build the same packings.
     """
+    return unique_runs(_sweep_points(config), noun="packing")
+
+
+def _sweep_points(config: dict):
+    """Each (pressure, seed) of the sweep as the config spells it, with its packing."""
     block, sweep = config["packing"], config["sweep"]
-    out, seen = [], set()
     for pressure, seed in itertools.product(sweep["pressure"], sweep["seed"]):
-        run = PackingRun(
+        yield f"pressure={pressure}, seed={seed}", PackingRun(
             name=config["name"], dimension=int(config["dimension"]), n_grains=int(config["n_grains"]),
             pressure_target=float(pressure), seed=int(seed),
             diameter_ratio=float(block["diameter_ratio"]), fraction_large=float(block["fraction_large"]),
@@ -105,11 +109,6 @@ def packings_of(config: dict) -> list[PackingRun]:
             pressure_tolerance=float(block["pressure_tolerance"]), max_cycles=int(block["max_cycles"]),
             check_time=float(block["check_time"]),
         )
-        if run.run_id in seen:
-            raise ConfigError(f"sweep: pressure={pressure}, seed={seed} appears twice (packing {run.run_id})")
-        seen.add(run.run_id)
-        out.append(run)
-    return out
 
 
 def check_config(config: dict) -> None:

@@ -31,7 +31,7 @@ from analysis.results import IncompleteResult, PackingResult, load_packing, read
 from analysis import layout
 from grainsound.packing.plan import check as check_packing
 from grainsound.packing.plan import complete_config, initial_configuration, packing_sweep, packings_of, reuses_packings
-from grainsound.common.specs import ConfigError
+from grainsound.common.specs import ConfigError, unique_runs
 from grainsound.packing.spec import PackingRun
 from grainsound.waves.spec import WavesRun
 from grainsound.common.timestep import (DT_HAT_CEILING, DT_HAT_CEILING_CORRECTED, STABILITY_SAFETY, TimestepPlan, deck_coefficients, integrator_error,
@@ -80,11 +80,15 @@ def expand(config: dict) -> list[WavesRun]:
     """All runs of a validated config, in a stable order (packing outer, then ω̂, then γ̂)."""
     if config.get("system") != SYSTEM:
         return []
+    return unique_runs(_sweep_points(config))
+
+
+def _sweep_points(config: dict):
+    """Each (packing, ω̂, γ̂) of the sweep as the config spells it, with its run."""
     drive, sweep, block = config["drive"], config["sweep"], config["waves"]
-    runs, seen = [], set()
     for packing, omega_hat, gamma_hat in itertools.product(packings_of(config), sweep["omega_hat"],
                                                            sweep["gamma_hat"]):
-        run = WavesRun(
+        yield f"ω̂={omega_hat}, γ̂={gamma_hat} for packing {packing.run_id}", WavesRun(
             name=config["name"], packing_id=packing.run_id, dimension=packing.dimension,
             pressure=packing.pressure_target, seed=packing.seed, omega_hat=float(omega_hat),
             gamma_hat=float(gamma_hat), mode=drive["mode"], amplitude=float(drive["amplitude"]),
@@ -97,12 +101,6 @@ def expand(config: dict) -> list[WavesRun]:
             slab_average=str(block["slab_average"]), record=str(block["record"]),
             engine=config["engine"], network=str(block["network"]),
         )
-        if run.run_id in seen:
-            raise ConfigError(f"sweep: ω̂={omega_hat}, γ̂={gamma_hat} appears twice for packing "
-                              f"{packing.run_id} (run {run.run_id})")
-        seen.add(run.run_id)
-        runs.append(run)
-    return runs
 
 
 def check_config(config: dict) -> None:
