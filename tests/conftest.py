@@ -13,6 +13,7 @@ from analysis.results import load_waves_run
 from grainsound.chain import jobs as chain_jobs
 from grainsound.chain.validation import validation_run
 from grainsound.chain.spec import ChainRun
+from grainsound.packing.protocol import templates
 from grainsound.waves.spec import WavesRun
 from grainsound.waves.plan import absorber_damping
 from grainsound.waves.jobs import run_point as run_waves_job
@@ -21,7 +22,7 @@ PROJECT = Path(__file__).resolve().parent.parent
 TEMPLATES = PROJECT / "lammps_inputs"
 TEMPLATE = TEMPLATES / "chain.lmp"
 #: The packing protocol's templates by role, as the build rule passes them.
-PACKING_TEMPLATES = {"packing": TEMPLATES / "packing.lmp", "check": TEMPLATES / "packing_check.lmp"}
+PACKING_TEMPLATES = templates(TEMPLATES)
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 #: A two-run sweep that finishes in seconds (workflow tests).
 TINY = """

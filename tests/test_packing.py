@@ -17,7 +17,7 @@ from grainsound.common.config import ConfigError, validate_config
 from grainsound.packing.plan import expand as expand_packings
 from grainsound.packing.plan import initial_configuration, species_diameters
 from grainsound.packing.jobs import run_packing_job
-from grainsound.packing.protocol import STATIC_KE_PER_GRAIN, PackingFailed
+from grainsound.packing.protocol import STATIC_KE_PER_GRAIN, PackingFailed, templates
 from grainsound.packing.pressure_control import PressureController
 from grainsound.packing.spec import PackingRun
 from tests.conftest import PACKING_TEMPLATES
@@ -292,14 +292,14 @@ def test_failed_protocol_leaves_no_valid_looking_output(tmp_path):
     # a LAMMPS error (here: an unknown pair style in a bad template copy) names the ERROR line and the log
     bad = tmp_path / "templates"
     bad.mkdir()
-    templates = {role: bad / path.name for role, path in PACKING_TEMPLATES.items()}
-    for role, path in templates.items():
+    copies = templates(bad)
+    for role, path in copies.items():
         path.write_text(PACKING_TEMPLATES[role].read_text())
     (bad / "packing.lmp").write_text((bad / "packing.lmp").read_text().replace("pair_style      harmonic/cut",
                                                                                 "pair_style      no/such/style"))
     with pytest.raises(PackingFailed, match=r"(?s)ERROR: Unrecognized pair style.*LAMMPS log: .*log2.lammps"):
         run_packing_job(run.as_dict(), tmp_path / "p2.h5", tmp_path / "p2.data", tmp_path / "log2.lammps",
-                        templates, progress=lambda m: None)
+                        copies, progress=lambda m: None)
     assert not (tmp_path / "p2.h5").exists()
     assert "minimize" in (tmp_path / "log.lammps").read_text()
     assert not list(tmp_path.glob(".scratch-*"))
@@ -365,9 +365,9 @@ def test_a_moving_packing_fails_the_static_check(tmp_path):
                            "velocity        all set 0.0 0.0 0.0\ngroup kick id 7\nvelocity kick set 1.0e-6 0.0 0.0")
     assert kicked != check
     (bad / "packing_check.lmp").write_text(kicked)
-    templates = {"packing": bad / "packing.lmp", "check": bad / "packing_check.lmp"}
+    copies = templates(bad)
     run = _small_run(2, 1e-2)
     with pytest.raises(PackingFailed, match="not static"):
         run_packing_job(run.as_dict(), tmp_path / "p.h5", tmp_path / "p.data", tmp_path / "log.lammps",
-                        templates, progress=lambda m: None)
+                        copies, progress=lambda m: None)
     assert not (tmp_path / "p.h5").exists() and not (tmp_path / "p.data").exists()

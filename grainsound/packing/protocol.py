@@ -54,7 +54,7 @@ from grainsound.packing.spec import PackingRun
 from grainsound.common.specs import spec_from_dict
 
 __all__ = ["PackingFailed", "PackingOutcome", "build_packing", "STATIC_KE_PER_GRAIN", "MAX_ITERATIONS",
-           "CHECK_DT", "TEMPLATE_NAMES"]
+           "CHECK_DT", "TEMPLATE_NAMES", "templates"]
 
 #: Kinetic energy per grain below which a packing is static (thesis §3.1.2), in κ d².
 STATIC_KE_PER_GRAIN = 1.0e-20
@@ -73,8 +73,14 @@ DECK_COMPRESSION = {"bulk_guess": 0.3, "shear": 0.1, "max_step": 0.05, "compress
 #: Files of the driver's working folder: its job (the run and force tolerances), rank 0's outcome
 #: (arrays, then the scalars, written last) or its failure.
 JOB_FILE, OUTCOME_ARRAYS, OUTCOME_JSON, FAILURE_JSON = "job.json", "outcome.npz", "outcome.json", "failure.json"
-#: The deck templates the protocol reads, by role; the caller passes their paths (rule inputs).
+#: The deck templates the protocol reads, by role: their file names in ``lammps_inputs/``.  The caller
+#: passes their paths (the rule its declared inputs, a script or test :func:`templates`).
 TEMPLATE_NAMES = {"packing": "packing.lmp", "check": "packing_check.lmp"}
+
+
+def templates(folder: str | Path) -> dict[str, Path]:
+    """The protocol's deck templates by role (:data:`TEMPLATE_NAMES`) in ``folder``, a checkout's ``lammps_inputs/``."""
+    return {role: Path(folder) / name for role, name in TEMPLATE_NAMES.items()}
 
 
 class PackingFailed(RuntimeError):

@@ -18,12 +18,13 @@ from pathlib import Path
 
 from analysis.results import load_waves_run
 from grainsound.packing.jobs import run_packing_job
+from grainsound.packing.protocol import templates
 from grainsound.packing.spec import PackingRun
 from grainsound.waves.spec import WavesRun
 from grainsound.waves.jobs import run_point, solve_linear_run
 
 ROOT = Path(__file__).resolve().parents[2]
-TEMPLATES = {"packing": ROOT / "lammps_inputs" / "packing.lmp", "check": ROOT / "lammps_inputs" / "packing_check.lmp"}
+TEMPLATES = templates(ROOT / "lammps_inputs")
 
 
 def main() -> None:

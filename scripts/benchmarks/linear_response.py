@@ -25,10 +25,11 @@ from analysis.linear_response import (AbsorbingLayer, LinearSystem, driven_respo
                                       layer_reflection)
 from analysis.results import load_packing
 from grainsound.packing.jobs import run_packing_job
+from grainsound.packing.protocol import templates
 from grainsound.packing.spec import PackingRun
 
 ROOT = Path(__file__).resolve().parents[2]
-TEMPLATES = {"packing": ROOT / "lammps_inputs" / "packing.lmp", "check": ROOT / "lammps_inputs" / "packing_check.lmp"}
+TEMPLATES = templates(ROOT / "lammps_inputs")
 
 POINTS = [(0.1, 0.1), (0.2, 0.1), (0.2, 1.0), (0.5, 1.0), (0.5, 0.1), (1.0, 0.1)]
 

@@ -13,10 +13,11 @@ import time
 from pathlib import Path
 
 from grainsound.packing.jobs import run_packing_job
+from grainsound.packing.protocol import templates
 from grainsound.packing.spec import PackingRun
 
 ROOT = Path(__file__).resolve().parents[2]
-TEMPLATES = {"packing": ROOT / "lammps_inputs" / "packing.lmp", "check": ROOT / "lammps_inputs" / "packing_check.lmp"}
+TEMPLATES = templates(ROOT / "lammps_inputs")
 
 
 def main() -> None:

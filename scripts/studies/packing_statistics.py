@@ -25,14 +25,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-ROOT = Path(__file__).resolve().parents[2]
-TEMPLATES = {"packing": ROOT / "lammps_inputs" / "packing.lmp", "check": ROOT / "lammps_inputs" / "packing_check.lmp"}
-
 from analysis.figures import plot_packing_sweep, save_figure
 from analysis.packing import jamming_scaling
 from analysis.results import PACKING_COLUMNS, load_packing, packing_row, provenance
 from grainsound.packing.jobs import run_packing_job
+from grainsound.packing.protocol import templates
 from grainsound.packing.spec import PackingRun
+
+ROOT = Path(__file__).resolve().parents[2]
+TEMPLATES = templates(ROOT / "lammps_inputs")
 
 PRESSURES = [1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 1e-1]
 

@@ -36,6 +36,7 @@ from analysis.results import load_packing
 from analysis.signals import lockin, read_dump_positions
 from grainsound.common.decks import render_deck
 from grainsound.packing.jobs import run_packing_job
+from grainsound.packing.protocol import templates
 from grainsound.common.runner import run_and_record
 from grainsound.packing.spec import PackingRun
 from grainsound.waves.spec import WavesRun
@@ -131,7 +132,7 @@ def main() -> None:
     if not (pdir / "packing.h5").exists():
         t0 = time.perf_counter()
         run_packing_job(spec.as_dict(), pdir / "packing.h5", pdir / "packing.data", pdir / "log.lammps",
-                        {"packing": TEMPLATES / "packing.lmp", "check": TEMPLATES / "packing_check.lmp"},
+                        templates(TEMPLATES),
                         progress=lambda message: None)
         print(f"packing {spec.run_id}: {time.perf_counter() - t0:.1f} s")
     pk = load_packing(pdir / "packing.h5")
