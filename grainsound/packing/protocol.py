@@ -43,6 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.atomic import atomic_write_text
 from analysis.packing import JAMMING_PHI
 from grainsound.common import lammps_shim
 from grainsound.common.decks import render_deck
@@ -353,11 +354,11 @@ def _drive(job_file: str) -> int:
         scalars, arrays = _protocol(lmp, run, job["ftol"], job["loose_ftol"], say)
         if rank == 0:
             np.savez(OUTCOME_ARRAYS, **arrays)
-            Path(OUTCOME_JSON).write_text(json.dumps(scalars))  # last: its presence means success
+            atomic_write_text(OUTCOME_JSON, json.dumps(scalars))  # last: its presence means success
     except Exception as exc:  # noqa: BLE001 - handed to build_packing, which raises it again
         code = 1
         if rank == 0:
-            Path(FAILURE_JSON).write_text(json.dumps({"kind": type(exc).__name__, "message": str(exc)}))
+            atomic_write_text(FAILURE_JSON, json.dumps({"kind": type(exc).__name__, "message": str(exc)}))
     finally:
         lmp.close()
         lmp.finalize()
