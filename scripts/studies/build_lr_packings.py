@@ -1,6 +1,6 @@
 """Build the 2D packings used by the linear-response physics scripts (sequentially, one core).
 
-    PYTHONPATH=. /work/main/.venv/bin/python scripts/studies/build_lr_packings.py --pressures 1e-3 1e-2 1e-1 --seeds 1 2 3
+    .venv/bin/python scripts/studies/build_lr_packings.py --pressures 1e-3 1e-2 1e-1 --seeds 1 2 3
 
 Each packing goes to ``<out>/d2_p<P>_s<seed>/packing.h5`` (skipped if it exists), with the project's
 protocol (:func:`grainsound.packing.jobs.run_packing_job`, width factor 10).  Prints the wall time of each.
