@@ -217,7 +217,7 @@ def test_waves_round_trip(tmp_path):
 def test_each_loader_refuses_the_other_schemas_and_unfinished_files(schema, tmp_path):
     path = _write(schema, tmp_path / "result.h5")
     assert is_complete(path)
-    for other, (_, _, loader) in WRITERS.items():
+    for _, _, loader in WRITERS.values():
         if loader is not WRITERS[schema][2]:
             with pytest.raises(IncompleteResult, match="not a complete"):
                 loader(path)
