@@ -58,6 +58,7 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import least_squares
 
+from analysis.atomic import atomic_write_text
 from analysis.physical import C_WATER_M_S, granular_curves
 
 __all__ = ["FitResult", "load_sediment_csv", "fit_granular", "fit_csv", "FREQUENCY", "SPEED", "ATTEN"]
@@ -184,8 +185,8 @@ class FitResult:
 
         ``data`` holds the five columns of :func:`load_sediment_csv` (one list each, null where
         blank), so the file alone reproduces the fit and its figure (:meth:`from_json`) wherever
-        it is moved.  The file is written to a temporary sibling and moved into place with
-        :func:`os.replace`, so a reader never sees a half-written file.
+        it is moved.  The file is written to a temporary sibling and moved into place
+        (:func:`analysis.atomic.atomic_write_text`), so a reader never sees a half-written file.
         """
         out = self.as_dict()
         if self.data is not None:
@@ -193,7 +194,7 @@ class FitResult:
                            for col in DATA_COLUMNS}
         text = json.dumps(out, indent=indent, sort_keys=True) + "\n"
         if path is not None:
-            _atomic_write_text(Path(path), text)
+            atomic_write_text(path, text)
         return text
 
     @classmethod
@@ -262,22 +263,6 @@ class FitResult:
         return fig
 
 
-def _atomic_write_text(path: Path, text: str) -> None:
-    import os
-    import tempfile
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as handle:
-            handle.write(text)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def _model(f, c0, f_star, c_water):

@@ -43,6 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.atomic import atomic_write_text
 from analysis.packing import JAMMING_PHI
 from grainsound.common import lammps_shim
 from grainsound.common.decks import render_deck
@@ -54,7 +55,7 @@ from grainsound.packing.spec import PackingRun
 from grainsound.common.specs import spec_from_dict
 
 __all__ = ["PackingFailed", "PackingOutcome", "build_packing", "STATIC_KE_PER_GRAIN", "MAX_ITERATIONS",
-           "CHECK_DT", "TEMPLATE_NAMES"]
+           "CHECK_DT", "TEMPLATE_NAMES", "templates"]
 
 #: Kinetic energy per grain below which a packing is static (thesis §3.1.2), in κ d².
 STATIC_KE_PER_GRAIN = 1.0e-20
@@ -73,8 +74,14 @@ DECK_COMPRESSION = {"bulk_guess": 0.3, "shear": 0.1, "max_step": 0.05, "compress
 #: Files of the driver's working folder: its job (the run and force tolerances), rank 0's outcome
 #: (arrays, then the scalars, written last) or its failure.
 JOB_FILE, OUTCOME_ARRAYS, OUTCOME_JSON, FAILURE_JSON = "job.json", "outcome.npz", "outcome.json", "failure.json"
-#: The deck templates the protocol reads, by role; the caller passes their paths (rule inputs).
+#: The deck templates the protocol reads, by role: their file names in ``lammps_inputs/``.  The caller
+#: passes their paths (the rule its declared inputs, a script or test :func:`templates`).
 TEMPLATE_NAMES = {"packing": "packing.lmp", "check": "packing_check.lmp"}
+
+
+def templates(folder: str | Path) -> dict[str, Path]:
+    """The protocol's deck templates by role (:data:`TEMPLATE_NAMES`) in ``folder``, a checkout's ``lammps_inputs/``."""
+    return {role: Path(folder) / name for role, name in TEMPLATE_NAMES.items()}
 
 
 class PackingFailed(RuntimeError):
@@ -347,11 +354,11 @@ def _drive(job_file: str) -> int:
         scalars, arrays = _protocol(lmp, run, job["ftol"], job["loose_ftol"], say)
         if rank == 0:
             np.savez(OUTCOME_ARRAYS, **arrays)
-            Path(OUTCOME_JSON).write_text(json.dumps(scalars))  # last: its presence means success
+            atomic_write_text(OUTCOME_JSON, json.dumps(scalars))  # last: its presence means success
     except Exception as exc:  # noqa: BLE001 - handed to build_packing, which raises it again
         code = 1
         if rank == 0:
-            Path(FAILURE_JSON).write_text(json.dumps({"kind": type(exc).__name__, "message": str(exc)}))
+            atomic_write_text(FAILURE_JSON, json.dumps({"kind": type(exc).__name__, "message": str(exc)}))
     finally:
         lmp.close()
         lmp.finalize()
