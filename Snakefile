@@ -25,6 +25,10 @@ for _system in SYSTEM_NAMES:
     include: f"workflow/rules/{_system}.smk"
 
 
+# the active system's summary (one generic rule), and the cost estimate
+include: "workflow/rules/aggregate.smk"
+
+
 include: "workflow/rules/cost.smk"
 
 

@@ -15,7 +15,7 @@ from matplotlib.colors import LogNorm  # noqa: E402
 from analysis.packing import JAMMING_PHI, jamming_scaling  # noqa: E402
 from analysis.theory import q_hat_continuum, q_hat_lattice  # noqa: E402
 
-__all__ = ["plot_dispersion", "plot_snapshots", "plot_profiles", "save_figure", "figure_provenance",
+__all__ = ["plot_dispersion", "plot_snapshots", "plot_profiles", "save_figure", "save_figure_files", "figure_provenance",
            "plot_waves_dispersion", "waves_dispersion_figure", "plot_waves_displacement", "plot_waves_amplitude",
            "waves_field_figure", "plot_grain_motion", "waves_grain_motion_figure"]
 
@@ -36,12 +36,19 @@ def save_figure(fig, stem: str | Path, provenance: dict | None = None) -> list[P
     ``provenance`` (versions, git commit) is embedded as JSON: PNG text chunk
     ``grainsound_provenance``, PDF ``Subject``; read it back with :func:`figure_provenance`.
     """
+    stem = Path(stem)
+    # append, don't use with_suffix: stems such as "packing_d2_p0.001_s1" contain dots
+    return save_figure_files(fig, stem.with_name(stem.name + ".png"), stem.with_name(stem.name + ".pdf"), provenance)
+
+
+def save_figure_files(fig, png: str | Path, pdf: str | Path, provenance: dict | None = None) -> list[Path]:
+    """Save ``fig`` to the given ``png`` (150 dpi) and ``pdf`` paths (a rule's declared outputs);
+    return both.  ``provenance`` is embedded as in :func:`save_figure`."""
     import json
 
-    stem = Path(stem)
-    stem.parent.mkdir(parents=True, exist_ok=True)
-    # append, don't use with_suffix: stems such as "packing_d2_p0.001_s1" contain dots
-    out = [stem.with_name(stem.name + ".png"), stem.with_name(stem.name + ".pdf")]
+    out = [Path(png), Path(pdf)]
+    for path in out:
+        path.parent.mkdir(parents=True, exist_ok=True)
     text = json.dumps(provenance or {}, sort_keys=True)
     fig.savefig(out[0], dpi=150, bbox_inches="tight",
                 metadata={"Software": "grainsound", "grainsound_provenance": text})

@@ -282,35 +282,37 @@ def signal_is_finite(signal: ChainSignal) -> bool:
     return bool(np.isfinite(signal.time).all() and np.isfinite(signal.displacement).all())
 
 
-def assess(folder: str | Path, signal: ChainSignal, fit_scalars: dict, parameters: dict, plan: dict) -> Health:
-    """Health of a finished run folder (``initial.dump``, ``final.dump``, ``energy.txt``).
+def assess(signal: ChainSignal, fit_scalars: dict, parameters: dict, plan: dict, *, initial: str | Path,
+           final: str | Path, energy: str | Path, health: str | Path) -> Health:
+    """Health of a finished chain run from the files its deck wrote.
 
-    ``fit_scalars`` are the fit's scalar values; a fit reported ``ok`` with a
-    non-finite k̂, α̂ or ĉ makes the run non-finite.
+    ``initial`` and ``final`` are its first and last dumps, ``energy`` the energy terms and
+    ``health`` the sampled power terms (read only when ``plan["health_every"]`` > 1).
+    ``fit_scalars`` are the fit's scalar values; a fit reported ``ok`` with a non-finite k̂, α̂
+    or ĉ makes the run non-finite.
     """
-    folder = Path(folder)
-    health = Health()
-    energy = read_energy(folder / "energy.txt")
-    final = read_dump_frame(folder / "final.dump")
+    result = Health()
+    energy_terms = read_energy(energy)
+    final_frame = read_dump_frame(final)
     stride = int(plan.get("health_every", 1))
-    samples = read_health_samples(folder / "health.txt") if stride > 1 else None
+    samples = read_health_samples(health) if stride > 1 else None
     # The balance checks the simulation, so it uses the coefficients LAMMPS integrated (the deck's
     # κ̂', γ̂' of a corrected run; plans written before the correction carry neither: κ = 1, γ̂).
     gamma_deck = plan.get("gamma_deck", parameters["gamma_hat"])
-    balance = energy_balance(read_dump_frame(folder / "initial.dump"), final, energy, plan["dt_hat"],
+    balance = energy_balance(read_dump_frame(initial), final_frame, energy_terms, plan["dt_hat"],
                              gamma_deck, kappa=plan.get("kappa_deck", 1.0), samples=samples, stride=stride,
                              steps_per_period=int(plan["steps_per_period"]), overlap=parameters["overlap"])
     for key, value in balance.items():
-        setattr(health, key, value)
+        setattr(result, key, value)
     fitted = [fit_scalars.get(k, math.nan) for k in ("k_hat", "alpha_hat", "c_hat")]
     fit_finite = fit_scalars.get("status") != "ok" or bool(np.isfinite(fitted).all())
-    health.finite_ok = bool(signal_is_finite(signal) and np.isfinite(final[:, 2:]).all() and fit_finite
+    result.finite_ok = bool(signal_is_finite(signal) and np.isfinite(final_frame[:, 2:]).all() and fit_finite
                             and math.isfinite(balance["energy_residual_abs"]))
-    health.contacts_opened = int(energy.get("contacts_opened", -1))
-    health.contacts_opened_recorded = open_contacts_in_signal(signal) if signal_is_finite(signal) else -1
-    health.energy_ok = bool(health.energy_ok and health.finite_ok)
-    health.valid = bool(health.energy_ok and health.finite_ok and health.contacts_opened == 0)
-    return health
+    result.contacts_opened = int(energy_terms.get("contacts_opened", -1))
+    result.contacts_opened_recorded = open_contacts_in_signal(signal) if signal_is_finite(signal) else -1
+    result.energy_ok = bool(result.energy_ok and result.finite_ok)
+    result.valid = bool(result.energy_ok and result.finite_ok and result.contacts_opened == 0)
+    return result
 
 
 # ------------------------------------------------------------------------------------------

@@ -41,7 +41,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from analysis.extract import WaveFit
+from analysis.chain_fit import WaveFit
 from analysis.signals import ChainSignal
 
 __all__ = ["SCHEMA", "SUMMARY_COLUMNS", "TIMING_COLUMNS", "timing_row", "is_complete", "IncompleteResult",

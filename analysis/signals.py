@@ -15,6 +15,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from analysis import layout
+
 __all__ = ["ChainSignal", "read_dump_positions", "lockin", "lockin_windows", "LockIn"]
 
 
@@ -130,15 +132,21 @@ class ChainSignal:
         return self.displacement.shape[1]
 
     @classmethod
-    def from_run_folder(cls, folder: str | Path, params: dict, dt_hat: float, duration: float):
-        """Build from the dumps of one run folder (``initial.dump``, ``signal.dump``)."""
-        folder = Path(folder)
-        _, _, x_initial = read_dump_positions(folder / "initial.dump")
-        steps, _, x = read_dump_positions(folder / "signal.dump")
+    def from_dumps(cls, initial: str | Path, signal: str | Path, params: dict, dt_hat: float, duration: float):
+        """Build from a run's reference dump ``initial`` and its ``signal`` dump."""
+        _, _, x_initial = read_dump_positions(initial)
+        steps, _, x = read_dump_positions(signal)
         x -= x_initial[0]  # in place: one copy of the signal
         return cls(time=steps * dt_hat, displacement=x, x0=x_initial[0],
                    spacing=1.0 - params["overlap"], omega_hat=params["omega_hat"],
                    gamma_hat=params["gamma_hat"], mode=params["mode"], duration=duration)
+
+    @classmethod
+    def from_run_folder(cls, folder: str | Path, params: dict, dt_hat: float, duration: float):
+        """:meth:`from_dumps` of a run folder under the layout's names (a notebook's or a test's
+        folder; the pipeline's jobs pass their declared paths)."""
+        folder = Path(folder)
+        return cls.from_dumps(folder / layout.INITIAL_DUMP, folder / layout.SIGNAL_DUMP, params, dt_hat, duration)
 
 
 @dataclass

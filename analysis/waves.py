@@ -25,7 +25,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from analysis.extract import line_fit
+from analysis.chain_fit import line_fit
 from analysis.signals import lockin_windows
 
 __all__ = ["SlabFit", "slab_medians", "fit_slabs", "WavesFit", "fit_waves", "fit_field", "MIN_SLABS", "MAX_UNSTEADINESS",

@@ -1,7 +1,7 @@
 """Send a Snakemake script's ``grainsound`` logger *and* its stderr to the rule's own script log.
 
-The script log is ``log.script`` when the rule names its logs (a LAMMPS rule also has
-``log.lammps``, which LAMMPS writes and nothing else touches), else the rule's only log.
+Every rule names its script log ``log.script`` (a LAMMPS rule also has ``log.lammps``, which
+LAMMPS writes and nothing else touches); a rule without one logs to stderr.
 File descriptor 2 is redirected too, so a traceback, a warning or a message that C code
 (LAMMPS in-process) writes to stderr lands in the same file.
 """
@@ -12,10 +12,8 @@ import sys
 
 
 def script_log_path(snakemake):
-    """The rule's script log: ``log.script`` if named, else its single log, else None."""
-    if hasattr(snakemake.log, "script"):
-        return snakemake.log.script
-    return snakemake.log[0] if len(snakemake.log) else None
+    """The rule's script log ``log.script``, or None."""
+    return getattr(snakemake.log, "script", None)
 
 
 def setup(snakemake) -> None:

@@ -1,4 +1,4 @@
-"""Snakemake script: build one jammed packing (grainsound.packing.jobs.run_packing_job).
+"""Snakemake script (rule ``build_packing``): build one jammed packing (grainsound.packing.jobs.run_packing_job).
 
 The deck templates are the rule's declared inputs, so an edited copy is the one used; the LAMMPS
 driver runs on the rule's threads as MPI ranks.

@@ -1,4 +1,4 @@
-"""Snakemake script: extract α̂, k̂ (with uncertainties) of one waves run into its HDF5 result."""
+"""Snakemake script (rule ``extract_waves``): extract α̂, k̂ (with uncertainties) of one waves run into its HDF5 result."""
 import sys
 from pathlib import Path
 
@@ -8,5 +8,7 @@ import _snakelog  # noqa: E402
 from grainsound.waves.jobs import extract_run  # noqa: E402
 
 _snakelog.setup(snakemake)  # noqa: F821
-extract_run(Path(snakemake.input.params), Path(snakemake.input.run_json), Path(snakemake.input.deck),  # noqa: F821
-            Path(snakemake.input.packing_h5), Path(snakemake.output.result))  # noqa: F821
+i = snakemake.input  # noqa: F821
+extract_run(Path(i.params), Path(i.run_json), Path(i.deck), initial=Path(i.initial), signal=Path(i.signal),
+            final=Path(i.final), wall_force=Path(i.wall_force), packing_h5=Path(i.packing_h5),
+            result=Path(snakemake.output.result))  # noqa: F821

@@ -1,4 +1,4 @@
-"""Snakemake script: check one waves run against its packing, plan it, render its deck and params."""
+"""Snakemake script (rule ``render_waves_deck``): check one waves run against its packing, plan it, render its deck and params."""
 import sys
 from pathlib import Path
 

@@ -1,4 +1,4 @@
-"""Snakemake script: the linear engine's steady-state solve of one chain run (grainsound.chain.jobs)."""
+"""Snakemake script (rule ``solve_chain_linear``): the linear engine's steady-state solve of one chain run (grainsound.chain.jobs)."""
 import sys
 from pathlib import Path
 

@@ -1,4 +1,4 @@
-"""Snakemake script: the linear engine's steady-state solve of one waves run (grainsound.waves.jobs)."""
+"""Snakemake script (rule ``solve_waves_linear``): the linear engine's steady-state solve of one waves run (grainsound.waves.jobs)."""
 import sys
 from pathlib import Path
 

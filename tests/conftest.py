@@ -9,6 +9,7 @@ import pytest
 
 import numpy as np
 
+from analysis import layout
 from analysis.results import load_waves_run
 from grainsound.chain import jobs as chain_jobs
 from grainsound.chain.validation import validation_run
@@ -42,6 +43,13 @@ def make_run(omega_hat: float, gamma_hat: float, mode: str = "continuous", n_gra
 def run_point(run: ChainRun, folder: Path) -> Path:
     """Render, run and extract one run in ``folder`` with the project's template."""
     return chain_jobs.run_point(run, folder, TEMPLATE)
+
+
+def chain_files(folder: Path) -> dict[str, Path]:
+    """The dumps and tables a chain run wrote into ``folder``, by the names ``extract_run`` takes."""
+    return {"initial": folder / layout.INITIAL_DUMP, "signal": folder / layout.SIGNAL_DUMP,
+            "final": folder / layout.FINAL_DUMP, "energy": folder / layout.ENERGY_TXT,
+            "health": folder / layout.HEALTH_TXT}
 
 
 def run_points(runs: list[ChainRun], base: Path) -> dict[str, Path]:

@@ -100,11 +100,11 @@ def test_script_log_and_lammps_log_are_separate(tiny):
     lammps_log = (run / "log.lammps").read_text()
     assert lammps_log.startswith("LAMMPS ("), lammps_log[:200]   # the header LAMMPS writes first
     assert "grainsound" not in lammps_log.splitlines()[0]
-    script_log = (tiny / "results/tiny/logs/run/continuous_w1_g1.log").read_text()
+    script_log = (tiny / "results/tiny/logs/run_chain/continuous_w1_g1.log").read_text()
     assert "run continuous_w1_g1:" in script_log and "atom-steps/s" in script_log
     assert "LAMMPS (" not in script_log
-    assert (tiny / "results/tiny/logs/render/continuous_w1_g1.log").exists()  # its own file (render logs nothing)
-    assert "k̂=" in (tiny / "results/tiny/logs/extract/continuous_w1_g1.log").read_text()
+    assert (tiny / "results/tiny/logs/render_chain_deck/continuous_w1_g1.log").exists()  # its own file (render logs nothing)
+    assert "k̂=" in (tiny / "results/tiny/logs/extract_chain/continuous_w1_g1.log").read_text()
 
 
 def test_script_log_receives_stderr_from_python_and_from_c(tmp_path):
@@ -152,7 +152,7 @@ def test_an_edited_packing_template_takes_effect(tmp_path):
     with h5py.File(work / "results/tinypack/packings/d2_p0.01_s1/packing.h5", "r") as h5:
         assert marker in h5["protocol/packing_check.lmp"][()].decode()
     assert marker in (work / "results/tinypack/packings/d2_p0.01_s1/log.lammps").read_text()
-    script_log = (work / "results/tinypack/logs/packing/d2_p0.01_s1.log").read_text()
+    script_log = (work / "results/tinypack/logs/build_packing/d2_p0.01_s1.log").read_text()
     assert "cycle" in script_log and "static check" in script_log
 
 

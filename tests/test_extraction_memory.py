@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import analysis.signals as signals
-from analysis.extract import ContinuousDriveFit
+from analysis.chain_fit import ContinuousDriveFit
 from analysis.signals import ChainSignal, lockin, read_dump_positions
 from tests.test_signals_and_results import write_dump
 

@@ -14,7 +14,7 @@ from analysis.results import load_run, summary_row
 from analysis.signals import read_dump_positions
 from grainsound.chain.jobs import extract_run
 from grainsound.common.timestep import plan_timestep
-from tests.conftest import make_run, run_points
+from tests.conftest import chain_files, make_run, run_points
 
 pytestmark = pytest.mark.lammps
 
@@ -118,7 +118,8 @@ def test_non_finite_signal_gives_an_invalid_row_with_no_numbers(results, tmp_pat
     fields[2] = "nan"                                # one coordinate of grain 60 in the last frame
     lines[atom_line] = " ".join(fields)
     (folder / "signal.dump").write_text("\n".join(lines) + "\n")
-    extract_run(folder / "params.json", folder / "run.json", folder / "in.chain.lmp", folder / "result.h5")
+    extract_run(folder / "params.json", folder / "run.json", folder / "in.chain.lmp", **chain_files(folder),
+                result=folder / "result.h5")
     result = load_run(folder / "result.h5")
     assert not result.health["finite_ok"] and not result.health["valid"]
     row = summary_row(result)
@@ -160,7 +161,8 @@ def test_energy_ok_fails_when_the_record_is_off_by_1e_5(results, tmp_path):
     shutil.copytree(src, folder)
     result = load_run(folder / "result.h5")
     signal = ChainSignal.from_run_folder(folder, result.parameters, result.plan["dt_hat"], result.plan["duration"])
-    assert assess(folder, signal, result.fit, result.parameters, result.plan).energy_ok
+    files = {k: v for k, v in chain_files(folder).items() if k != "signal"}
+    assert assess(signal, result.fit, result.parameters, result.plan, **files).energy_ok
     if int(result.plan.get("health_every", 1)) > 1:
         path, lines = folder / "health.txt", (folder / "health.txt").read_text().splitlines()
         out = []
@@ -176,5 +178,5 @@ def test_energy_ok_fails_when_the_record_is_off_by_1e_5(results, tmp_path):
                for line in lines]
     assert out != lines
     path.write_text("\n".join(out) + "\n")
-    bad = assess(folder, signal, result.fit, result.parameters, result.plan)
+    bad = assess(signal, result.fit, result.parameters, result.plan, **files)
     assert not bad.energy_ok and not bad.valid

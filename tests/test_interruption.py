@@ -13,8 +13,8 @@ from pathlib import Path
 import pytest
 
 from analysis.results import load_run
-from grainsound.chain.jobs import execute_run, extract_run, render_run
-from tests.conftest import TEMPLATE, make_run, run_point
+from grainsound.chain.jobs import DECK_WRITES, execute_run, extract_run, render_run
+from tests.conftest import TEMPLATE, chain_files, make_run, run_point
 
 pytestmark = pytest.mark.lammps
 
@@ -25,9 +25,10 @@ RUN = dataclasses.replace(make_run(1.0, 0.02, n_grains=2000), dashpot_correction
 
 
 def _start(folder: Path) -> subprocess.Popen:
-    code = ("import sys; from pathlib import Path; from grainsound.chain.jobs import execute_run; "
+    code = ("import sys; from pathlib import Path; from grainsound.chain.jobs import DECK_WRITES, execute_run; "
             f"f = Path({str(folder)!r}); "
-            "execute_run(f / 'in.chain.lmp', f / 'params.json', f / 'run.json', f / 'log.lammps')")
+            "execute_run(f / 'in.chain.lmp', f / 'params.json', {n: f / n for n in DECK_WRITES}, f / 'run.json', "
+            "f / 'log.lammps')")
     return subprocess.Popen([sys.executable, "-c", code])
 
 
@@ -58,8 +59,10 @@ def test_killed_run_reruns_to_the_same_result(reference, tmp_path, signum):
     time.sleep(0.5)
     leftovers = subprocess.run(["pgrep", "-f", str(folder)], capture_output=True, text=True).stdout.split()
     assert not leftovers, "LAMMPS kept running after its job was killed"
-    execute_run(folder / "in.chain.lmp", folder / "params.json", folder / "run.json", log)
-    extract_run(folder / "params.json", folder / "run.json", folder / "in.chain.lmp", folder / "result.h5")
+    execute_run(folder / "in.chain.lmp", folder / "params.json", {n: folder / n for n in DECK_WRITES},
+                folder / "run.json", log)
+    extract_run(folder / "params.json", folder / "run.json", folder / "in.chain.lmp", **chain_files(folder),
+                result=folder / "result.h5")
     assert filecmp.cmp(folder / "signal.dump", reference / "signal.dump", shallow=False)
     again, ref = load_run(folder / "result.h5").fit, load_run(reference / "result.h5").fit
     assert (again["k_hat"], again["alpha_hat"], again["n_fit"]) == (ref["k_hat"], ref["alpha_hat"], ref["n_fit"])

@@ -220,4 +220,4 @@ def test_slurm_dry_run_batches_n_runs_into_ceil_n_over_k_jobs(tmp_path, k, jobs)
         runs_per_group.append(len(runs))
     assert sum(runs_per_group) == 8 and max(runs_per_group) <= k, runs_per_group
     # the light rules outside the groups are single jobs
-    assert re.search(r"^rule aggregate_sweep:", text, re.M) and re.search(r"^rule sweep_figures:", text, re.M)
+    assert re.search(r"^rule aggregate:", text, re.M) and re.search(r"^rule chain_figures:", text, re.M)

@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 import yaml
 
-from analysis.extract import MAX_REFLECTION
+from analysis.chain_fit import MAX_REFLECTION
 from analysis.health import ENERGY_RTOL, strided_sum_correction
 from analysis.results import load_run
 from grainsound.chain.plan import deck_variables, plan_chain_run, sized_chain

@@ -8,7 +8,7 @@ import h5py
 import numpy as np
 import pytest
 
-from analysis.extract import ContinuousDriveFit, WaveFit
+from analysis.chain_fit import ContinuousDriveFit, WaveFit
 from analysis.results import IncompleteResult, load_run, write_run
 from analysis.signals import ChainSignal, lockin, read_dump_positions
 from analysis.theory import q_hat_lattice

@@ -197,7 +197,7 @@ def test_tiny_sweep_through_the_slurm_profile_equals_a_local_run(cluster, slurm_
     # group-components chain_run=20 puts both runs' groups into one SLURM job (⌈2/20⌉ = 1).
     logs = _slurm_logs(slurm)
     assert {rule: len(paths) for rule, paths in logs.items()} == {
-        "chain_run": 1, "aggregate_sweep": 1, "sweep_figures": 1}
+        "chain_run": 1, "aggregate": 1, "chain_figures": 1}
     assert all(path.stem.isdigit() for paths in logs.values() for path in paths)
     local = _workdir(tmp_path, "local", TINY)
     proc, seconds = _snakemake(local, "--profile", "workflow/profiles/local")
@@ -219,7 +219,7 @@ def test_a_two_rank_run_is_one_two_task_job_started_by_srun(cluster, slurm_sweep
     run = "results/ranks/runs/continuous_w1.5_g10"
     log = (slurm / run / "log.lammps").read_text()
     assert " on 2 procs for " in log, log[-2000:]   # one LAMMPS on 2 ranks, not 2 one-rank copies
-    script_log = (slurm / "results/ranks/logs/run/continuous_w1.5_g10.log").read_text()
+    script_log = (slurm / "results/ranks/logs/run_chain/continuous_w1.5_g10.log").read_text()
     command = next(line for line in script_log.splitlines() if "LAMMPS command:" in line)
     assert "/srun -n 2 --mpi=pmi2 " in command, command
     # the run's group (render, run, extract) was one SLURM job of 2 tasks × 1 CPU, its memory the
@@ -235,7 +235,7 @@ def test_a_two_rank_run_is_one_two_task_job_started_by_srun(cluster, slurm_sweep
     proc, seconds = _snakemake(local, "--profile", "workflow/profiles/local", "results/ranks/summary.csv")
     TIMINGS["local 2-rank run"] = seconds
     assert proc.returncode == 0, proc.stderr[-3000:]
-    local_log = (local / "results/ranks/logs/run/continuous_w1.5_g10.log").read_text()
+    local_log = (local / "results/ranks/logs/run_chain/continuous_w1.5_g10.log").read_text()
     assert "/mpiexec -n 2 " in local_log and " on 2 procs for " in (local / run / "log.lammps").read_text()
     # 2 ranks under srun and 2 ranks under mpiexec: the same decomposition, the same bytes
     summary = "results/ranks/summary.csv"

@@ -148,7 +148,8 @@ def chain_pulses(tmp_path_factory):
         folder = base / run.run_id
         folder.mkdir()
         chain_jobs.render_run(run.as_dict(), TEMPLATE, folder / "in.lmp", folder / "params.json")
-        chain_jobs.execute_run(folder / "in.lmp", folder / "params.json", folder / "run.json", folder / "log.lammps")
+        chain_jobs.execute_run(folder / "in.lmp", folder / "params.json", {n: folder / n for n in chain_jobs.DECK_WRITES},
+                               folder / "run.json", folder / "log.lammps")
         plan = json.loads((folder / "params.json").read_text())["plan"]
         signal = ChainSignal.from_run_folder(folder, run.as_dict(), plan["dt_hat"], plan["duration"])
         out[gamma_hat] = (chain_spectral_ratio(signal), plan["dt_hat"])
@@ -198,7 +199,7 @@ def packing_pulse(tmp_path_factory):
     from grainsound.packing.spec import PackingRun
     from grainsound.waves.spec import WavesRun
     from grainsound.waves.plan import deck_variables, packing_bounds, plan_waves_run
-    from grainsound.waves.jobs import execute_run
+    from grainsound.waves.jobs import DECK_WRITES, execute_run
 
     spec = PackingRun(name="t", dimension=2, n_grains=600, pressure_target=1e-2, seed=3)
     base = tmp_path_factory.mktemp("packing_pulse")
@@ -221,7 +222,8 @@ def packing_pulse(tmp_path_factory):
                                                                "sample_start": 0})
     atomic_write_text(rf / "in.lmp", deck)
     atomic_write_text(rf / "params.json", json.dumps({"run": run.as_dict()}))
-    execute_run(rf / "in.lmp", rf / "params.json", folder / "packing.data", rf / "run.json", rf / "log.lammps")
+    execute_run(rf / "in.lmp", rf / "params.json", folder / "packing.data", {n: rf / n for n in DECK_WRITES},
+                rf / "run.json", rf / "log.lammps")
     steps, _, x = read_dump_positions(rf / "signal.dump")
     _, _, x_initial = read_dump_positions(rf / "initial.dump")
     return packing, bounds, run, plan.timestep.dt_hat, steps * plan.timestep.dt_hat, x - x_initial[0], x_initial[0]

@@ -166,7 +166,7 @@ def test_failing_job_under_keep_going(tmp_path):
     assert "ERROR: Lost atoms" in out  # the LAMMPS error line, from the job's script log ...
     failed = work / "results/tiny/runs/continuous_w1_g10"
     assert str(failed / "log.lammps") in out  # ... and where its LAMMPS log is
-    script_log = (work / "results/tiny/logs/run/continuous_w1_g10.log").read_text()
+    script_log = (work / "results/tiny/logs/run_chain/continuous_w1_g10.log").read_text()
     assert "ERROR: Lost atoms" in script_log and str(failed / "log.lammps") in script_log
     assert "ERROR: Lost atoms" in (failed / "log.lammps").read_text()
     good = work / "results/tiny/runs/continuous_w1_g1"

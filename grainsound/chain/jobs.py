@@ -1,9 +1,11 @@
-"""The jobs of system ``chain``: render, run, extract, aggregate, figures.
+"""The jobs of system ``chain``: render, run, extract, solve, figures (its summary is
+:mod:`grainsound.chain.summary`).
 
 Each job reads files and writes files, nothing else, so Snakemake decides what
-reruns (``workflow/rules/chain.smk``); tests, scripts and notebooks call the same
-functions (:func:`run_point` chains the first three in one folder).  Path
-patterns live in :mod:`analysis.layout`.
+reruns (``workflow/rules/chain.smk``); every file a job reads or writes is an argument (the rule
+script passes the rule's declared inputs and outputs by name).  Tests, scripts and notebooks call
+the same functions (:func:`run_point` chains the first three in one folder, under
+:mod:`analysis.layout`'s file names).
 """
 
 from __future__ import annotations
@@ -17,12 +19,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from analysis.extract import WaveFit, fit_chain
-from analysis.figures import plot_dispersion, plot_profiles, plot_snapshots, save_figure
+from analysis.chain_fit import WaveFit, fit_chain
+from analysis import layout
+from analysis.figures import plot_dispersion, plot_profiles, plot_snapshots, save_figure_files
 from analysis.health import assess, signal_is_finite
 from analysis.linear_response import AbsorbingLayer, chain_system, driven_response, energy_balance
-from analysis.results import (SUMMARY_COLUMNS, TIMING_COLUMNS, atomic_write_csv, load_run, provenance,
-                              summary_row, timing_row, write_linear_run, write_run)
+from analysis.results import load_run, provenance, write_linear_run, write_run
 from analysis.signals import ChainSignal
 from analysis.waves import fit_slabs
 from analysis.theory import q_hat_continuum, q_hat_lattice, q_hat_lattice_verlet
@@ -32,13 +34,13 @@ from grainsound.common.runner import atomic_write_text, run_and_record
 from grainsound.chain.spec import ChainRun
 from grainsound.common.specs import spec_from_dict
 
-__all__ = ["render_run", "execute_run", "extract_run", "solve_linear_run", "aggregate", "make_figures",
-           "RUN_OUTPUTS", "run_point", "run_points", "LINEAR_FLOOR", "LAYER_WAVELENGTHS"]
+__all__ = ["DECK_WRITES", "render_run", "execute_run", "extract_run", "solve_linear_run", "make_figures", "run_point",
+           "run_points", "LINEAR_FLOOR", "LAYER_WAVELENGTHS"]
 
 log = logging.getLogger("grainsound")
 
-#: Files a chain deck writes, moved into the run folder only when the deck completes.
-RUN_OUTPUTS = ["initial.dump", "signal.dump", "drive.txt", "final.dump", "energy.txt", "health.txt"]
+#: The files the chain deck writes, each moved to its declared path when the deck completes.
+DECK_WRITES = layout.DECK_WRITES[layout.template_name("chain")]
 #: Linear engine: grains whose |û| is below this fraction of the drive are left out of the fit.  The
 #: solve is exact to ~1e-15 relative; 1e-9 keeps six orders of magnitude above that round-off.
 LINEAR_FLOOR = 1.0e-9
@@ -63,32 +65,42 @@ def render_run(run_params: dict, template: Path, deck_out: Path, params_out: Pat
     atomic_write_text(Path(deck_out), text)
 
 
-def execute_run(deck: Path, params: Path, run_json: Path, log_path: Path, mpi_ranks: int = 1) -> None:
-    """Run a rendered deck; its outputs land next to ``run_json``, which is written last.
+def execute_run(deck: Path, params: Path, outputs: dict[str, Path], run_json: Path, lammps_log: Path,
+                mpi_ranks: int = 1) -> None:
+    """Run a rendered deck; its ``outputs`` land at their declared paths, ``run_json`` is written last.
 
-    ``mpi_ranks`` is how the run is executed, not what it is: it is not in ``params``
-    (the run's identity), so changing it reruns nothing.
+    ``outputs`` maps each file the deck writes (:data:`DECK_WRITES`) to its declared path.  ``mpi_ranks`` is how the run is executed, not what it is: it is not in
+    ``params`` (the run's identity), so changing it reruns nothing.
     """
+    expected = set(DECK_WRITES)
+    if set(outputs) != expected:
+        raise ValueError(f"outputs of a chain run: {sorted(outputs)}; the deck writes exactly {sorted(expected)}")
     payload = json.loads(Path(params).read_text())
-    info = run_and_record(Path(deck), RUN_OUTPUTS, Path(run_json), Path(log_path), mpi_ranks=mpi_ranks)
+    info = run_and_record(Path(deck), outputs, Path(run_json), Path(lammps_log), mpi_ranks=mpi_ranks)
     log.info("run %s: %.1f s wall on %d rank(s), %.3g atom-steps/s", payload["run"]["run_id"],
              info.wall_seconds, mpi_ranks, info.atom_steps_per_second)
 
 
-def extract_run(params: Path, run_json: Path, deck: Path, result: Path) -> None:
-    """Fit α̂, k̂ from a finished run and write its HDF5 result."""
+def extract_run(params: Path, run_json: Path, deck: Path, initial: Path, signal: Path, final: Path,
+                energy: Path, health: Path, result: Path) -> None:
+    """Fit α̂, k̂ from a finished run's dumps and write its HDF5 ``result``.
+
+    ``initial``, ``signal``, ``final``, ``energy`` and ``health`` are the files the deck wrote
+    (:mod:`analysis.layout`: ``initial.dump``, ``signal.dump``, ``final.dump``, ``energy.txt``,
+    ``health.txt``).
+    """
     payload = json.loads(Path(params).read_text())
     run, plan = payload["run"], payload["plan"]
-    folder = Path(run_json).parent
     info = json.loads(Path(run_json).read_text())
-    signal = ChainSignal.from_run_folder(folder, run, plan["dt_hat"], plan["duration"])
-    if signal_is_finite(signal):
-        fit = fit_chain(signal)
+    chain_signal = ChainSignal.from_dumps(initial, signal, run, plan["dt_hat"], plan["duration"])
+    if signal_is_finite(chain_signal):
+        fit = fit_chain(chain_signal)
     else:  # never fit NaN/inf: the row must not look like a result
         fit = WaveFit(method={"continuous": "lockin", "pulse": "pulse"}[run["mode"]],
                       status="invalid: non-finite signal")
-    health = assess(folder, signal, fit.scalars(), run, plan)
-    if fit.status == "ok" and not health.finite_ok:
+    assessed = assess(chain_signal, fit.scalars(), run, plan, initial=initial, final=final, energy=energy,
+                      health=health)
+    if fit.status == "ok" and not assessed.finite_ok:
         fit = WaveFit(method=fit.method, status="invalid: non-finite fit", profile=fit.profile)
     w, g = run["omega_hat"], run["gamma_hat"]
     lat, cont = complex(q_hat_lattice(w, g)), complex(q_hat_continuum(w, g))
@@ -96,13 +108,14 @@ def extract_run(params: Path, run_json: Path, deck: Path, result: Path) -> None:
     verlet = complex(q_hat_lattice_verlet(w, plan.get("gamma_deck", g), plan["dt_hat"], plan.get("kappa_deck", 1.0)))
     theory = {"k_hat_lattice": lat.real, "alpha_hat_lattice": lat.imag, "k_hat_continuum": cont.real,
               "alpha_hat_continuum": cont.imag, "k_hat_verlet": verlet.real, "alpha_hat_verlet": verlet.imag}
-    write_run(result, signal=signal, fit=fit, parameters=run, plan=plan,
+    write_run(result, signal=chain_signal, fit=fit, parameters=run, plan=plan,
               deck_text=Path(deck).read_text(), theory=theory, run_info=info,
-              prov=provenance(info.get("lammps_version", "")), health=health.as_dict())
+              prov=provenance(info.get("lammps_version", "")), health=assessed.as_dict())
     log.info("extract %s: k̂=%.6g (lattice %.6g), α̂=%.6g (lattice %.6g), %d grains, %s", run["run_id"],
              fit.k_hat, lat.real, fit.alpha_hat, lat.imag, fit.n_fit, fit.status)
     log.info("health %s: energy residual %.3g (ok=%s), finite=%s, contacts opened=%d, valid=%s", run["run_id"],
-             health.energy_residual, health.energy_ok, health.finite_ok, health.contacts_opened, health.valid)
+             assessed.energy_residual, assessed.energy_ok, assessed.finite_ok, assessed.contacts_opened,
+             assessed.valid)
 
 
 def solve_linear_run(run_params: dict, result: Path) -> None:
@@ -167,50 +180,39 @@ def solve_linear_run(run_params: dict, result: Path) -> None:
              balance.relative_residual, response.solve_seconds)
 
 
-def aggregate(results: list[Path], summary: Path, timings: Path | None = None) -> pd.DataFrame:
-    """Collect run results into ``summary.csv`` (one row per run, stable order, deterministic).
-
-    Wall-clock numbers differ from run to run, so they go to ``timings`` (default
-    ``timings.csv`` next to the summary), never into the summary.
-    """
-    loaded = [load_run(path) for path in results]
-    order = ["mode", "omega_hat", "gamma_hat"]
-    frame = pd.DataFrame([summary_row(r) for r in loaded], columns=SUMMARY_COLUMNS).sort_values(order)
-    frame = frame.reset_index(drop=True)
-    atomic_write_csv(frame, summary)
-    times = pd.DataFrame([timing_row(r) for r in loaded], columns=TIMING_COLUMNS).sort_values(order)
-    atomic_write_csv(times, Path(timings) if timings else Path(summary).with_name("timings.csv"))
-    return frame
-
-
-def make_figures(summary: Path, results: list[Path], out_dir: Path, name: str) -> None:
-    """Dispersion, snapshot and profile figures (PNG and PDF) of a sweep."""
-    out_dir = Path(out_dir)
+def make_figures(summary: Path, results: list[Path], name: str, *, dispersion: tuple[Path, Path],
+                 snapshot: tuple[Path, Path], profile: tuple[Path, Path]) -> None:
+    """Dispersion, snapshot and profile figures of a sweep, each written to its ``(png, pdf)`` paths."""
     frame = pd.read_csv(summary)
     loaded = [load_run(p) for p in results]
     loaded.sort(key=lambda r: (r.parameters["omega_hat"], r.parameters["gamma_hat"]))
     prov = {key: value for key, value in (loaded[0].provenance if loaded else {}).items() if key != "created_utc"}
     prov["sweep"] = name
-    save_figure(plot_dispersion(frame, title=f"{name}: 1D chain vs theory"), out_dir / "dispersion", prov)
+    save_figure_files(plot_dispersion(frame, title=f"{name}: 1D chain vs theory"), *dispersion, prov)
 
     def label(r):
         return f"ω̂={r.parameters['omega_hat']:g}, γ̂={r.parameters['gamma_hat']:g}"
 
-    save_figure(plot_snapshots([(label(r), *r.snapshot(), r.parameters["amplitude"]) for r in loaded],
-                               title=f"{name}: displacement at the end of each run"), out_dir / "snapshot", prov)
-    save_figure(plot_profiles([(label(r), r.profile(), r.fit) for r in loaded],
-                              title=f"{name}: amplitude profiles (dots: fit window)"), out_dir / "profile", prov)
+    save_figure_files(plot_snapshots([(label(r), *r.snapshot(), r.parameters["amplitude"]) for r in loaded],
+                                     title=f"{name}: displacement at the end of each run"), *snapshot, prov)
+    save_figure_files(plot_profiles([(label(r), r.profile(), r.fit) for r in loaded],
+                                    title=f"{name}: amplitude profiles (dots: fit window)"), *profile, prov)
 
 
 def run_point(run: ChainRun, folder: Path, template: Path, mpi_ranks: int = 1) -> Path:
-    """Render, run and extract one run in ``folder`` (outside Snakemake); return the result path."""
+    """Render, run and extract one run in ``folder`` (outside Snakemake, under the layout's file
+    names); return the result path."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    deck, params = folder / "in.chain.lmp", folder / "params.json"
+    deck, params = folder / layout.deck_name("chain"), folder / layout.PARAMS_JSON
+    run_json, result = folder / layout.RUN_JSON, folder / layout.RESULT_H5
     render_run(run.as_dict(), Path(template), deck, params)
-    execute_run(deck, params, folder / "run.json", folder / "log.lammps", mpi_ranks=mpi_ranks)
-    extract_run(params, folder / "run.json", deck, folder / "result.h5")
-    return folder / "result.h5"
+    execute_run(deck, params, {n: folder / n for n in DECK_WRITES}, run_json,
+                folder / layout.LAMMPS_LOG, mpi_ranks=mpi_ranks)
+    extract_run(params, run_json, deck, initial=folder / layout.INITIAL_DUMP, signal=folder / layout.SIGNAL_DUMP,
+                final=folder / layout.FINAL_DUMP, energy=folder / layout.ENERGY_TXT,
+                health=folder / layout.HEALTH_TXT, result=result)
+    return result
 
 
 def run_points(runs: list[ChainRun], base: Path, template: Path, workers: int = 2) -> dict[str, Path]:

@@ -43,7 +43,7 @@ import itertools
 import math
 from dataclasses import dataclass
 
-from analysis.extract import MIN_SNR
+from analysis.chain_fit import MIN_SNR
 from analysis.theory import LATTICE_CUTOFF_OMEGA_HAT, group_speed_hat_lattice, q_hat_lattice
 from analysis import layout
 from grainsound.chain.spec import ChainRun
@@ -138,8 +138,7 @@ def check(run: ChainRun) -> None:
 def targets(config: dict) -> list[str]:
     """Everything ``rule all`` builds for a chain sweep."""
     name = config["name"]
-    figures = [f"{layout.FIGURES.format(name=name)}/{fig}.{ext}"
-               for fig in layout.FIGURE_NAMES for ext in ("png", "pdf")]
+    figures = [layout.figure(fig, ext).format(name=name) for fig in layout.CHAIN_FIGURE_NAMES for ext in ("png", "pdf")]
     # Every run result is a target too: one moved aside as corrupted is rebuilt even though the
     # summary built from it earlier still exists.
     return [layout.SUMMARY.format(name=name), *figures, *result_files(config)]
@@ -147,8 +146,8 @@ def targets(config: dict) -> list[str]:
 
 def result_files(config: dict) -> list[str]:
     """The per-run HDF5 results of the sweep (the files the corruption guard checks)."""
-    pattern = layout.LINEAR_RESULT if config.get("engine") == "linear" else layout.RESULT
-    return [pattern.format(name=config["name"], run_id=run.run_id) for run in expand(config)]
+    file_name = layout.LINEAR_H5 if config.get("engine") == "linear" else layout.RESULT_H5
+    return [layout.CHAIN_RUN.path(file_name, config["name"], run.run_id) for run in expand(config)]
 
 
 @dataclass(frozen=True)
@@ -301,5 +300,5 @@ def cost_jobs(runs: list[ChainRun], config: dict, results_root) -> list[tuple[st
         out += [("render_chain_deck", run.run_id, 0.0, {}),
                 ("run_chain", run.run_id, float(grains * plan.n_steps), {"run": (grains * frames, grains)}),
                 ("extract_chain", run.run_id, float(grains * frames), {})]
-    out += [("aggregate_sweep", config["name"], 0.0, {}), ("sweep_figures", config["name"], 0.0, {})]
+    out += [("aggregate", config["name"], 0.0, {}), ("chain_figures", config["name"], 0.0, {})]
     return out

@@ -92,8 +92,16 @@ def sweep_jobs(config: dict, results_root: str | Path = ".") -> list[tuple[str, 
     return out
 
 
-def estimate(config: dict, rates: dict, results_root: str | Path = ".") -> list[JobCost]:
-    """The cost of every job of ``config`` from the calibration ``rates``."""
+def estimate(config: dict, rates: dict, results_root: str | Path = ".", reads: list | None = None) -> list[JobCost]:
+    """The cost of every job of ``config`` from the calibration ``rates``.
+
+    ``reads`` are the files the plans read (rule ``estimate``'s declared input ``reads``, from
+    :func:`estimate_inputs`); a missing one is named before any plan is made.
+    """
+    missing = [str(path) for path in (reads or []) if not (Path(results_root) / path).exists()]
+    if missing:
+        raise FileNotFoundError(f"the estimate needs {', '.join(missing)} (build them first: "
+                                "snakemake --configfile ... estimate does)")
     disk = rates["disk"]
     jobs = []
     for rule, job, work, disk_work in sweep_jobs(config, results_root):
@@ -112,13 +120,11 @@ def estimate(config: dict, rates: dict, results_root: str | Path = ".") -> list[
 
 
 def estimate_inputs(config: dict, basedir: str | Path) -> dict:
-    """Inputs of rule ``estimate``: the calibration file and what the active system's estimate reads
-    (its ``estimate_inputs``, e.g. the packings of a waves sweep)."""
-    out = {"rates": str(Path(basedir) / RATES_FILE)}
+    """Inputs of rule ``estimate``: the calibration file (``rates``) and what the active system's
+    estimate reads (``reads``: its ``estimate_inputs``, e.g. the packings of a waves sweep; none
+    for the others)."""
     inputs = getattr(get_system(config["system"]), "estimate_inputs", None)
-    if inputs is not None:
-        out["inputs"] = inputs(config)
-    return out
+    return {"rates": str(Path(basedir) / RATES_FILE), "reads": inputs(config) if inputs is not None else []}
 
 
 def sweep_identity(config: dict) -> list[str]:
@@ -161,21 +167,16 @@ def measured(results_dir: str | Path) -> dict[str, dict]:
     results_dir = Path(results_dir)
     out: dict[str, dict] = {}
     for tsv in sorted((results_dir / "benchmarks").rglob("*.tsv")):
+        # layout.rule_benchmark: benchmarks/<rule>/<job>.tsv, or benchmarks/<rule>.tsv for a sweep's job
         rule = tsv.parent.name if tsv.parent.name != "benchmarks" else tsv.stem
         with open(tsv) as fh:
             rows = list(csv.DictReader(fh, delimiter="\t"))
-        row = out.setdefault(_RULE_OF_BENCHMARK.get(rule, rule), {"jobs": 0, "cpu_s": 0.0, "wall_s": 0.0})
+        row = out.setdefault(rule, {"jobs": 0, "cpu_s": 0.0, "wall_s": 0.0})
         row["jobs"] += 1
         row["cpu_s"] += float(rows[-1]["cpu_time"])
         row["wall_s"] += float(rows[-1]["s"])
     out["(disk)"] = {"bytes": float(sum(p.stat().st_size for p in results_dir.rglob("*") if p.is_file()))}
     return out
-
-
-#: Benchmark folder names (layout.rule_benchmark) → rule names.
-_RULE_OF_BENCHMARK = {"render": "render_chain_deck", "run": "run_chain", "extract": "extract_chain",
-                      "aggregate": "aggregate_sweep", "figures": "sweep_figures", "packing": "build_packing",
-                      "render_waves": "render_waves_deck", "solve_linear": "solve_chain_linear"}
 
 
 def fit_rate(work: list[float], cpu: list[float], overhead: float) -> tuple[float, float | None]:

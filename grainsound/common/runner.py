@@ -112,18 +112,18 @@ def run_program(argv: list[str], cwd: Path, env: dict, log_path: Path, on_line=N
     return proc.returncode, "".join(lines)
 
 
-def run_deck(deck: Path, outputs: list[str], destination: Path, log_path: Path,
-             mpi_ranks: int = 1, inputs: dict[str, Path] | None = None) -> RunInfo:
-    """Run ``deck`` and move the named ``outputs`` into ``destination``.
+def run_deck(deck: Path, outputs: dict[str, Path], log_path: Path, mpi_ranks: int = 1,
+             inputs: dict[str, Path] | None = None) -> RunInfo:
+    """Run ``deck`` in a scratch folder and move each of its ``outputs`` to its declared path.
 
     Parameters
     ----------
     deck : Path
-        Rendered deck (copied into the run folder as ``in.lmp`` by the caller).
-    outputs : list of str
-        File names the deck writes into its working folder.
-    destination : Path
-        Final folder of the outputs.
+        Rendered deck (copied into the scratch folder as ``in.lmp``).
+    outputs : dict
+        ``{file name the deck writes: declared path}`` (the names are :mod:`analysis.layout`'s,
+        :data:`analysis.layout.DECK_WRITES`).  The scratch folder sits next to the first path,
+        so that moving the outputs into place is a rename.
     log_path : Path
         Where the LAMMPS log (with progress lines) is kept.
     mpi_ranks : int
@@ -137,9 +137,12 @@ def run_deck(deck: Path, outputs: list[str], destination: Path, log_path: Path,
     RunFailed
         If LAMMPS fails, is killed, or the deck does not complete.
     """
-    destination = Path(destination)
-    destination.mkdir(parents=True, exist_ok=True)
-    scratch = destination / f".scratch-{os.getpid()}"
+    if not outputs:
+        raise ValueError("run_deck needs the deck's outputs ({file name: declared path})")
+    targets = {name: Path(path) for name, path in outputs.items()}
+    for path in targets.values():
+        path.parent.mkdir(parents=True, exist_ok=True)
+    scratch = next(iter(targets.values())).parent / f".scratch-{os.getpid()}"
     shutil.rmtree(scratch, ignore_errors=True)
     scratch.mkdir()
     shutil.copyfile(deck, scratch / "in.lmp")
@@ -156,10 +159,11 @@ def run_deck(deck: Path, outputs: list[str], destination: Path, log_path: Path,
         error = first_error(log_text) or first_error(stdout) or (
             f"LAMMPS exited with code {returncode} before the end of the deck")
         raise RunFailed(f"LAMMPS run failed: {error}\n  log: {log_path}\n  scratch kept: {scratch}")
-    for name in outputs:
+    for name in targets:
         if not (scratch / name).exists():
             raise RunFailed(f"deck completed but did not write {name}; log: {log_path}")
-        os.replace(scratch / name, destination / name)
+    for name, path in targets.items():
+        os.replace(scratch / name, path)
     shutil.rmtree(scratch, ignore_errors=True)
     loop_seconds, steps, atoms = _loop_stats(log_text)
     return RunInfo(wall_seconds=wall, n_steps=steps, n_atoms=atoms, loop_seconds=loop_seconds)
@@ -173,15 +177,15 @@ def write_run_json(path: Path, info: RunInfo, extra: dict) -> None:
     atomic_write_text(Path(path), json.dumps(payload, indent=2, sort_keys=True))
 
 
-def run_and_record(deck: Path, outputs: list[str], run_json: Path, log_path: Path, mpi_ranks: int = 1,
+def run_and_record(deck: Path, outputs: dict[str, Path], run_json: Path, log_path: Path, mpi_ranks: int = 1,
                    inputs: dict[str, Path] | None = None) -> RunInfo:
-    """:func:`run_deck` into ``run_json``'s folder, then ``run.json`` (with the LAMMPS version), last.
+    """:func:`run_deck` (``outputs``: ``{file name: declared path}``), then ``run_json`` (with the
+    LAMMPS version), last.
 
     The one way a system's run job executes its deck; the caller logs what it wants from the
     returned :class:`RunInfo`.
     """
-    info = run_deck(Path(deck), outputs, Path(run_json).parent, Path(log_path), mpi_ranks=mpi_ranks,
-                    inputs=inputs)
+    info = run_deck(Path(deck), outputs, Path(log_path), mpi_ranks=mpi_ranks, inputs=inputs)
     version = ""
     for line in Path(log_path).read_text(errors="replace").splitlines()[:3]:
         if line.startswith("LAMMPS ("):

@@ -39,8 +39,8 @@ def check_config(config: dict) -> None:
 def targets(config: dict) -> list[str]:
     """Everything ``rule all`` builds for a fit."""
     name = config["name"]
-    return [layout.FIT_JSON.format(name=name), layout.FIT_FIGURE.format(name=name) + ".png",
-            layout.MODELS_FIGURE.format(name=name) + ".png"]
+    return [layout.FIT_JSON.format(name=name), layout.figure(layout.FIT_FIGURE).format(name=name),
+            layout.figure(layout.MODELS_FIGURE).format(name=name)]
 
 
 def result_files(config: dict) -> list[str]:

@@ -1,4 +1,5 @@
-"""The jobs of system ``packing``: build one packing, aggregate the sweep, draw the figures."""
+"""The jobs of system ``packing``: build one packing, draw the figures (its summary is
+:mod:`grainsound.packing.summary`).  Every file a job reads or writes is an argument."""
 
 from __future__ import annotations
 
@@ -9,18 +10,17 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from analysis.figures import plot_packing, plot_packing_sweep, save_figure
+from analysis import layout
+from analysis.figures import plot_packing, plot_packing_sweep, save_figure_files
 from analysis.packing import net_forces, packing_stats
-from analysis.results import (PACKING_COLUMNS, atomic_write_csv, load_packing, packing_row, provenance,
-                              write_packing)
+from analysis.results import load_packing, provenance, write_packing
 from grainsound.packing.plan import check as check_packing
 from grainsound.packing.protocol import (CHECK_DT, MAX_ITERATIONS, STATIC_KE_PER_GRAIN, PackingFailed,
                                          build_packing)
 from grainsound.packing.spec import PackingRun
 from grainsound.common.specs import spec_from_dict
 
-__all__ = ["FORCE_BALANCE_LIMIT", "run_packing_job", "aggregate_packings", "plot_packing_file",
-           "plot_packing_table"]
+__all__ = ["FORCE_BALANCE_LIMIT", "run_packing_job", "plot_packing_file", "plot_packing_table"]
 
 #: Largest net force on a non-rattler, relative to the mean contact force, for force balance.
 FORCE_BALANCE_LIMIT = 1.0e-6
@@ -71,7 +71,7 @@ def run_packing_job(params: dict, h5_out: Path, data_out: Path, lammps_log: Path
                     "wall_seconds": outcome.wall_seconds, "ftol": outcome.ftol, "ftol_loose": outcome.ftol_loose,
                     "max_iterations_per_cycle": MAX_ITERATIONS, "check_dt": CHECK_DT,
                     "deck_pressure": outcome.deck_pressure, "mpi_ranks": outcome.mpi_ranks}
-        shutil.move(str(scratch / "packing.data"), data_out)
+        shutil.move(str(scratch / layout.PACKING_DATA), data_out)
         try:
             write_packing(
                 h5_out, parameters=run.as_dict(), positions=outcome.positions, diameters=outcome.diameters,
@@ -84,30 +84,21 @@ def run_packing_job(params: dict, h5_out: Path, data_out: Path, lammps_log: Path
             data_out.unlink(missing_ok=True)  # no data file without its complete packing.h5
             raise
     finally:
-        if (scratch / "log.lammps").exists():
+        if (scratch / layout.LAMMPS_LOG).exists():
             lammps_log.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copyfile(scratch / "log.lammps", lammps_log)
+            shutil.copyfile(scratch / layout.LAMMPS_LOG, lammps_log)
         shutil.rmtree(scratch, ignore_errors=True)
 
 
-def aggregate_packings(results: list[Path], table_out: Path):
-    """Load every packing file and write ``packings.csv`` (sorted, deterministic)."""
-    rows = [packing_row(load_packing(path)) for path in results]
-    table = pd.DataFrame(rows, columns=PACKING_COLUMNS)
-    table = table.sort_values(["dimension", "pressure_target", "seed"]).reset_index(drop=True)
-    atomic_write_csv(table, table_out)
-    return table
-
-
-def plot_packing_file(packing_h5: Path, stem: str) -> None:
-    """Force-network figure of one packing (``stem``.png/.pdf); long channels show their first 6 widths."""
+def plot_packing_file(packing_h5: Path, png: Path, pdf: Path) -> None:
+    """Force-network figure of one packing (``png`` and ``pdf``); long channels show their first 6 widths."""
     packing = load_packing(packing_h5)
     lx, ly = packing.box_lengths[0], packing.box_lengths[1]
     window = None if lx <= 6 * ly else (0.0, 6 * ly)
-    save_figure(plot_packing(packing, x_window=window), stem, provenance=packing.provenance)
+    save_figure_files(plot_packing(packing, x_window=window), png, pdf, provenance=packing.provenance)
 
 
-def plot_packing_table(table_path: Path, stem: str, name: str) -> None:
-    """φ, Z and P̂ across the pressure sweep (``stem``.png/.pdf) from packings.csv."""
-    save_figure(plot_packing_sweep(pd.read_csv(table_path), title=f"{name}: packings"), stem,
-                provenance=provenance())
+def plot_packing_table(table_path: Path, png: Path, pdf: Path, name: str) -> None:
+    """φ, Z and P̂ across the pressure sweep (``png`` and ``pdf``) from the packing table."""
+    save_figure_files(plot_packing_sweep(pd.read_csv(table_path), title=f"{name}: packings"), png, pdf,
+                      provenance=provenance())

@@ -156,15 +156,15 @@ def targets(config: dict) -> list[str]:
     """Everything ``rule all`` builds for a packing sweep."""
     name = config["name"]
     ids = [run.run_id for run in expand(config)]
-    return [layout.PACKINGS_CSV.format(name=name), layout.PACKING_SWEEP_FIGURE.format(name=name) + ".png",
-            *(layout.PACKING_FIGURE.format(name=name, packing_id=pid) + ".png" for pid in ids),
+    return [layout.PACKINGS_TABLE.format(name=name), layout.figure(layout.PACKING_SWEEP_FIGURE).format(name=name),
+            *(layout.figure(layout.PACKING_FIGURE).format(name=name, packing_id=pid) for pid in ids),
             *result_files(config),
-            *(layout.PACKING_DATA.format(name=name, packing_id=pid) for pid in ids)]
+            *(layout.PACKING_RUN.path(layout.PACKING_DATA, name, pid) for pid in ids)]
 
 
 def result_files(config: dict) -> list[str]:
     """The per-packing HDF5 files of the sweep (the files the corruption guard checks)."""
-    return [layout.PACKING_H5.format(name=config["name"], packing_id=run.run_id) for run in expand(config)]
+    return [layout.PACKING_RUN.path(layout.PACKING_H5, config["name"], run.run_id) for run in expand(config)]
 
 
 def species_diameters(run: PackingRun) -> np.ndarray:

@@ -43,6 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis import layout
 from analysis.packing import JAMMING_PHI
 from grainsound.common import lammps_shim
 from grainsound.common.decks import render_deck
@@ -150,7 +151,7 @@ def build_packing(run: PackingRun, workdir: Path, templates: dict[str, Path], pr
     workdir.mkdir(parents=True, exist_ok=True)
     dim = run.dimension
     config = initial_configuration(run)
-    write_initial_data(workdir / "initial.data", run, config)
+    write_initial_data(workdir / layout.INITIAL_DATA, run, config)
     # Force tolerance.  Contact forces scale as P̂ d^(D-1): converge the largest residual to
     # 1e-10 of that, far below what the stress tolerance needs; cap it at 1e-12 κd, since a
     # residual f gives a grain ~(f t)²/2m of kinetic energy over the check time t and the static
@@ -187,13 +188,13 @@ def build_packing(run: PackingRun, workdir: Path, templates: dict[str, Path], pr
     # The driver (_drive, below) runs on every rank: `python -m grainsound.packing.protocol` started
     # through the one launch path (lammps_shim.mpi_argv: serial, srun under SLURM, else mpiexec).
     argv = lammps_shim.mpi_argv([sys.executable, "-m", "grainsound.packing.protocol", JOB_FILE], ranks)
-    returncode, output = run_program(argv, workdir, _driver_environment(), workdir / "log.lammps",
+    returncode, output = run_program(argv, workdir, _driver_environment(), workdir / layout.LAMMPS_LOG,
                                      on_line=progress)
     if (workdir / FAILURE_JSON).exists():
         failure = json.loads((workdir / FAILURE_JSON).read_text())
         raise (PackingFailed if failure["kind"] == "PackingFailed" else RuntimeError)(failure["message"])
     if returncode != 0 or not (workdir / OUTCOME_JSON).exists():
-        log = workdir / "log.lammps"
+        log = workdir / layout.LAMMPS_LOG
         error = first_error(log.read_text(errors="replace") if log.exists() else "") or first_error(output)
         tail = " | ".join(output.strip().splitlines()[-5:])
         raise RuntimeError(f"{run.run_id}: the packing driver on {ranks} rank(s) exited with code {returncode}: "
@@ -304,7 +305,7 @@ def _protocol(lmp, run: PackingRun, ftol: float, loose_ftol: float, say) -> tupl
     # write the data file with the wall types (arrays are in id order, as scatter_atoms
     # expects), then restore the bulk types for the static check
     lmp.scatter_atoms("type", 0, 1, _int_array(new_types))
-    lmp.command("write_data packing.data nocoeff")
+    lmp.command(f"write_data {layout.PACKING_DATA} nocoeff")
     lmp.scatter_atoms("type", 0, 1, _int_array(types))
 
     lmp.file("packing_check.lmp")
@@ -335,7 +336,7 @@ def _drive(job_file: str) -> int:
     """
     job = json.loads(Path(job_file).read_text())
     run = spec_from_dict(PackingRun, job["run"])
-    lmp = lammps_shim.new_instance(["-screen", "none", "-nocite", "-log", "log.lammps"])
+    lmp = lammps_shim.new_instance(["-screen", "none", "-nocite", "-log", layout.LAMMPS_LOG])
     rank = int(lmp.extract_setting("world_rank"))
 
     def say(line: str) -> None:

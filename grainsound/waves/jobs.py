@@ -1,8 +1,10 @@
-"""The jobs of system ``waves``: render (with the packing's checks), run, extract, aggregate.
+"""The jobs of system ``waves``: render (with the packing's checks), run, extract, solve, figures
+(its summary is :mod:`grainsound.waves.summary`).
 
-Each job reads files and writes files (``workflow/rules/waves.smk``); tests and scripts call
-the same functions (:func:`run_point` chains the first three in one folder).  Path patterns
-live in :mod:`analysis.layout`.
+Each job reads files and writes files (``workflow/rules/waves.smk``); every file a job reads or
+writes is an argument (the rule script passes the rule's declared inputs and outputs by name).
+Tests and scripts call the same functions (:func:`run_point` chains the first three in one
+folder, under :mod:`analysis.layout`'s file names).
 """
 
 from __future__ import annotations
@@ -17,13 +19,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from analysis import layout
 from analysis.elastic import longitudinal_modulus
 from analysis.health import WAVES_ENERGY_RTOL, read_wall_force, waves_energy_balance
 from analysis.linear_response import LinearSystem, driven_response, energy_balance
-from analysis.figures import save_figure, waves_dispersion_figure, waves_field_figure, waves_grain_motion_figure
-from analysis.results import (WAVES_COLUMNS, WAVES_TIMING_COLUMNS, atomic_write_csv, load_packing,
-                              load_waves_run, provenance, waves_by_pressure, waves_row, waves_timing_row,
-                              write_waves_run)
+from analysis.figures import save_figure_files, waves_dispersion_figure, waves_field_figure, waves_grain_motion_figure
+from analysis.results import load_packing, load_waves_run, provenance, write_waves_run
 from analysis.signals import read_dump_positions
 from analysis.spectral import fit_pulse_waves
 from analysis.theory import q_hat_lattice, q_hat_lattice_verlet
@@ -36,17 +37,13 @@ from grainsound.common.specs import spec_from_dict
 from grainsound.waves.plan import (WALL_SKIP, absorber_damping, check_against_packing, deck_variables,
                              packing_bounds, plan_waves_run)
 
-__all__ = ["RUN_OUTPUTS", "render_run", "execute_run", "extract_run", "solve_linear_run", "aggregate", "make_figures",
+__all__ = ["DECK_WRITES", "render_run", "execute_run", "extract_run", "solve_linear_run", "make_figures",
            "run_point", "LINEAR_ROUNDOFF", "LINEAR_ENERGY_TOLERANCE"]
 
 log = logging.getLogger("grainsound")
 
-#: Files the waves deck writes, moved into the run folder only when the deck completes.
-RUN_OUTPUTS = ["initial.dump", "signal.dump", "final.dump", "contacts.txt", "wall_force.txt"]
-#: The fixed name under which the packing's data file is handed to the deck.
-DATA_NAME = "packing.data"
-#: ... and the bonded one (``network: bonds``).
-BONDED_DATA_NAME = "bonded.data"
+#: The files the waves deck writes, each moved to its declared path when the deck completes.
+DECK_WRITES = layout.DECK_WRITES[layout.template_name("waves")]
 #: Linear engine: the solve's relative round-off (SuperLU, residual ~1e-15), as the "noise" of its
 #: SNR; with the extraction's MIN_SNR = 1e3, grains above ~1e-10 of the largest amplitude are used.
 LINEAR_ROUNDOFF = 1.0e-13
@@ -74,24 +71,28 @@ def render_run(run_params: dict, template: Path, packing_h5: Path, deck_out: Pat
              plan.fit_length_target, plan.reflection_free_length)
 
 
-def execute_run(deck: Path, params: Path, packing_data: Path, run_json: Path, log_path: Path,
-                mpi_ranks: int = 1, packing_h5: Path | None = None) -> None:
-    """Run a rendered deck on the packing's data file; ``run.json`` is written last.
+def execute_run(deck: Path, params: Path, packing_data: Path, outputs: dict[str, Path], run_json: Path,
+                lammps_log: Path, mpi_ranks: int = 1, packing_h5: Path | None = None) -> None:
+    """Run a rendered deck on the packing's data file; ``outputs`` (``{file name the deck writes:
+    declared path}``, :data:`DECK_WRITES`) land at their paths, ``run_json`` is written last.
 
     ``network: bonds`` runs on ``bonded.data``, the packing with a bond at every contact
     (:func:`grainsound.packing.data.write_bonded_data`, from ``packing_h5``), written for this run.
     """
+    expected = set(DECK_WRITES)
+    if set(outputs) != expected:
+        raise ValueError(f"outputs of a waves run: {sorted(outputs)}; the deck writes exactly {sorted(expected)}")
     payload = json.loads(Path(params).read_text())
     with tempfile.TemporaryDirectory() as scratch:
-        inputs = {DATA_NAME: Path(packing_data)}
+        inputs = {layout.PACKING_DATA: Path(packing_data)}
         if payload["run"].get("network", "contacts") == "bonds":
             if packing_h5 is None:
                 raise ValueError("network: bonds needs the packing's packing.h5 (its contact network)")
-            bonded = Path(scratch) / BONDED_DATA_NAME
+            bonded = Path(scratch) / layout.BONDED_DATA
             n_bonds = write_bonded_data(Path(packing_h5), Path(packing_data), bonded)
             log.info("run %s: %d bonds (the fixed network)", payload["run"]["run_id"], n_bonds)
-            inputs = {BONDED_DATA_NAME: bonded}
-        info = run_and_record(Path(deck), RUN_OUTPUTS, Path(run_json), Path(log_path), mpi_ranks=mpi_ranks,
+            inputs = {layout.BONDED_DATA: bonded}
+        info = run_and_record(Path(deck), outputs, Path(run_json), Path(lammps_log), mpi_ranks=mpi_ranks,
                               inputs=inputs)
     log.info("run %s: %.1f s wall on %d rank(s), %.3g atom-steps/s", payload["run"]["run_id"],
              info.wall_seconds, mpi_ranks, info.atom_steps_per_second)
@@ -123,22 +124,24 @@ def _packing_info(run_id: str, packing, packing_h5: Path, result: Path, system: 
             "modulus_strain_residual": elastic.strain_residual}
 
 
-def extract_run(params: Path, run_json: Path, deck: Path, packing_h5: Path, result: Path) -> None:
-    """Lock-in amplitudes, slab fit of α̂ and k̂ with errors, health flags → ``result.h5``.
+def extract_run(params: Path, run_json: Path, deck: Path, initial: Path, signal: Path, final: Path,
+                wall_force: Path, packing_h5: Path, result: Path) -> None:
+    """Lock-in amplitudes, slab fit of α̂ and k̂ with errors, health flags → ``result``.
 
+    ``initial``, ``signal``, ``final`` and ``wall_force`` are the files the deck wrote
+    (:mod:`analysis.layout`: ``initial.dump``, ``signal.dump``, ``final.dump``, ``wall_force.txt``).
     A pulse run (``mode: pulse``) goes through :func:`analysis.spectral.fit_pulse_waves` instead: the
     summary values at the carrier, the whole band in the result's ``fit/slabs/spectral_*`` arrays."""
     payload = json.loads(Path(params).read_text())
     run, plan = payload["run"], payload["plan"]
-    folder = Path(run_json).parent
     info = json.loads(Path(run_json).read_text())
     packing = load_packing(packing_h5)
     g = packing.grains
-    _, ids0, x_initial = read_dump_positions(folder / "initial.dump")
-    steps, ids, x = read_dump_positions(folder / "signal.dump")
+    _, ids0, x_initial = read_dump_positions(initial)
+    steps, ids, x = read_dump_positions(signal)
     n = len(g["diameters"])
     if not (np.array_equal(ids0, np.arange(1, n + 1)) and np.array_equal(ids, ids0)):
-        raise ValueError(f"{folder}: dump ids do not match the packing's {n} grains")
+        raise ValueError(f"{signal}: dump ids do not match the packing's {n} grains")
     x0 = x_initial[0]
     time = steps * plan["dt_hat"]
     displacement = x - x0
@@ -159,10 +162,10 @@ def extract_run(params: Path, run_json: Path, deck: Path, packing_h5: Path, resu
                         x_left=plan["packing_x_left"], x_right=plan["packing_x_right"], d_max=plan["packing_d_max"],
                         slab_width=run["slab_width"], wall_skip=WALL_SKIP, absorber_length=run["absorber_length"],
                         reflection_free_length=plan["reflection_free_length"], average=run.get("slab_average", "median"))
-    final = _read_final(folder / "final.dump")
-    changed = final[:, 7] > 0
+    final_rows = _read_final(final)
+    changed = final_rows[:, 7] > 0
     changed_backbone = int((changed & ~rattler).sum())
-    closed_backbone = int(((final[:, 8] > 0) & ~rattler).sum()) if final.shape[1] > 8 else 0
+    closed_backbone = int(((final_rows[:, 8] > 0) & ~rattler).sum()) if final_rows.shape[1] > 8 else 0
     bonded = run.get("network", "contacts") == "bonds"
     # contacts: any change of a non-rattler's contact count breaks the linear model.  bonds: the bonded
     # pairs stay linear springs whatever their distance (their crossings of r_i + r_j are counted and
@@ -176,7 +179,7 @@ def extract_run(params: Path, run_json: Path, deck: Path, packing_h5: Path, resu
                         else f"{changed_backbone} non-rattler grains changed their contact count")
     # its own flag (energy_ok), not part of valid: the lock-in balance holds for a window steady to
     # first order; an unsteady far field fails it even where the near-field fit is good (docs/waves.md)
-    health.update(_energy_balance(folder, run, plan, packing, steps, time, x0))
+    health.update(_energy_balance(initial, signal, wall_force, run, plan, packing, steps, time, x0))
     if not health["energy_ok"]:
         log.warning("extract %s: energy balance off by %.3g (allowed %g)", run["run_id"], health["energy_residual"],
                     WAVES_ENERGY_RTOL)
@@ -202,13 +205,14 @@ def extract_run(params: Path, run_json: Path, deck: Path, packing_h5: Path, resu
              changed_backbone)
 
 
-def _energy_balance(folder: Path, run: dict, plan: dict, packing, steps, time, x0) -> dict:
+def _energy_balance(initial: Path, signal: Path, wall_force: Path, run: dict, plan: dict, packing, steps, time,
+                    x0) -> dict:
     """The run's power budget over the recorded window (:func:`analysis.health.waves_energy_balance`)
-    from ``signal.dump`` (all components), ``initial.dump`` and ``wall_force.txt``."""
+    from the ``signal`` dump (all components), the ``initial`` dump and the ``wall_force`` table."""
     dim = packing.dimension
     axes = "xyz"[:dim]
-    _, _, xyz0 = read_dump_positions(folder / "initial.dump", axes=axes)
-    _, _, xyz = read_dump_positions(folder / "signal.dump", axes=axes)
+    _, _, xyz0 = read_dump_positions(initial, axes=axes)
+    _, _, xyz = read_dump_positions(signal, axes=axes)
     disp = xyz - xyz0[0][None]
     lengths = np.asarray(packing.box_lengths, float)
     disp[..., 1:] -= lengths[1:dim] * np.round(disp[..., 1:] / lengths[1:dim])  # periodic y (z): minimum image
@@ -221,8 +225,8 @@ def _energy_balance(folder: Path, run: dict, plan: dict, packing, steps, time, x
     touching = LinearSystem.from_packing(packing, network="bonds", kappa=kappa_deck)  # every pair with δ > 0
     system = touching if network == "bonds" else LinearSystem.from_packing(packing, kappa=kappa_deck)
     eta = absorber_damping(spec_from_dict(WavesRun, run), x0, walls)
-    force_steps, wall_force = read_wall_force(folder / "wall_force.txt")
-    return waves_energy_balance(time, disp, force_steps, wall_force, steps, omega_hat=run["omega_hat"],
+    force_steps, wall_forces = read_wall_force(wall_force)
+    return waves_energy_balance(time, disp, force_steps, wall_forces, steps, omega_hat=run["omega_hat"],
                                 dt_hat=plan["dt_hat"], gamma_hat=float(plan.get("gamma_deck", run["gamma_hat"])),
                                 masses=np.asarray(g["masses"], float), walls=walls, pairs=touching.network.pairs,
                                 normals=touching.network.normal, eta=eta, stiffness=system.stiffness)
@@ -279,51 +283,40 @@ def solve_linear_run(run_params: dict, packing_h5: Path, result: Path) -> None:
              f.fit_x_max, f.n_slabs, fit.reliable, fit.reason, balance.relative_residual, response.solve_seconds)
 
 
-def aggregate(results: list[Path], summary: Path, timings: Path | None = None,
-              by_pressure: Path | None = None) -> pd.DataFrame:
-    """Collect waves results into ``summary.csv`` (deterministic), ``timings.csv`` and the
-    over-seed table ``waves_by_pressure.csv`` (:func:`analysis.results.waves_by_pressure`)."""
-    loaded = [load_waves_run(path) for path in results]
-    order = ["dimension", "pressure", "seed", "omega_hat", "gamma_hat"]
-    frame = pd.DataFrame([waves_row(r) for r in loaded], columns=WAVES_COLUMNS)
-    frame = frame.sort_values(order).reset_index(drop=True)
-    atomic_write_csv(frame, summary)
-    times = pd.DataFrame([waves_timing_row(r) for r in loaded], columns=WAVES_TIMING_COLUMNS)
-    times = times.sort_values(["pressure", "seed", "omega_hat", "gamma_hat"]).reset_index(drop=True)
-    atomic_write_csv(times, Path(timings) if timings else Path(summary).with_name("timings.csv"))
-    atomic_write_csv(waves_by_pressure(frame),
-                     Path(by_pressure) if by_pressure else Path(summary).with_name("waves_by_pressure.csv"))
-    return frame
-
-
-def make_figures(summary: Path, by_pressure: Path, field_results: list[Path], out_dir: Path, name: str) -> None:
-    """Figures of a waves sweep (PNG and PDF): α̂, ĉ, ĉ/c_L against ω̂γ̂ by pressure (Figs. 4.8/4.9),
-    Re Z against x₀ (Figs. 4.6/4.7), |Z| against x₀ with the fit (Fig. 5.2) and grain x(t) (Fig. 5.1)
+def make_figures(summary: Path, by_pressure: Path, field_results: list[Path], name: str, *,
+                 dispersion: tuple[Path, Path], displacement: tuple[Path, Path], amplitude: tuple[Path, Path],
+                 grain_motion: tuple[Path, Path]) -> None:
+    """Figures of a waves sweep, each written to its ``(png, pdf)`` paths: α̂, ĉ, ĉ/c_L against ω̂γ̂
+    by pressure (``dispersion``, Figs. 4.8/4.9), Re Z against x₀ (``displacement``, Figs. 4.6/4.7),
+    |Z| against x₀ with the fit (``amplitude``, Fig. 5.2) and grain x(t) (``grain_motion``, Fig. 5.1)
     for ``field_results``."""
-    out_dir = Path(out_dir)
     frame, table = pd.read_csv(summary), pd.read_csv(by_pressure)
     loaded = [load_waves_run(p) for p in field_results]
     prov = {key: value for key, value in (loaded[0].provenance if loaded else {}).items() if key != "created_utc"}
     prov["sweep"] = name
     engine = ", ".join(sorted(set(frame["engine"])))
-    save_figure(waves_dispersion_figure(table, frame, title=f"{name} ({engine}): mean ± std over seeds; hollow grey: "
-                                        "unreliable fits (flags, not data)"), out_dir / "waves_dispersion", prov)
-    save_figure(waves_field_figure(loaded, "displacement", title=f"{name}: in-phase displacement Re Z/A"),
-                out_dir / "waves_displacement", prov)
-    save_figure(waves_field_figure(loaded, "amplitude", title=f"{name}: amplitude |Z|/A and the slab fit"),
-                out_dir / "waves_amplitude", prov)
-    save_figure(waves_grain_motion_figure(loaded, title=f"{name}: grain motion x(t), four depths in the fit window"),
-                out_dir / "waves_grain_motion", prov)
+    save_figure_files(waves_dispersion_figure(table, frame, title=f"{name} ({engine}): mean ± std over seeds; hollow "
+                                              "grey: unreliable fits (flags, not data)"), *dispersion, prov)
+    save_figure_files(waves_field_figure(loaded, "displacement", title=f"{name}: in-phase displacement Re Z/A"),
+                      *displacement, prov)
+    save_figure_files(waves_field_figure(loaded, "amplitude", title=f"{name}: amplitude |Z|/A and the slab fit"),
+                      *amplitude, prov)
+    save_figure_files(waves_grain_motion_figure(loaded, title=f"{name}: grain motion x(t), four depths in the fit "
+                                                "window"), *grain_motion, prov)
 
 
 def run_point(run: WavesRun, folder: Path, template: Path, packing_h5: Path, packing_data: Path,
               mpi_ranks: int = 1) -> Path:
-    """Render, run and extract one run in ``folder`` (outside Snakemake); return the result path."""
+    """Render, run and extract one run in ``folder`` (outside Snakemake, under the layout's file
+    names); return the result path."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    deck, params = folder / "in.waves.lmp", folder / "params.json"
+    deck, params = folder / layout.deck_name("waves"), folder / layout.PARAMS_JSON
+    run_json, result = folder / layout.RUN_JSON, folder / layout.RESULT_H5
     render_run(run.as_dict(), Path(template), Path(packing_h5), deck, params)
-    execute_run(deck, params, Path(packing_data), folder / "run.json", folder / "log.lammps", mpi_ranks=mpi_ranks,
-                packing_h5=Path(packing_h5))
-    extract_run(params, folder / "run.json", deck, Path(packing_h5), folder / "result.h5")
-    return folder / "result.h5"
+    execute_run(deck, params, Path(packing_data), {n: folder / n for n in DECK_WRITES}, run_json,
+                folder / layout.LAMMPS_LOG, mpi_ranks=mpi_ranks, packing_h5=Path(packing_h5))
+    extract_run(params, run_json, deck, initial=folder / layout.INITIAL_DUMP, signal=folder / layout.SIGNAL_DUMP,
+                final=folder / layout.FINAL_DUMP, wall_force=folder / layout.WALL_FORCE_TXT,
+                packing_h5=Path(packing_h5), result=result)
+    return result

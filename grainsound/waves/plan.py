@@ -169,8 +169,8 @@ def check_reused_packings(config: dict) -> None:
         raise ConfigError(f"packings_from = {source!r} names this sweep itself. Allowed: the name of another "
                           "sweep whose results folder holds the packings, or null to build them here")
     for packing in packings_of(config):
-        h5 = layout.PACKING_H5.format(name=source, packing_id=packing.run_id)
-        data = layout.PACKING_DATA.format(name=source, packing_id=packing.run_id)
+        h5 = layout.PACKING_RUN.path(layout.PACKING_H5, source, packing.run_id)
+        data = layout.PACKING_RUN.path(layout.PACKING_DATA, source, packing.run_id)
         missing = [p for p in (h5, data) if not os.path.exists(p)]
         if missing:
             raise ConfigError(
@@ -220,12 +220,12 @@ def figure_runs(config: dict) -> list[str]:
     gamma = sorted(float(g) for g in sweep["gamma_hat"])[len(sweep["gamma_hat"]) // 2]
     seed = sweep["seed"][0]
     pressures = sorted({run.pressure for run in runs}, reverse=True)
-    pattern = layout.WAVES_LINEAR_RESULT if config.get("engine") == "linear" else layout.WAVES_RESULT
+    file_name = layout.LINEAR_H5 if config.get("engine") == "linear" else layout.RESULT_H5
     chosen = []
     for p in dict.fromkeys([pressures[0], pressures[-1]]):
         run = next(r for r in runs if r.pressure == p and r.seed == seed and r.omega_hat == omega
                    and r.gamma_hat == gamma)
-        chosen.append(pattern.format(name=config["name"], waves_id=run.run_id))
+        chosen.append(layout.WAVES_RUN.path(file_name, config["name"], run.run_id))
     return chosen
 
 
@@ -236,13 +236,13 @@ def result_files(config: dict) -> list[str]:
         return run_results(config)
     name = config["name"]
     packings = sorted({run.packing_id for run in expand(config)})
-    return run_results(config) + [layout.PACKING_H5.format(name=name, packing_id=pid) for pid in packings]
+    return run_results(config) + [layout.PACKING_RUN.path(layout.PACKING_H5, name, pid) for pid in packings]
 
 
 def run_results(config: dict) -> list[str]:
     """The per-run result files of the sweep, of its engine (what summary.csv is built from)."""
-    pattern = layout.WAVES_LINEAR_RESULT if config.get("engine") == "linear" else layout.WAVES_RESULT
-    return [pattern.format(name=config["name"], waves_id=run.run_id) for run in expand(config)]
+    file_name = layout.LINEAR_H5 if config.get("engine") == "linear" else layout.RESULT_H5
+    return [layout.WAVES_RUN.path(file_name, config["name"], run.run_id) for run in expand(config)]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -559,7 +559,7 @@ def consumed_runs(config: dict) -> dict[str, list]:
 
 def estimate_inputs(config: dict) -> list[str]:
     """The files the cost estimate reads before any run: the packings (their bounds set each plan)."""
-    return [layout.PACKING_H5.format(name=packing_sweep(config), packing_id=p.run_id) for p in packings_of(config)]
+    return [layout.PACKING_RUN.path(layout.PACKING_H5, packing_sweep(config), p.run_id) for p in packings_of(config)]
 
 
 def cost_jobs(runs: list[WavesRun], config: dict, results_root) -> list[tuple[str, str, float, dict]]:
@@ -569,7 +569,7 @@ def cost_jobs(runs: list[WavesRun], config: dict, results_root) -> list[tuple[st
     out, loaded = [], {}
     for run in runs:
         if run.packing_id not in loaded:
-            h5 = Path(results_root) / layout.PACKING_H5.format(name=packing_sweep(config), packing_id=run.packing_id)
+            h5 = Path(results_root) / layout.PACKING_RUN.path(layout.PACKING_H5, packing_sweep(config), run.packing_id)
             if not h5.exists():
                 raise FileNotFoundError(f"{h5}: a waves estimate needs the sweep's packings (build them first: "
                                         f"snakemake --configfile ... estimate does)")
@@ -584,5 +584,5 @@ def cost_jobs(runs: list[WavesRun], config: dict, results_root) -> list[tuple[st
         out += [("render_waves_deck", run.run_id, 0.0, {}),
                 ("run_waves", run.run_id, float(atoms * plan.n_steps), {"run": (atoms * frames, atoms)}),
                 ("extract_waves", run.run_id, float(atoms * frames), {})]
-    out += [("aggregate_waves", config["name"], 0.0, {}), ("waves_figures", config["name"], 0.0, {})]
+    out += [("aggregate", config["name"], 0.0, {}), ("waves_figures", config["name"], 0.0, {})]
     return out

@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis import layout
 from analysis.signals import ChainSignal
 from analysis.spectral import chain_spectral_ratio
 from analysis.theory import q_hat_lattice, q_hat_lattice_verlet
@@ -59,7 +60,8 @@ def continuous_rate(run, folder: Path, steps: int) -> float:
     folder.mkdir(parents=True, exist_ok=True)
     deck = folder / "in.lmp"
     deck.write_text(render_deck(TEMPLATE.read_text(), values))
-    info = run_and_record(deck, chain_jobs.RUN_OUTPUTS, folder / "run.json", folder / "log.lammps")
+    info = run_and_record(deck, {n: folder / n for n in chain_jobs.DECK_WRITES}, folder / layout.RUN_JSON,
+                          folder / layout.LAMMPS_LOG)
     return info.atom_steps_per_second
 
 
@@ -77,7 +79,8 @@ def run_pulse(band, folder: Path, record_factor: float = 1.0) -> dict:
     n_steps = max(plan.n_steps, int(record_factor * plan.n_steps / per) * per)
     values = {**deck_variables(run, plan), "n_steps": n_steps}
     (folder / "in.lmp").write_text(render_deck(TEMPLATE.read_text(), values))
-    info = run_and_record(folder / "in.lmp", chain_jobs.RUN_OUTPUTS, folder / "run.json", folder / "log.lammps")
+    info = run_and_record(folder / "in.lmp", {n: folder / n for n in chain_jobs.DECK_WRITES}, folder / layout.RUN_JSON,
+                          folder / layout.LAMMPS_LOG)
     dt = plan.timestep.dt_hat
     signal = ChainSignal.from_run_folder(folder, run.as_dict(), dt, n_steps * dt)
     start = time.perf_counter()

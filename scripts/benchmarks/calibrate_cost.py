@@ -42,7 +42,7 @@ from analysis import layout
 
 from grainsound.waves import jobs as waves_jobs
 from grainsound.common.config import load_schema, validate_config
-from grainsound.common.cost import _RULE_OF_BENCHMARK, LAMMPS_RULES, RATES_FILE, fit_rate, sweep_jobs
+from grainsound.common.cost import LAMMPS_RULES, RATES_FILE, fit_rate, sweep_jobs
 from grainsound.common.lammps_shim import lmp_binary
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -79,9 +79,8 @@ def full_config(extra: dict) -> dict:
 
 
 def benchmark_file(results: Path, rule: str, job: str) -> Path:
-    folder = {v: k for k, v in _RULE_OF_BENCHMARK.items()}.get(rule, rule)
-    per_job = results / "benchmarks" / folder / f"{job}.tsv"
-    return per_job if per_job.exists() else results / "benchmarks" / f"{folder}.tsv"
+    per_job = results / "benchmarks" / rule / f"{job}.tsv"  # layout.rule_benchmark: the folder is the rule
+    return per_job if per_job.exists() else results / "benchmarks" / f"{rule}.tsv"
 
 
 def cpu_of(tsv: Path) -> float:
@@ -117,26 +116,31 @@ def direct_rates(config: dict, work: Path, jobs: list, scratch: Path) -> dict:
     runs = [j for j in jobs if j[0].startswith("run_")]
     rule, job, amount, _ = max(runs, key=lambda j: j[2])
     if system == "chain":
-        folder = work / layout.RUN_DIR.format(name=name, run_id=job)
-        cpu = lammps_cpu(folder / "in.chain.lmp", [], scratch / f"{job}_lmp")
+        folder = work / layout.CHAIN_RUN.path("", name, job)
+        cpu = lammps_cpu(folder / layout.deck_name("chain"), [], scratch / f"{job}_lmp")
     else:
-        folder = work / layout.WAVES_DIR.format(name=name, waves_id=job)
-        pid = json.loads((folder / "params.json").read_text())["run"]["packing_id"]
-        data = work / layout.PACKING_DATA.format(name=name, packing_id=pid)
-        cpu = lammps_cpu(folder / "in.waves.lmp", [data], scratch / f"{job}_lmp")
+        folder = work / layout.WAVES_RUN.path("", name, job)
+        pid = json.loads((folder / layout.PARAMS_JSON).read_text())["run"]["packing_id"]
+        data = work / layout.PACKING_RUN.path(layout.PACKING_DATA, name, pid)
+        cpu = lammps_cpu(folder / layout.deck_name("waves"), [data], scratch / f"{job}_lmp")
     out[rule] = {"rate": amount / cpu, "measured_on": job, "work": amount, "cpu_s": cpu}
     extracts = [j for j in jobs if j[0].startswith("extract_")]
     rule, job, amount, _ = max(extracts, key=lambda j: j[2])
     t0 = time.process_time()
     if system == "chain":
-        folder = work / layout.RUN_DIR.format(name=name, run_id=job)
-        chain_jobs.extract_run(folder / "params.json", folder / "run.json", folder / "in.chain.lmp",
-                               scratch / f"{job}.h5")
+        folder = work / layout.CHAIN_RUN.path("", name, job)
+        chain_jobs.extract_run(folder / layout.PARAMS_JSON, folder / layout.RUN_JSON, folder / layout.deck_name("chain"),
+                               initial=folder / layout.INITIAL_DUMP, signal=folder / layout.SIGNAL_DUMP,
+                               final=folder / layout.FINAL_DUMP, energy=folder / layout.ENERGY_TXT,
+                               health=folder / layout.HEALTH_TXT, result=scratch / f"{job}.h5")
     else:
-        folder = work / layout.WAVES_DIR.format(name=name, waves_id=job)
-        pid = json.loads((folder / "params.json").read_text())["run"]["packing_id"]
-        waves_jobs.extract_run(folder / "params.json", folder / "run.json", folder / "in.waves.lmp",
-                               work / layout.PACKING_H5.format(name=name, packing_id=pid), scratch / f"{job}.h5")
+        folder = work / layout.WAVES_RUN.path("", name, job)
+        pid = json.loads((folder / layout.PARAMS_JSON).read_text())["run"]["packing_id"]
+        waves_jobs.extract_run(folder / layout.PARAMS_JSON, folder / layout.RUN_JSON, folder / layout.deck_name("waves"),
+                               initial=folder / layout.INITIAL_DUMP, signal=folder / layout.SIGNAL_DUMP,
+                               final=folder / layout.FINAL_DUMP, wall_force=folder / layout.WALL_FORCE_TXT,
+                               packing_h5=work / layout.PACKING_RUN.path(layout.PACKING_H5, name, pid),
+                               result=scratch / f"{job}.h5")
     cpu = time.process_time() - t0
     out[rule] = {"rate": amount / cpu, "measured_on": job, "work": amount, "cpu_s": cpu}
     return out
@@ -171,13 +175,13 @@ def main() -> None:
             for rule, job, amount, disk_work in sweep_jobs(config, work):
                 samples.setdefault(rule, []).append((amount, cpu_of(benchmark_file(results, rule, job))))
                 if "run" in disk_work:
-                    pattern = layout.RUN_DIR if config["system"] == "chain" else layout.WAVES_DIR
-                    folder = work / pattern.format(name=config["name"], run_id=job, waves_id=job)
+                    run_folder = layout.CHAIN_RUN if config["system"] == "chain" else layout.WAVES_RUN
+                    folder = work / run_folder.path("", config["name"], job)
                     size = folder_bytes(folder)
                     disk_runs[config["system"]].append((*disk_work["run"], size))
                     accounted += size
                 if "packing" in disk_work:
-                    folder = work / layout.PACKING_DIR.format(name=config["name"], packing_id=job)
+                    folder = work / layout.PACKING_RUN.path("", config["name"], job)
                     size = folder_bytes(folder)
                     disk_packings.append((disk_work["packing"], size))
                     accounted += size

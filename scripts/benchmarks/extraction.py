@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import curve_fit
 
-from analysis.extract import ContinuousDriveFit
+from analysis.chain_fit import ContinuousDriveFit
 from analysis.signals import ChainSignal, lockin
 
 

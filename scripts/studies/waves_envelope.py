@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis import layout
 from analysis.figures import save_figure
 from analysis.grain_motion import (channel_modes, envelope_modulation, motion_spectrum, period_lockin,
                                    simulate_driven, spectral_peaks)
@@ -77,8 +78,9 @@ def _lammps_thesis_run(run: WavesRun, packing_dir: Path, work: Path, probes: np.
     info = None
     if not ((work / "run.json").exists() and deck.exists() and deck.read_text() == text):
         deck.write_text(text)
-        info = run_and_record(deck, ["initial.dump", "signal.dump", "final.dump", "contacts.txt"], work / "run.json",
-                              work / "log.lammps", inputs={"packing.data": packing_dir / "packing.data"})
+        kept = (layout.INITIAL_DUMP, layout.SIGNAL_DUMP, layout.FINAL_DUMP, layout.CONTACTS_TXT)
+        info = run_and_record(deck, {n: work / n for n in kept}, work / layout.RUN_JSON, work / layout.LAMMPS_LOG,
+                              inputs={layout.PACKING_DATA: packing_dir / layout.PACKING_DATA})
     steps, ids_read, x = read_dump_positions(work / "signal.dump")
     _, ids0, x0 = read_dump_positions(work / "initial.dump")
     order = np.searchsorted(ids_read, probes + 1)  # the dump is sorted by id, the probes by depth

@@ -1,11 +1,12 @@
 # system: chain — the 1D chain (grainsound/chain/plan.py): render a deck per run, run LAMMPS, extract
-# α̂ and k̂, aggregate summary.csv, draw the sweep's figures.
+# α̂ and k̂, draw the sweep's figures (its summary.csv is rule aggregate's, workflow/rules/aggregate.smk).
 from grainsound import chain as chain_system
 
 # every validated value of each run: its identity (execution settings are not in it)
 CHAIN_RUNS = SpecTable(chain_system.expand(config), "run_id")
 # how each run executes (threads/tasks from resources.mpi_ranks or its grain count)
 CHAIN_JOBS = LammpsJobs(config["resources"], CHAIN_RUNS)
+CHAIN_RUN = layout.CHAIN_RUN
 
 
 wildcard_constraints:
@@ -16,40 +17,40 @@ rule render_chain_deck:
     input:
         template=str(TEMPLATES / "chain.lmp"),
     output:
-        deck=layout.DECK,
-        params=layout.PARAMS,
+        deck=CHAIN_RUN.deck,
+        params=CHAIN_RUN.file(layout.PARAMS_JSON),
     params:
         run=CHAIN_RUNS.params,
     log:
-        layout.LOGS.replace("{rule}", "render"),
+        script=CHAIN_RUN.log("render_chain_deck"),
     benchmark:
-        layout.BENCHMARKS.replace("{rule}", "render")
+        CHAIN_RUN.benchmark("render_chain_deck")
     # one run's jobs are one cluster job; the slurm profile's group-components batches runs
     group:
         "chain_run"
     conda:
         "../envs/grainsound.yaml"
     script:
-        "../../scripts/render_deck.py"
+        "../../scripts/render_chain_deck.py"
 
 
 rule run_chain:
     input:
-        deck=layout.DECK,
-        params=layout.PARAMS,
+        deck=CHAIN_RUN.deck,
+        params=CHAIN_RUN.file(layout.PARAMS_JSON),
     output:
-        run_json=layout.RUN_JSON,
-        signal=layout.SIGNAL_DUMP,
-        initial=layout.INITIAL_DUMP,
-        drive=layout.DRIVE_TXT,
-        final=layout.FINAL_DUMP,
-        energy=layout.ENERGY_TXT,
-        health=layout.HEALTH_TXT,
+        run_json=CHAIN_RUN.file(layout.RUN_JSON),
+        initial=CHAIN_RUN.file(layout.INITIAL_DUMP),
+        signal=CHAIN_RUN.file(layout.SIGNAL_DUMP),
+        drive=CHAIN_RUN.file(layout.DRIVE_TXT),
+        final=CHAIN_RUN.file(layout.FINAL_DUMP),
+        energy=CHAIN_RUN.file(layout.ENERGY_TXT),
+        health=CHAIN_RUN.file(layout.HEALTH_TXT),
     log:
-        script=layout.LOGS.replace("{rule}", "run"),
-        lammps=layout.LAMMPS_LOG,
+        script=CHAIN_RUN.log("run_chain"),
+        lammps=CHAIN_RUN.file(layout.LAMMPS_LOG),
     benchmark:
-        layout.BENCHMARKS.replace("{rule}", "run")
+        CHAIN_RUN.benchmark("run_chain")
     threads: CHAIN_JOBS.threads
     # mpi_ranks for the local scheduler and the logs; tasks/cpus_per_task/mpi for the slurm executor:
     # one SLURM task per rank, one core per task (not threads × ranks); a serial run leaves them unset.
@@ -65,43 +66,43 @@ rule run_chain:
     conda:
         "../envs/grainsound.yaml"
     script:
-        "../../scripts/run_lammps.py"
+        "../../scripts/run_chain.py"
 
 
 rule extract_chain:
     input:
-        deck=layout.DECK,
-        params=layout.PARAMS,
-        run_json=layout.RUN_JSON,
-        signal=layout.SIGNAL_DUMP,
-        initial=layout.INITIAL_DUMP,
-        final=layout.FINAL_DUMP,
-        energy=layout.ENERGY_TXT,
-        health=layout.HEALTH_TXT,
+        deck=CHAIN_RUN.deck,
+        params=CHAIN_RUN.file(layout.PARAMS_JSON),
+        run_json=CHAIN_RUN.file(layout.RUN_JSON),
+        initial=CHAIN_RUN.file(layout.INITIAL_DUMP),
+        signal=CHAIN_RUN.file(layout.SIGNAL_DUMP),
+        final=CHAIN_RUN.file(layout.FINAL_DUMP),
+        energy=CHAIN_RUN.file(layout.ENERGY_TXT),
+        health=CHAIN_RUN.file(layout.HEALTH_TXT),
     output:
-        result=layout.RESULT,
+        result=CHAIN_RUN.file(layout.RESULT_H5),
     log:
-        layout.LOGS.replace("{rule}", "extract"),
+        script=CHAIN_RUN.log("extract_chain"),
     benchmark:
-        layout.BENCHMARKS.replace("{rule}", "extract")
+        CHAIN_RUN.benchmark("extract_chain")
     group:
         "chain_run"
     conda:
         "../envs/grainsound.yaml"
     script:
-        "../../scripts/extract_run.py"
+        "../../scripts/extract_chain.py"
 
 
 # engine: linear — the same runs from the frequency-domain solve (no deck, no LAMMPS)
 rule solve_chain_linear:
     output:
-        result=layout.LINEAR_RESULT,
+        result=CHAIN_RUN.file(layout.LINEAR_H5),
     params:
         run=CHAIN_RUNS.params,
     log:
-        layout.LOGS.replace("{rule}", "solve_linear"),
+        script=CHAIN_RUN.log("solve_chain_linear"),
     benchmark:
-        layout.BENCHMARKS.replace("{rule}", "solve_linear")
+        CHAIN_RUN.benchmark("solve_chain_linear")
     group:
         "chain_run"
     conda:
@@ -110,38 +111,24 @@ rule solve_chain_linear:
         "../../scripts/solve_chain_linear.py"
 
 
-rule aggregate_sweep:
-    input:
-        results=chain_system.result_files(config),
-    output:
-        summary=layout.SUMMARY,
-        timings=layout.TIMINGS,
-    log:
-        layout.rule_log("aggregate"),
-    benchmark:
-        layout.rule_benchmark("aggregate")
-    conda:
-        "../envs/grainsound.yaml"
-    script:
-        "../../scripts/aggregate.py"
-
-
-rule sweep_figures:
+rule chain_figures:
     input:
         summary=layout.SUMMARY,
         results=chain_system.result_files(config),
     output:
         dispersion=report(layout.figure("dispersion"), caption="../report/dispersion.rst", category="Sweep"),
+        dispersion_pdf=layout.figure("dispersion", "pdf"),
         snapshot=report(layout.figure("snapshot"), caption="../report/snapshot.rst", category="Sweep"),
+        snapshot_pdf=layout.figure("snapshot", "pdf"),
         profile=report(layout.figure("profile"), caption="../report/profile.rst", category="Sweep"),
-        pdf=[layout.figure(fig, "pdf") for fig in layout.FIGURE_NAMES],
+        profile_pdf=layout.figure("profile", "pdf"),
     params:
         name=NAME,
     log:
-        layout.rule_log("figures"),
+        script=layout.rule_log("chain_figures"),
     benchmark:
-        layout.rule_benchmark("figures")
+        layout.rule_benchmark("chain_figures")
     conda:
         "../envs/grainsound.yaml"
     script:
-        "../../scripts/plot_sweep.py"
+        "../../scripts/chain_figures.py"

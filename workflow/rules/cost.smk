@@ -14,8 +14,10 @@ rule estimate:
         # the sweep's identity: a changed config re-estimates
         runs=cost_model.sweep_identity(config),
     log:
-        layout.rule_log("estimate").format(name=NAME),
+        script=layout.rule_log("estimate").format(name=NAME),
+    benchmark:
+        layout.rule_benchmark("estimate").format(name=NAME)
     conda:
         "../envs/grainsound.yaml"
     script:
-        "../../scripts/estimate_cost.py"
+        "../../scripts/estimate.py"

@@ -7,19 +7,19 @@ rule fit_sediment_data:
         data=config["fit"]["data"],
     output:
         json=layout.FIT_JSON,
-        figure=report(f"{layout.FIT_FIGURE}.png", caption="../report/fit.rst", category="Fit"),
-        figure_pdf=f"{layout.FIT_FIGURE}.pdf",
-        models=report(f"{layout.MODELS_FIGURE}.png", caption="../report/models.rst", category="Fit"),
-        models_pdf=f"{layout.MODELS_FIGURE}.pdf",
+        figure=report(layout.figure(layout.FIT_FIGURE), caption="../report/fit.rst", category="Fit"),
+        figure_pdf=layout.figure(layout.FIT_FIGURE, "pdf"),
+        models=report(layout.figure(layout.MODELS_FIGURE), caption="../report/models.rst", category="Fit"),
+        models_pdf=layout.figure(layout.MODELS_FIGURE, "pdf"),
     params:
         c_water=config["fit"]["c_water_m_s"],
         c0=config["fit"]["c0_m_s"],
         f_star=config["fit"]["f_star_hz"],
     log:
-        layout.rule_log("fit"),
+        script=layout.rule_log("fit_sediment_data"),
     benchmark:
-        layout.rule_benchmark("fit")
+        layout.rule_benchmark("fit_sediment_data")
     conda:
         "../envs/grainsound.yaml"
     script:
-        "../../scripts/fit_sediment.py"
+        "../../scripts/fit_sediment_data.py"

@@ -1,5 +1,6 @@
 # system: packing — jammed 2D/3D packings at target pressures (grainsound/packing/plan.py): build each
-# packing, aggregate packings.csv, one force-network figure per packing and the sweep figure.
+# packing, one force-network figure per packing and the sweep figure (its summary packings.csv is
+# rule aggregate's, workflow/rules/aggregate.smk).
 from grainsound import packing as packing_system
 
 # every validated value of each packing the sweep builds (a packing sweep's own, or those a system
@@ -7,6 +8,7 @@ from grainsound import packing as packing_system
 PACKINGS = SpecTable(runs_to_build(packing_system.SYSTEM, config), "packing_id")
 # how each build executes (threads/tasks from resources.mpi_ranks or its grain count)
 PACKING_JOBS = LammpsJobs(config["resources"], PACKINGS)
+PACKING_RUN = layout.PACKING_RUN
 
 
 wildcard_constraints:
@@ -18,15 +20,15 @@ rule build_packing:
         deck=str(TEMPLATES / "packing.lmp"),
         check_deck=str(TEMPLATES / "packing_check.lmp"),
     output:
-        h5=layout.PACKING_H5,
-        data=layout.PACKING_DATA,
+        h5=PACKING_RUN.file(layout.PACKING_H5),
+        data=PACKING_RUN.file(layout.PACKING_DATA),
     params:
         packing=PACKINGS.params,
     log:
-        script=layout.rule_log("packing", "packing_id"),
-        lammps=layout.PACKING_LAMMPS_LOG,
+        script=PACKING_RUN.log("build_packing"),
+        lammps=PACKING_RUN.file(layout.LAMMPS_LOG),
     benchmark:
-        layout.rule_benchmark("packing", "packing_id")
+        PACKING_RUN.benchmark("build_packing")
     # the LAMMPS driver on `threads` MPI ranks (srun under SLURM, mpiexec locally), as run_chain
     threads: PACKING_JOBS.threads
     resources:
@@ -42,52 +44,37 @@ rule build_packing:
         "../../scripts/build_packing.py"
 
 
-rule aggregate_packings:
-    input:
-        packing_system.result_files(config),
-    output:
-        layout.PACKINGS_CSV,
-    log:
-        layout.rule_log("aggregate_packings"),
-    benchmark:
-        layout.rule_benchmark("aggregate_packings")
-    conda:
-        "../envs/grainsound.yaml"
-    script:
-        "../../scripts/aggregate_packings.py"
-
-
 rule packing_figure:
     input:
-        layout.PACKING_H5,
+        h5=PACKING_RUN.file(layout.PACKING_H5),
     output:
-        png=report(f"{layout.PACKING_FIGURE}.png", caption="../report/packing.rst", category="Packings",
+        png=report(layout.figure(layout.PACKING_FIGURE), caption="../report/packing.rst", category="Packings",
                    subcategory="{packing_id}"),
-        pdf=f"{layout.PACKING_FIGURE}.pdf",
+        pdf=layout.figure(layout.PACKING_FIGURE, "pdf"),
     log:
-        layout.rule_log("packing_figure", "packing_id"),
+        script=PACKING_RUN.log("packing_figure"),
     benchmark:
-        layout.rule_benchmark("packing_figure", "packing_id")
+        PACKING_RUN.benchmark("packing_figure")
     conda:
         "../envs/grainsound.yaml"
     script:
-        "../../scripts/plot_packings.py"
+        "../../scripts/packing_figure.py"
 
 
 rule packing_sweep_figure:
     input:
-        table=layout.PACKINGS_CSV,
+        table=layout.PACKINGS_TABLE,
     output:
-        png=report(f"{layout.PACKING_SWEEP_FIGURE}.png", caption="../report/packings_sweep.rst",
+        png=report(layout.figure(layout.PACKING_SWEEP_FIGURE), caption="../report/packings_sweep.rst",
                    category="Packings"),
-        pdf=f"{layout.PACKING_SWEEP_FIGURE}.pdf",
+        pdf=layout.figure(layout.PACKING_SWEEP_FIGURE, "pdf"),
     params:
         name=NAME,
     log:
-        layout.rule_log("packing_sweep_figure"),
+        script=layout.rule_log("packing_sweep_figure"),
     benchmark:
         layout.rule_benchmark("packing_sweep_figure")
     conda:
         "../envs/grainsound.yaml"
     script:
-        "../../scripts/plot_packings.py"
+        "../../scripts/packing_sweep_figure.py"

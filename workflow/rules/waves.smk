@@ -1,7 +1,8 @@
 # system: waves — sound through jammed packings driven by the left wall (grainsound/waves/plan.py):
 # render a deck per run (checked against its packing first), run LAMMPS, extract α̂ and k̂ with
-# uncertainties, aggregate summary.csv.  The packings are built by packing.smk, once for every
-# run that uses them (these rules depend on its outputs).
+# uncertainties, draw the figures (summary.csv and waves_by_pressure.csv are rule aggregate's,
+# workflow/rules/aggregate.smk).  The packings are built by packing.smk, once for every run that
+# uses them (these rules depend on its outputs).
 from grainsound import waves as waves_system
 
 # every validated value of each run: its identity (execution settings are not in it)
@@ -10,35 +11,29 @@ WAVES_RUNS = SpecTable(waves_system.expand(config), "waves_id")
 PACKING_SWEEP = waves_system.packing_sweep(config)
 # how each run executes (threads/tasks from resources.mpi_ranks or its packing's grain count)
 WAVES_JOBS = LammpsJobs(config["resources"], WAVES_RUNS, n_grains=config["n_grains"])
+WAVES_RUN = layout.WAVES_RUN
+# the packing files of each run (in PACKING_SWEEP's folder)
+PACKING_H5_OF_RUN = WAVES_RUNS.path_of(layout.PACKING_RUN.file(layout.PACKING_H5), name=PACKING_SWEEP)
+PACKING_DATA_OF_RUN = WAVES_RUNS.path_of(layout.PACKING_RUN.file(layout.PACKING_DATA), name=PACKING_SWEEP)
 
 
 wildcard_constraints:
     waves_id=WAVES_RUNS.constraint,
 
 
-# summary.csv is also the chain's aggregate output: the active system's rule makes it
-if config["system"] == waves_system.SYSTEM:
-
-    ruleorder: aggregate_waves > aggregate_sweep
-
-else:
-
-    ruleorder: aggregate_sweep > aggregate_waves
-
-
 rule render_waves_deck:
     input:
         template=str(TEMPLATES / "waves.lmp"),
-        packing_h5=WAVES_RUNS.path_of(layout.PACKING_H5, name=PACKING_SWEEP),
+        packing_h5=PACKING_H5_OF_RUN,
     output:
-        deck=layout.WAVES_DECK,
-        params=layout.WAVES_PARAMS,
+        deck=WAVES_RUN.deck,
+        params=WAVES_RUN.file(layout.PARAMS_JSON),
     params:
         run=WAVES_RUNS.params,
     log:
-        layout.rule_log("render_waves", "waves_id"),
+        script=WAVES_RUN.log("render_waves_deck"),
     benchmark:
-        layout.rule_benchmark("render_waves", "waves_id")
+        WAVES_RUN.benchmark("render_waves_deck")
     # one run's jobs are one cluster job; the slurm profile's group-components batches runs
     group:
         "waves_run"
@@ -50,23 +45,23 @@ rule render_waves_deck:
 
 rule run_waves:
     input:
-        deck=layout.WAVES_DECK,
-        params=layout.WAVES_PARAMS,
-        packing_data=WAVES_RUNS.path_of(layout.PACKING_DATA, name=PACKING_SWEEP),
+        deck=WAVES_RUN.deck,
+        params=WAVES_RUN.file(layout.PARAMS_JSON),
+        packing_data=PACKING_DATA_OF_RUN,
         # the contact network (network: bonds bonds its pairs)
-        packing_h5=WAVES_RUNS.path_of(layout.PACKING_H5, name=PACKING_SWEEP),
+        packing_h5=PACKING_H5_OF_RUN,
     output:
-        run_json=layout.WAVES_RUN_JSON,
-        signal=layout.WAVES_SIGNAL,
-        initial=layout.WAVES_INITIAL,
-        final=layout.WAVES_FINAL,
-        contacts=layout.WAVES_CONTACTS,
-        wall_force=layout.WAVES_WALL_FORCE,
+        run_json=WAVES_RUN.file(layout.RUN_JSON),
+        signal=WAVES_RUN.file(layout.SIGNAL_DUMP),
+        initial=WAVES_RUN.file(layout.INITIAL_DUMP),
+        final=WAVES_RUN.file(layout.FINAL_DUMP),
+        contacts=WAVES_RUN.file(layout.CONTACTS_TXT),
+        wall_force=WAVES_RUN.file(layout.WALL_FORCE_TXT),
     log:
-        script=layout.rule_log("run_waves", "waves_id"),
-        lammps=layout.WAVES_LAMMPS_LOG,
+        script=WAVES_RUN.log("run_waves"),
+        lammps=WAVES_RUN.file(layout.LAMMPS_LOG),
     benchmark:
-        layout.rule_benchmark("run_waves", "waves_id")
+        WAVES_RUN.benchmark("run_waves")
     threads: WAVES_JOBS.threads
     # one SLURM task per rank, one core per task, ranks started by srun (as run_chain)
     resources:
@@ -86,21 +81,20 @@ rule run_waves:
 
 rule extract_waves:
     input:
-        deck=layout.WAVES_DECK,
-        params=layout.WAVES_PARAMS,
-        run_json=layout.WAVES_RUN_JSON,
-        signal=layout.WAVES_SIGNAL,
-        initial=layout.WAVES_INITIAL,
-        final=layout.WAVES_FINAL,
-        contacts=layout.WAVES_CONTACTS,
-        wall_force=layout.WAVES_WALL_FORCE,
-        packing_h5=WAVES_RUNS.path_of(layout.PACKING_H5, name=PACKING_SWEEP),
+        deck=WAVES_RUN.deck,
+        params=WAVES_RUN.file(layout.PARAMS_JSON),
+        run_json=WAVES_RUN.file(layout.RUN_JSON),
+        signal=WAVES_RUN.file(layout.SIGNAL_DUMP),
+        initial=WAVES_RUN.file(layout.INITIAL_DUMP),
+        final=WAVES_RUN.file(layout.FINAL_DUMP),
+        wall_force=WAVES_RUN.file(layout.WALL_FORCE_TXT),
+        packing_h5=PACKING_H5_OF_RUN,
     output:
-        result=layout.WAVES_RESULT,
+        result=WAVES_RUN.file(layout.RESULT_H5),
     log:
-        layout.rule_log("extract_waves", "waves_id"),
+        script=WAVES_RUN.log("extract_waves"),
     benchmark:
-        layout.rule_benchmark("extract_waves", "waves_id")
+        WAVES_RUN.benchmark("extract_waves")
     group:
         "waves_run"
     conda:
@@ -112,38 +106,21 @@ rule extract_waves:
 # engine: linear — the same runs from the frequency-domain solve of the packing (no deck, no LAMMPS)
 rule solve_waves_linear:
     input:
-        packing_h5=WAVES_RUNS.path_of(layout.PACKING_H5, name=PACKING_SWEEP),
+        packing_h5=PACKING_H5_OF_RUN,
     output:
-        result=layout.WAVES_LINEAR_RESULT,
+        result=WAVES_RUN.file(layout.LINEAR_H5),
     params:
         run=WAVES_RUNS.params,
     log:
-        layout.rule_log("solve_waves_linear", "waves_id"),
+        script=WAVES_RUN.log("solve_waves_linear"),
     benchmark:
-        layout.rule_benchmark("solve_waves_linear", "waves_id")
+        WAVES_RUN.benchmark("solve_waves_linear")
     group:
         "waves_run"
     conda:
         "../envs/grainsound.yaml"
     script:
         "../../scripts/solve_waves_linear.py"
-
-
-rule aggregate_waves:
-    input:
-        results=waves_system.run_results(config),
-    output:
-        summary=layout.SUMMARY,
-        timings=layout.TIMINGS,
-        by_pressure=layout.WAVES_BY_PRESSURE,
-    log:
-        layout.rule_log("aggregate_waves"),
-    benchmark:
-        layout.rule_benchmark("aggregate_waves")
-    conda:
-        "../envs/grainsound.yaml"
-    script:
-        "../../scripts/aggregate_waves.py"
 
 
 rule waves_figures:
@@ -154,20 +131,23 @@ rule waves_figures:
     output:
         dispersion=report(layout.figure("waves_dispersion"), caption="../report/waves_dispersion.rst",
                           category="Waves"),
+        dispersion_pdf=layout.figure("waves_dispersion", "pdf"),
         displacement=report(layout.figure("waves_displacement"), caption="../report/waves_displacement.rst",
                             category="Waves"),
+        displacement_pdf=layout.figure("waves_displacement", "pdf"),
         amplitude=report(layout.figure("waves_amplitude"), caption="../report/waves_amplitude.rst",
                          category="Waves"),
+        amplitude_pdf=layout.figure("waves_amplitude", "pdf"),
         grain_motion=report(layout.figure("waves_grain_motion"), caption="../report/waves_grain_motion.rst",
                             category="Waves"),
-        pdf=[layout.figure(fig, "pdf") for fig in layout.WAVES_FIGURE_NAMES],
+        grain_motion_pdf=layout.figure("waves_grain_motion", "pdf"),
     params:
         name=NAME,
     log:
-        layout.rule_log("waves_figures"),
+        script=layout.rule_log("waves_figures"),
     benchmark:
         layout.rule_benchmark("waves_figures")
     conda:
         "../envs/grainsound.yaml"
     script:
-        "../../scripts/plot_waves.py"
+        "../../scripts/waves_figures.py"

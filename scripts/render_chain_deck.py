@@ -1,4 +1,4 @@
-"""Snakemake script: render one run's deck and parameter file."""
+"""Snakemake script (rule ``render_chain_deck``): render one chain run's deck and parameter file."""
 import sys
 from pathlib import Path
 

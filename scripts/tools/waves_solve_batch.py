@@ -1,9 +1,9 @@
 """The linear engine's solves of a waves config in one process (no Snakemake job per run).
 
-    PYTHONPATH=$PWD .venv/bin/python scripts/waves_solve_batch.py config/thesis_3d.yaml
+    PYTHONPATH=$PWD .venv/bin/python scripts/tools/waves_solve_batch.py config/thesis_3d.yaml
 
 Each run is :func:`grainsound.waves.jobs.solve_linear_run`, written to the path the rule
-``solve_waves_linear`` writes (``analysis.layout.WAVES_LINEAR_RESULT``), skipped if it exists; the
+``solve_waves_linear`` writes (``analysis.layout.LINEAR_H5`` in ``analysis.layout.WAVES_RUN``), skipped if it exists; the
 packings must exist (``snakemake ... --until build_packing``).  Afterwards ``snakemake`` aggregates
 and draws the figures as usual.  Why: on a loaded workstation the per-job start-up of Snakemake and
 the imports (10–40 s per job at load 10) dwarf a solve (0.3–1.6 s for 3200 spheres).
@@ -32,10 +32,10 @@ def main() -> None:
         raise SystemExit(f"{args.config}: engine is {config['engine']!r}; this batch is for engine: linear")
     start, done = time.perf_counter(), 0
     for run in expand(config):
-        out = Path(layout.WAVES_LINEAR_RESULT.format(name=config["name"], waves_id=run.run_id))
+        out = Path(layout.WAVES_RUN.path(layout.LINEAR_H5, config["name"], run.run_id))
         if out.exists():
             continue
-        packing = Path(layout.PACKING_H5.format(name=packing_sweep(config), packing_id=run.packing_id))  # packings_from
+        packing = Path(layout.PACKING_RUN.path(layout.PACKING_H5, packing_sweep(config), run.packing_id))  # packings_from
         out.parent.mkdir(parents=True, exist_ok=True)
         solve_linear_run(run.as_dict(), packing, out)
         done += 1
