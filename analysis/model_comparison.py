@@ -1,6 +1,6 @@
 """One figure: sediment data, the granular fit and the continuum models (c/c_w and dB/m vs f).
 
-Used by the ``system: fit`` pipeline (``scripts/fit_sediment.py`` writes
+Used by the ``system: fit`` pipeline (``scripts/fit_sediment_data.py`` writes
 ``results/<name>/figures/models_vs_data.{png,pdf}``) and by
 ``scripts/studies/compare_models.py`` (writes ``docs/figures/models_vs_data.*``).
 """

@@ -401,7 +401,7 @@ def dem_to_physical(omega_hat, k_hat, alpha_hat, scales: ChainScales, c_water: f
     ----------
     omega_hat, k_hat, alpha_hat : array_like
         ω̂, k̂ = k a and α̂ = α a (per spacing), as produced by
-        :mod:`analysis.theory` or :mod:`analysis.extract`.
+        :mod:`analysis.theory` or :mod:`analysis.chain_fit`.
     scales : ChainScales
         The (κ, m, a) that map the chain to physical units, e.g.
         ``PhysicalChain(...).scales``.

@@ -155,7 +155,7 @@ def light_cone_window_end(positions, reflector: float, speed: float = 1.0, gamma
     A disturbance leaves the source at t̂ = 0 and reaches the reflector and back to x_r along
     the path D_r = (reflector − source) + (reflector − x_r).  It travels at most at ``speed``
     (the chain: one spacing per time unit, its largest group speed c₀) plus a diffusive spread
-    4√(2γ̂t̂) of the dashpot coupling (as :func:`analysis.extract._front_reach`), so the window
+    4√(2γ̂t̂) of the dashpot coupling (as :func:`analysis.chain_fit._front_reach`), so the window
     ends at the t̂ where speed·t̂ + 4√(2γ̂t̂) = D_r.
     """
     x = np.asarray(positions, float)
@@ -350,7 +350,7 @@ def chain_spectral_ratio(signal, first_grain: int = 2, every: int = 1, **options
     """:func:`spectral_ratio` of a chain pulse record (:class:`analysis.signals.ChainSignal`).
 
     The receivers are grains ``first_grain``, ``first_grain + every``, … (grain 0 is driven; the
-    first contact is skipped as in :mod:`analysis.extract`), at positions j in spacings, so q̂ is
+    first contact is skipped as in :mod:`analysis.chain_fit`), at positions j in spacings, so q̂ is
     per spacing as in :mod:`analysis.theory`.  Each window ends where the reflection from the fixed
     last grain could first reach it (:func:`light_cone_window_end` with c₀ = 1 spacing per time unit
     and the chain's γ̂); receivers whose window would be shorter than half the record are left out.

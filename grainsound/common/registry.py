@@ -17,6 +17,11 @@ A system module provides
     the systems whose runs it needs (waves: ``("packing",)``), with ``consumed_runs(config)``
     returning those runs by system; a system never names its consumers;
 
+``SUMMARY_OUTPUTS``, ``summary_inputs(config)`` and ``aggregate(results, **outputs)`` (a system with a
+summary; its ``summary`` module)
+    rule ``aggregate`` (``workflow/rules/aggregate.smk``) declares the system's summary inputs and
+    outputs and passes them, by name, to its ``aggregate``: one aggregation path for every system;
+
 and optionally ``complete_config(config)``, which fills defaults that depend on other keys
 (for example on ``dimension``), and ``cost_jobs(runs, config, results_root)`` (plus
 ``estimate_inputs(config)`` when the estimate reads files), which the cost model

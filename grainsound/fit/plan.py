@@ -1,6 +1,6 @@
 """System ``fit``: the one-parameter granular model (c₀, f*) fitted to measured sediment data.
 
-No simulation: the job (``scripts/fit_sediment.py``, rules in ``workflow/rules/fit.smk``)
+No simulation: the job (``scripts/fit_sediment_data.py``, rules in ``workflow/rules/fit.smk``)
 calls :func:`analysis.fitting.fit_csv` and draws the data against the fit and the
 continuum models (:mod:`analysis.model_comparison`).
 """

@@ -2,8 +2,8 @@
 
 ``plan`` (expand, checks, targets, initial configurations), ``spec`` (:class:`PackingRun`),
 ``protocol`` (the LAMMPS compression driver), ``pressure_control``, ``data`` (LAMMPS data files and
-the linear system of a packing), ``lattice`` (ordered reference packings) and ``jobs``.  The package
-exposes the system interface the registry needs.
+the linear system of a packing), ``lattice`` (ordered reference packings), ``jobs`` (build, figures)
+and ``summary`` (``packings.csv``).  The package exposes the system interface the registry needs.
 """
 
 from grainsound.packing.plan import (CONSUMES, SYSTEM, check_config, complete_config, cost_jobs, expand, result_files, targets)

@@ -1,8 +1,8 @@
 """System ``waves``: sound through jammed packings driven by a wall (consumes ``packing``).
 
-``plan`` (expand, checks against the packing, the per-run plan), ``spec`` (:class:`WavesRun`) and
-``jobs`` (render, run, extract, solve, aggregate, figures).  The package exposes the system
-interface the registry needs.
+``plan`` (expand, checks against the packing, the per-run plan), ``spec`` (:class:`WavesRun`),
+``jobs`` (render, run, extract, solve, figures) and ``summary`` (``summary.csv``, ``timings.csv``,
+``waves_by_pressure.csv``).  The package exposes the system interface the registry needs.
 """
 
 from grainsound.waves.plan import (CONSUMES, SYSTEM, check_config, complete_config, consumed_runs, cost_jobs, estimate_inputs, expand, figure_runs, packing_sweep, result_files, run_results, targets)

@@ -5,7 +5,7 @@
 
 1. **Throughput** (grains × frames per second).  One synthetic chain signal, u_j(t) = A e^{−α̂j}
    sin(ω̂t − k̂j) + a drift + noise at the float64 floor of a position, is extracted
-   * by the project's lock-in, ``analysis.extract.ContinuousDriveFit`` (three lock-ins, the window
+   * by the project's lock-in, ``analysis.chain_fit.ContinuousDriveFit`` (three lock-ins, the window
      from steadiness, SNR and reflection, the line fits), and by the bare ``analysis.signals.lockin``;
    * by the thesis's method (§4.1.2, eq. 4.1): per grain, ``scipy.optimize.curve_fit`` of
      A sin(ω̂t + φ) + C with ω̂ the drive's, started from the grain's rms and mean (the fair start:
