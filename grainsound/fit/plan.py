@@ -1,6 +1,6 @@
 """System ``fit``: the one-parameter granular model (c₀, f*) fitted to measured sediment data.
 
-No simulation: the job (``scripts/fit_sediment.py``, rules in ``workflow/rules/fit.smk``)
+No simulation: the job (``scripts/fit_sediment_data.py``, rules in ``workflow/rules/fit.smk``)
 calls :func:`analysis.fitting.fit_csv` and draws the data against the fit and the
 continuum models (:mod:`analysis.model_comparison`).
 """
@@ -39,8 +39,8 @@ def check_config(config: dict) -> None:
 def targets(config: dict) -> list[str]:
     """Everything ``rule all`` builds for a fit."""
     name = config["name"]
-    return [layout.FIT_JSON.format(name=name), layout.FIT_FIGURE.format(name=name) + ".png",
-            layout.MODELS_FIGURE.format(name=name) + ".png"]
+    return [layout.FIT_JSON.format(name=name), layout.figure(layout.FIT_FIGURE).format(name=name),
+            layout.figure(layout.MODELS_FIGURE).format(name=name)]
 
 
 def result_files(config: dict) -> list[str]:
