@@ -160,7 +160,7 @@ class Run:
         """MDAnalysis Universe of ``signal.dump`` (float32 positions: for looking, not for fitting)."""
         import MDAnalysis as mda
 
-        dump = self.folder / _in_sweep(layout.SIGNAL_DUMP, run_id=self.run_id).name
+        dump = self.folder / layout.SIGNAL_DUMP
         _require(dump, "the run's trajectory dump")
         return mda.Universe(str(dump), format="LAMMPSDUMP", topology_format="LAMMPSDUMP")
 
@@ -265,7 +265,7 @@ class PackingData:
     @property
     def data_file(self) -> Path:
         """The packing's LAMMPS data file, next to its ``packing.h5``."""
-        return self.path.with_name(_in_sweep(layout.PACKING_DATA, packing_id="_").name)
+        return self.path.with_name(layout.PACKING_DATA)
 
     def universe(self):
         """MDAnalysis Universe of the LAMMPS data file (atom_style sphere; walls are types S+1…2S
@@ -462,12 +462,12 @@ class Sweep:
                 raise ValueError(f"{summary}: runs of several systems ({sorted(systems)}); one sweep is one system")
             if systems:
                 return systems.pop()
-            return "waves" if self._file(layout.WAVES_DIR, waves_id="_").parent.is_dir() else "chain"
-        if self._file(layout.PACKINGS_CSV).exists():
+            return "waves" if self._file(layout.WAVES_RUN.dir, waves_id="_").parent.is_dir() else "chain"
+        if self._file(layout.PACKINGS_TABLE).exists():
             return "packing"
         if self._file(layout.FIT_JSON).exists():
             return "fit"
-        expected = ", ".join(str(_in_sweep(p)) for p in (layout.SUMMARY, layout.PACKINGS_CSV, layout.FIT_JSON))
+        expected = ", ".join(str(_in_sweep(p)) for p in (layout.SUMMARY, layout.PACKINGS_TABLE, layout.FIT_JSON))
         raise FileNotFoundError(f"{self.path}: none of {expected} (is it a sweep folder, and has the sweep finished?)")
 
     def __repr__(self) -> str:
@@ -502,7 +502,7 @@ class Sweep:
     @functools.cached_property
     def packings(self) -> pd.DataFrame:
         """Packings of the sweep (``packings.csv``), or an empty table with :data:`PACKING_COLUMNS`."""
-        path = self._file(layout.PACKINGS_CSV)
+        path = self._file(layout.PACKINGS_TABLE)
         return pd.read_csv(path) if path.exists() else pd.DataFrame(columns=PACKING_COLUMNS)
 
     def _expect(self, system: str, what: str) -> None:
@@ -514,7 +514,7 @@ class Sweep:
         ids = set(self.packings["run_id"])
         if packing_id not in ids:
             raise KeyError(f"{packing_id!r} is not a packing of sweep {self.name!r}; packings: {sorted(ids)}")
-        return PackingData(load_packing(self._file(layout.PACKING_H5, packing_id=packing_id)))
+        return PackingData(load_packing(self._file(layout.PACKING_RUN.file(layout.PACKING_H5), packing_id=packing_id)))
 
     def packing_universe(self, packing_id: str):
         """MDAnalysis Universe of a packing's LAMMPS data file (:meth:`PackingData.universe`)."""
@@ -541,10 +541,10 @@ class Sweep:
     def _open_run(self, run_id: str):
         linear = self._engine_of(run_id) == "linear"
         if self.system == "chain":
-            result = self._file(layout.LINEAR_RESULT if linear else layout.RESULT, run_id=run_id)
+            result = self._file(layout.CHAIN_RUN.file(layout.LINEAR_H5 if linear else layout.RESULT_H5), run_id=run_id)
             return Run(run_id=run_id, folder=result.parent, result=load_run(result))
         if self.system == "waves":
-            result = self._file(layout.WAVES_LINEAR_RESULT if linear else layout.WAVES_RESULT, waves_id=run_id)
+            result = self._file(layout.WAVES_RUN.file(layout.LINEAR_H5 if linear else layout.RESULT_H5), waves_id=run_id)
             return WavesRunData(run_id, result.parent, load_waves_run(result), self.path)
         if self.system == "packing":
             return self.packing(run_id)
