@@ -20,7 +20,7 @@ import pandas as pd
 import pytest
 
 from analysis.atomic import atomic_path, atomic_write_bytes, atomic_write_csv, atomic_write_text
-from analysis.extract import WaveFit
+from analysis.chain_fit import WaveFit
 from analysis.packing import packing_stats
 from analysis.results import (LINEAR_SCHEMA, PACKING_SCHEMA, SCHEMA, WAVES_SCHEMA, IncompleteResult,
                               is_complete, load_packing, load_run, load_waves_run, read_packing_parameters,
