@@ -150,7 +150,7 @@ def test_the_toy_sweep_ran_its_jobs_and_built_its_packing(toy):
     assert [(row["run_id"], float(row["scaled"])) for row in rows] == \
         [(f"{PACKING}_f{f:g}", f * N_GRAINS) for f in FACTORS]
     assert (results / "logs" / "toy_table.log").exists() and (results / "benchmarks" / "toy_table.tsv").exists()
-    assert (results / "logs" / "packing" / f"{PACKING}.log").exists()
+    assert (results / "logs" / "build_packing" / f"{PACKING}.log").exists()
 
 
 def test_the_toy_sweep_is_done_and_lints_clean(toy):
