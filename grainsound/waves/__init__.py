@@ -5,6 +5,6 @@
 interface the registry needs.
 """
 
-from grainsound.waves.plan import (CONSUMES, SYSTEM, check_config, complete_config, consumed_runs, cost_jobs, estimate_inputs, expand, figure_runs, packing_sweep, result_files, run_results, targets)
+from grainsound.waves.plan import (CONSUMES, SYSTEM, check_config, complete_config, consumed_runs, cost_jobs, estimate_inputs, expand, figure_runs, linear_batch_outputs, linear_batches, packing_sweep, result_files, run_results, targets)
 
-__all__ = ["CONSUMES", "SYSTEM", "check_config", "complete_config", "consumed_runs", "cost_jobs", "estimate_inputs", "expand", "figure_runs", "packing_sweep", "result_files", "run_results", "targets"]
+__all__ = ["CONSUMES", "SYSTEM", "check_config", "complete_config", "consumed_runs", "cost_jobs", "estimate_inputs", "expand", "figure_runs", "linear_batch_outputs", "linear_batches", "packing_sweep", "result_files", "run_results", "targets"]

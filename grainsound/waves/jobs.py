@@ -36,7 +36,8 @@ from grainsound.common.specs import spec_from_dict
 from grainsound.waves.plan import (WALL_SKIP, absorber_damping, check_against_packing, deck_variables,
                              packing_bounds, plan_waves_run)
 
-__all__ = ["RUN_OUTPUTS", "render_run", "execute_run", "extract_run", "solve_linear_run", "aggregate", "make_figures",
+__all__ = ["RUN_OUTPUTS", "render_run", "execute_run", "extract_run", "solve_linear_run", "solve_linear_batch",
+           "aggregate", "make_figures",
            "run_point", "LINEAR_ROUNDOFF", "LINEAR_ENERGY_TOLERANCE"]
 
 log = logging.getLogger("grainsound")
@@ -277,6 +278,23 @@ def solve_linear_run(run_params: dict, packing_h5: Path, result: Path) -> None:
     log.info("linear %s: k̂=%.6g±%.2g α̂=%.6g±%.2g over x∈[%.4g, %.4g) (%d slabs), reliable=%s (%s); energy "
              "residual %.2e; %.3f s", run.run_id, f.k_hat, f.k_hat_err, f.alpha_hat, f.alpha_hat_err, f.fit_x_min,
              f.fit_x_max, f.n_slabs, fit.reliable, fit.reason, balance.relative_residual, response.solve_seconds)
+
+
+def solve_linear_batch(batch: dict, packing_h5: Path, results: list[Path]) -> None:
+    """``engine: linear``: every run of one packing in one process (rule ``solve_waves_linear``).
+
+    ``batch`` is :meth:`grainsound.waves.plan.LinearBatch.as_dict`; ``results`` holds one file per
+    run, in the batch's order, each in the run's own folder (checked: a mismatch would file one
+    run's result under another's name).  Each run is :func:`solve_linear_run`.
+    """
+    runs = batch["runs"]
+    if len(runs) != len(results):
+        raise ValueError(f"packing {batch['packing_id']}: {len(runs)} runs but {len(results)} result files")
+    for run, result in zip(runs, results):
+        if Path(result).parent.name != run["run_id"]:
+            raise ValueError(f"{result}: not the folder of run {run['run_id']}")
+    for run, result in zip(runs, results):
+        solve_linear_run(run, Path(packing_h5), Path(result))
 
 
 def aggregate(results: list[Path], summary: Path, timings: Path | None = None,

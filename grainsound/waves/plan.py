@@ -39,7 +39,8 @@ from grainsound.common.timestep import (DT_HAT_CEILING, DT_HAT_CEILING_CORRECTED
 
 __all__ = ["SYSTEM", "CONSUMES", "consumed_runs", "cost_jobs", "estimate_inputs", "ENGINES", "MODES", "complete_config", "expand", "check_config", "check_reused_packings",
            "packing_sweep", "check_against_packing", "targets", "result_files",
-           "run_results", "figure_runs", "figure_files", "absorber_damping",
+           "run_results", "figure_runs", "figure_files", "absorber_damping", "LinearBatch", "linear_batches",
+           "linear_batch_outputs",
            "PackingBounds", "packing_bounds", "WavesPlan", "plan_waves_run", "deck_variables",
            "prestress_residual", "AMPLITUDE_OVERLAP_FRACTION", "MIN_FIT_LENGTH", "WALL_SKIP"]
 
@@ -243,6 +244,57 @@ def run_results(config: dict) -> list[str]:
     """The per-run result files of the sweep, of its engine (what summary.csv is built from)."""
     pattern = layout.WAVES_LINEAR_RESULT if config.get("engine") == "linear" else layout.WAVES_RESULT
     return [pattern.format(name=config["name"], waves_id=run.run_id) for run in expand(config)]
+
+
+@dataclass(frozen=True)
+class LinearBatch:
+    """``engine: linear``: every run of one packing, solved in one job (rule ``solve_waves_linear``).
+
+    A solve takes milliseconds to a second; a Snakemake job per run would spend seconds starting
+    Python and importing the stack for each.  One job per packing pays that once per packing.
+
+    Attributes
+    ----------
+    packing_id : str
+        Run id of the packing the runs drive.
+    runs : tuple of WavesRun
+        Its runs, in :func:`expand` order.
+    """
+
+    packing_id: str
+    runs: tuple[WavesRun, ...]
+
+    @property
+    def run_id(self) -> str:
+        """The batch's id: its packing's (the rule's wildcard)."""
+        return self.packing_id
+
+    def as_dict(self) -> dict:
+        return {"packing_id": self.packing_id, "runs": [run.as_dict() for run in self.runs]}
+
+
+def linear_batches(config: dict) -> list[LinearBatch]:
+    """The runs of a waves sweep with ``engine: linear``, one batch per packing (none otherwise)."""
+    if config.get("engine") != "linear":
+        return []
+    by_packing: dict[str, list[WavesRun]] = {}
+    for run in expand(config):
+        by_packing.setdefault(run.packing_id, []).append(run)
+    return [LinearBatch(packing_id, tuple(runs)) for packing_id, runs in by_packing.items()]
+
+
+def linear_batch_outputs(config: dict, wildcard: str) -> list[str]:
+    """The result file of every run of one batch, as patterns in ``{name}`` and ``{<wildcard>}``
+    (the packing id): every packing of a sweep has the same (ω̂, γ̂) runs, and a run's id is its
+    packing's id followed by what names the point (:attr:`WavesRun.run_id`)."""
+    batches = linear_batches(config)
+    if not batches:
+        return []
+    suffixes = [run.run_id[len(batches[0].packing_id):] for run in batches[0].runs]
+    for batch in batches:
+        if [run.run_id for run in batch.runs] != [batch.packing_id + suffix for suffix in suffixes]:
+            raise ConfigError(f"packing {batch.packing_id}: its runs are not the sweep's (ω̂, γ̂) points")
+    return [layout.WAVES_LINEAR_RESULT.replace("{waves_id}", "{" + wildcard + "}" + suffix) for suffix in suffixes]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -565,9 +617,12 @@ def estimate_inputs(config: dict) -> list[str]:
 def cost_jobs(runs: list[WavesRun], config: dict, results_root) -> list[tuple[str, str, float, dict]]:
     """``(rule, job, work, disk work)`` of every job that computes ``runs`` (for
     :mod:`grainsound.common.cost`), planned on the sweep's packings: work is atom-steps (every grain
-    of the packing, walls too) for LAMMPS, grain-frames for extraction."""
+    of the packing, walls too) for LAMMPS, grain-frames for extraction; the linear engine's runs are
+    one job per packing (:func:`linear_batches`)."""
     out, loaded = [], {}
     for run in runs:
+        if run.engine == "linear":
+            continue
         if run.packing_id not in loaded:
             h5 = Path(results_root) / layout.PACKING_H5.format(name=packing_sweep(config), packing_id=run.packing_id)
             if not h5.exists():
@@ -576,13 +631,13 @@ def cost_jobs(runs: list[WavesRun], config: dict, results_root) -> list[tuple[st
             result = load_packing(h5)
             loaded[run.packing_id] = (packing_bounds(result), len(result.grains["diameters"]))
         bounds, atoms = loaded[run.packing_id]
-        if run.engine == "linear":
-            out.append(("solve_waves_linear", run.run_id, 0.0, {}))
-            continue
         plan = plan_waves_run(run, bounds)
         frames = (plan.n_steps - plan.sample_start) // plan.timestep.sample_every + 1
         out += [("render_waves_deck", run.run_id, 0.0, {}),
                 ("run_waves", run.run_id, float(atoms * plan.n_steps), {"run": (atoms * frames, atoms)}),
                 ("extract_waves", run.run_id, float(atoms * frames), {})]
+    wanted = {run.run_id for run in runs}
+    out += [("solve_waves_linear", batch.packing_id, 0.0, {}) for batch in linear_batches(config)
+            if any(run.run_id in wanted for run in batch.runs)]
     out += [("aggregate_waves", config["name"], 0.0, {}), ("waves_figures", config["name"], 0.0, {})]
     return out

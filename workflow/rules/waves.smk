@@ -109,24 +109,34 @@ rule extract_waves:
         "../../scripts/extract_waves.py"
 
 
-# engine: linear — the same runs from the frequency-domain solve of the packing (no deck, no LAMMPS)
-rule solve_waves_linear:
-    input:
-        packing_h5=WAVES_RUNS.path_of(layout.PACKING_H5, name=PACKING_SWEEP),
-    output:
-        result=layout.WAVES_LINEAR_RESULT,
-    params:
-        run=WAVES_RUNS.params,
-    log:
-        layout.rule_log("solve_waves_linear", "waves_id"),
-    benchmark:
-        layout.rule_benchmark("solve_waves_linear", "waves_id")
-    group:
-        "waves_run"
-    conda:
-        "../envs/grainsound.yaml"
-    script:
-        "../../scripts/solve_waves_linear.py"
+# engine: linear — the same runs from the frequency-domain solve of the packing (no deck, no LAMMPS),
+# every run of one packing in one job: a solve takes milliseconds to a second, a job's start-up seconds
+LINEAR_BATCHES = SpecTable(waves_system.linear_batches(config), "waves_packing")
+
+
+wildcard_constraints:
+    waves_packing=LINEAR_BATCHES.constraint,
+
+
+if LINEAR_BATCHES.by_id:
+
+    rule solve_waves_linear:
+        input:
+            packing_h5=LINEAR_BATCHES.path_of(layout.PACKING_H5, name=PACKING_SWEEP),
+        output:
+            results=waves_system.linear_batch_outputs(config, "waves_packing"),
+        params:
+            batch=LINEAR_BATCHES.params,
+        log:
+            layout.rule_log("solve_waves_linear", "waves_packing"),
+        benchmark:
+            layout.rule_benchmark("solve_waves_linear", "waves_packing")
+        group:
+            "waves_run"
+        conda:
+            "../envs/grainsound.yaml"
+        script:
+            "../../scripts/solve_waves_linear.py"
 
 
 rule aggregate_waves:
