@@ -1,7 +1,7 @@
 """Cost of the exact linear response: against LAMMPS for the same curve, and against channel length.
 
-    PYTHONPATH=. /work/main/.venv/bin/python scripts/benchmarks/lr_cost.py curve --split results/lrphys/attenuation_split.csv
-    PYTHONPATH=. /work/main/.venv/bin/python scripts/benchmarks/lr_cost.py length --copies 1 5 50 500
+    PYTHONPATH=. .venv/bin/python scripts/benchmarks/lr_cost.py curve --split results/lr_attenuation_split/attenuation_split.csv
+    PYTHONPATH=. .venv/bin/python scripts/benchmarks/lr_cost.py length --copies 1 5 50 500
 
 ``curve``: for the ω̂ of the attenuation-split curve (P̂, γ̂ chosen) on the same packing and the same
 replicated channels, the measured assembly + solve time against the *estimated* LAMMPS cost
@@ -32,7 +32,7 @@ from grainsound.common.timestep import plan_timestep
 from analysis.results import load_packing
 
 ROOT = Path(__file__).resolve().parents[2]
-DEFAULT_PACKING = ROOT / "results" / "lrphys" / "packings" / "d2_n2000_p0.01_s1" / "packing.h5"
+DEFAULT_PACKING = ROOT / "results" / "lr_packings" / "packings" / "d2_p0.01_s1" / "packing.h5"
 C_GUESS = 0.65
 
 
@@ -107,7 +107,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("mode", choices=["curve", "length"])
     parser.add_argument("--packing", type=Path, default=DEFAULT_PACKING)
-    parser.add_argument("--split", type=Path, default=ROOT / "results" / "lrphys" / "attenuation_split.csv")
+    parser.add_argument("--split", type=Path, default=ROOT / "results" / "lr_attenuation_split" / "attenuation_split.csv")
     parser.add_argument("--pressure", type=float, default=1e-2)
     parser.add_argument("--gamma", type=float, default=0.1)
     parser.add_argument("--atom-steps-per-second", type=float, default=8.6e6,

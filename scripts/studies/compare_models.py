@@ -5,7 +5,7 @@ Usage::
 
     compare_models.py [DATA.csv [FIGURE_STEM [C_WATER_M_S]]]
 
-Defaults: data/sediment/zhou2009_sandy_lf.csv, docs/figures/models_vs_data, 1500 m/s.
+Defaults: data/sediment/zhou2009_sandy_lf.csv, results/compare_models/models_vs_data, 1500 m/s.
 Fits (c0, f*) with :func:`analysis.fitting.fit_csv`, draws the Biot-Stoll, EDF, GS and
 VGS(lambda) presets of :mod:`analysis.continuum` (see docs/continuum.md) and writes
 FIGURE_STEM.png/.pdf; prints the fit and the model values at a few frequencies.
@@ -34,7 +34,7 @@ def main(argv: list[str]) -> int:
         print(__doc__, file=sys.stderr)
         return 2
     data = Path(argv[0]) if argv else ROOT / "data/sediment/zhou2009_sandy_lf.csv"
-    stem = Path(argv[1]) if len(argv) > 1 else ROOT / "docs/figures/models_vs_data"
+    stem = Path(argv[1]) if len(argv) > 1 else ROOT / "results/compare_models/models_vs_data"
     c_water = float(argv[2]) if len(argv) > 2 else 1500.0
     fit = fit_csv(data, c_water=c_water)
     save_figure(plot_models_vs_data(fit, data_label=data.name), stem)

@@ -6,28 +6,28 @@ Usage::
     PYTHONPATH=. .venv/bin/python scripts/studies/energy_balance.py [OUT_DIR]
 
 Runs each point through the pipeline (render → LAMMPS → extract) in OUT_DIR
-(default: a temporary folder) and prints the drive work, dashpot loss, energy
+(default: results/energy_balance) and prints the drive work, dashpot loss, energy
 change and the residual, absolute and relative (see :mod:`analysis.health`).
 """
 
 from __future__ import annotations
 
 import sys
-import tempfile
 from pathlib import Path
 
 from analysis.results import load_run
 from grainsound.chain.jobs import run_points
 from grainsound.chain.validation import validation_run
 
-TEMPLATE = Path(__file__).resolve().parents[2] / "lammps_inputs" / "chain.lmp"
+ROOT = Path(__file__).resolve().parents[2]
+TEMPLATE = ROOT / "lammps_inputs" / "chain.lmp"
 
 POINTS = [("continuous", 0.2, 0.1, 400), ("continuous", 0.5, 1.0, 400), ("continuous", 1.0, 10.0, 120),
           ("continuous", 0.5, 0.0, 200), ("pulse", 0.5, 0.1, 600), ("pulse", 1.0, 1.0, 400)]
 
 
 def main(argv: list[str]) -> int:
-    out = Path(argv[0]) if argv else Path(tempfile.mkdtemp(prefix="energy_balance-"))
+    out = Path(argv[0]) if argv else ROOT / "results" / "energy_balance"
     runs = [validation_run(w, g, mode=m, n_grains=n) for m, w, g, n in POINTS]
     results = run_points(runs, out, TEMPLATE)
     print(f"{'run':24s} {'W':>11s} {'D':>11s} {'ΔK+ΔŨ':>11s} {'residual':>10s} {'relative':>9s} ok")

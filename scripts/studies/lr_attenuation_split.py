@@ -1,7 +1,7 @@
 """Attenuation of the coherent wave split into viscous and scattering parts (issue 10, item 4).
 
-    PYTHONPATH=. /work/main/.venv/bin/python scripts/studies/lr_attenuation_split.py \
-        --packings results/lrphys/packings --pressures 1e-3 1e-2 1e-1 --seeds 1 2 3 4 5 6 7 8
+    PYTHONPATH=. .venv/bin/python scripts/studies/lr_attenuation_split.py \
+        --packings results/lr_packings/packings --pressures 1e-3 1e-2 1e-1 --seeds 1 2 3 4 5 6 7 8
 
 For every packing (2000 discs, one channel of length L0) and ω̂ the system is the packing followed
 by enough periodic copies to hold an absorbing layer of 3 wavelengths (``copies=``); the field is
@@ -12,7 +12,8 @@ jackknife errors over seeds.  α̂_scatt is the γ̂ → 0 limit of α̂_total(�
 from the two smallest positive γ̂ (0.03, 0.1); the direct γ̂ = 0 fit is reported next to it (above
 ω̂ ≈ 0.1 its coherent field sinks below the incoherent noise of 8 seeds).  α̂_visc = α̂(γ̂) − α̂_scatt,
 checked against k̂ω̂γ̂/2 (ratio ``visc_over_kwg2``) and for linearity in γ̂ at γ̂ = 1.  Writes a CSV and a JSON of
-the power-law fits under ``--out`` and the figure docs/figures/lr_attenuation_split.png.
+the power-law fits and the figure ``lr_attenuation_split.png`` under ``--out`` (default
+``results/lr_attenuation_split``).  The packings: ``config/lr_packings.yaml``.
 """
 
 from __future__ import annotations
@@ -37,20 +38,21 @@ C_GUESS = 0.65
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--packings", type=Path, default=ROOT / "results" / "lrphys" / "packings")
+    parser.add_argument("--packings", type=Path, default=ROOT / "results" / "lr_packings" / "packings")
     parser.add_argument("--pressures", type=float, nargs="+", default=[1e-3, 1e-2, 1e-1])
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4, 5, 6, 7, 8])
     parser.add_argument("--omegas", type=float, nargs="+", default=list(np.geomspace(0.03, 1.0, 10)))
     parser.add_argument("--gammas", type=float, nargs="+", default=[0.0, 0.03, 0.1, 1.0])
     parser.add_argument("--slab", type=float, default=2.0)
     parser.add_argument("--fit-max", type=float, default=0.35, help="largest ω̂ of the power-law fits")
-    parser.add_argument("--out", type=Path, default=ROOT / "results" / "lrphys")
-    parser.add_argument("--figure", type=Path, default=ROOT / "docs" / "figures" / "lr_attenuation_split.png")
+    parser.add_argument("--out", type=Path, default=ROOT / "results" / "lr_attenuation_split")
+    parser.add_argument("--figure", type=Path, default=None, help="default: OUT/lr_attenuation_split.png")
     args = parser.parse_args()
+    args.figure = args.figure or args.out / "lr_attenuation_split.png"
     rows, fits = [], {}
     start_all = time.perf_counter()
     for pressure in args.pressures:
-        packings = [load_packing(args.packings / f"d2_n2000_p{pressure:g}_s{s}" / "packing.h5") for s in args.seeds]
+        packings = [load_packing(args.packings / f"d2_p{pressure:g}_s{s}" / "packing.h5") for s in args.seeds]
         systems: dict[tuple[int, int], LinearSystem] = {}
         window = min(p.box_lengths[0] for p in packings) - 9.0
         edges = np.arange(3.0, 3.0 + window + 1e-9, args.slab)

@@ -1,13 +1,14 @@
 """ω* against pressure: the boson peak of D(ω̂)/ω̂ and the excess coordination ΔZ (issue 10, item 4).
 
-    PYTHONPATH=. /work/main/.venv/bin/python scripts/studies/lr_boson_peak.py --seeds 1 2 --split results/lrphys/attenuation_split.csv
+    PYTHONPATH=. .venv/bin/python scripts/studies/lr_boson_peak.py --seeds 1 2 --split results/lr_attenuation_split/attenuation_split.csv
 
 For each 2D packing (fully periodic, as jammed; rattlers removed) every normal mode is computed
 (dense eigensolve, :func:`analysis.linear_response.normal_modes`), ω̂* is the maximum of the reduced
 DOS (:func:`analysis.lr_physics.boson_peak_frequency`) and ΔZ = Z − 4 of the backbone.  The old
 criterion (:func:`analysis.linear_response.debye_departure_frequency`, cumulative count twice the
 Debye count from c_L, c_T) is printed next to it.  With ``--split`` the figure also marks ω̂* on the
-α̂(ω̂), ĉ(ω̂) curves of ``scripts/studies/lr_attenuation_split.py``.  Figure: docs/figures/lr_boson_peak.png.
+α̂(ω̂), ĉ(ω̂) curves of ``scripts/studies/lr_attenuation_split.py``.  Writes under ``--out`` (default
+``results/lr_boson_peak``) the modes, ``boson_peak.csv``/``.json`` and ``lr_boson_peak.png``.
 """
 
 from __future__ import annotations
@@ -31,18 +32,19 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--packings", type=Path, default=ROOT / "results" / "lrphys" / "packings")
+    parser.add_argument("--packings", type=Path, default=ROOT / "results" / "lr_packings" / "packings")
     parser.add_argument("--pressures", type=float, nargs="+", default=[1e-3, 1e-2, 1e-1])
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--split", type=Path, default=None, help="attenuation_split.csv to mark ω̂* on")
-    parser.add_argument("--out", type=Path, default=ROOT / "results" / "lrphys")
-    parser.add_argument("--figure", type=Path, default=ROOT / "docs" / "figures" / "lr_boson_peak.png")
+    parser.add_argument("--out", type=Path, default=ROOT / "results" / "lr_boson_peak")
+    parser.add_argument("--figure", type=Path, default=None, help="default: OUT/lr_boson_peak.png")
     args = parser.parse_args()
+    args.figure = args.figure or args.out / "lr_boson_peak.png"
     rows, spectra = [], {}
     args.out.mkdir(parents=True, exist_ok=True)
     for pressure in args.pressures:
         for seed in args.seeds:
-            packing = load_packing(args.packings / f"d2_n2000_p{pressure:g}_s{seed}" / "packing.h5")
+            packing = load_packing(args.packings / f"d2_p{pressure:g}_s{seed}" / "packing.h5")
             system = LinearSystem.from_packing(packing, periodic=[True, True])
             start = time.perf_counter()
             modes = normal_modes(system)

@@ -1,6 +1,6 @@
 """The thesis's Table 2.1 cases at their real γ̂ and ω̂ on 2D packings, in SI units (issue 10, item 4).
 
-    PYTHONPATH=. /work/main/.venv/bin/python scripts/studies/lr_table21.py --seed 1 --ratios 0.1 0.3 1 3 10
+    PYTHONPATH=. .venv/bin/python scripts/studies/lr_table21.py --seed 1 --ratios 0.1 0.3 1 3 10
 
 For each case (γ̂ = γ/√(κm) ≈ 39 and ≈ 552), pressure and f/f* the drive is ω̂ = (f/f*)/γ̂ (since
 ω̂γ̂ = f/f*).  The channel is the packing replicated along x (``copies=``) until it holds the fit
@@ -8,7 +8,8 @@ window, min(λ, 3 decay lengths), and an absorbing layer of min(2λ, 5 decay len
 decay length from the 1D continuum estimate q = (ω̂/ĉ)/√(1 − iω̂γ̂), ĉ = 0.65.  The slab fit
 (:func:`analysis.waves.fit_slabs`, coherent, slabs of λ/200) gives k̂, α̂ per d_small; these are
 mapped to SI with :func:`analysis.lr_physics.physical_case` (c, c/c_w, dB/m).  The wall time of every
-assembly and solve is recorded.  Writes results/lrphys/table21.csv and docs/figures/lr_table21.png.
+assembly and solve is recorded.  Writes ``table21.csv`` and ``lr_table21.png`` under ``--out`` (default
+``results/lr_table21``).
 """
 
 from __future__ import annotations
@@ -33,20 +34,21 @@ C_GUESS = 0.65
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--packings", type=Path, default=ROOT / "results" / "lrphys" / "packings")
+    parser.add_argument("--packings", type=Path, default=ROOT / "results" / "lr_packings" / "packings")
     parser.add_argument("--pressures", type=float, nargs="+", default=[1e-3, 1e-2, 1e-1])
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--ratios", type=float, nargs="+", default=[0.1, 0.3, 1.0, 3.0, 10.0], help="f/f*")
     parser.add_argument("--cases", nargs="+", default=["case 1", "case 2"])
-    parser.add_argument("--out", type=Path, default=ROOT / "results" / "lrphys")
-    parser.add_argument("--figure", type=Path, default=ROOT / "docs" / "figures" / "lr_table21.png")
+    parser.add_argument("--out", type=Path, default=ROOT / "results" / "lr_table21")
+    parser.add_argument("--figure", type=Path, default=None, help="default: OUT/lr_table21.png")
     args = parser.parse_args()
+    args.figure = args.figure or args.out / "lr_table21.png"
     rows = []
     for case in args.cases:
         chain = PhysicalChain(**TABLE_2_1[case])
         gamma = chain.gamma_hat
         for pressure in args.pressures:
-            packing = load_packing(args.packings / f"d2_n2000_p{pressure:g}_s{args.seed}" / "packing.h5")
+            packing = load_packing(args.packings / f"d2_p{pressure:g}_s{args.seed}" / "packing.h5")
             base = float(packing.box_lengths[0])
             for ratio in args.ratios:
                 omega = ratio / gamma

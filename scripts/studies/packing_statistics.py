@@ -1,11 +1,11 @@
 """Jamming statistics of grainsound packings against the literature (docs/packings.md).
 
 Builds 2D and 3D packings (N grains, several seeds, P̂ from 1e-4 to 1e-1) through the real
-protocol and writes
+protocol and writes, under ``--out`` (default ``results/packing_statistics``),
 
-    docs/figures/packing_statistics.csv          one row per packing (packings.csv columns)
-    docs/figures/packing_statistics_summary.csv  per dimension and pressure: means and spreads
-    docs/figures/packing_statistics.png/.pdf     φ, Z_nr − 2D and P̂ vs target
+    packing_statistics.csv          one row per packing (packings.csv columns)
+    packing_statistics_summary.csv  per dimension and pressure: means and spreads
+    packing_statistics.png/.pdf     φ, Z_nr − 2D and P̂ vs target
 
 and prints the fitted jamming scalings (analysis.packing.jamming_scaling) and the mapping of
 the thesis's rms-overlap "pressure" to P̂.
@@ -55,7 +55,7 @@ def main() -> None:
     parser.add_argument("--n-grains", type=int, default=1024)
     parser.add_argument("--seeds", type=int, default=4)
     parser.add_argument("--workers", type=int, default=1)
-    parser.add_argument("--out", type=Path, default=ROOT / "docs" / "figures")
+    parser.add_argument("--out", type=Path, default=ROOT / "results" / "packing_statistics")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:

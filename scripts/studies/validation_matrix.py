@@ -1,8 +1,9 @@
 """Run issue 2's validation matrix and draw the continuum-vs-lattice comparison for the README.
 
-    .venv/bin/python scripts/studies/validation_matrix.py [--out docs/figures] [--workdir /tmp/gs-matrix]
+    .venv/bin/python scripts/studies/validation_matrix.py [--out DIR] [--workdir DIR]
 
-Writes ``validation_matrix.csv`` (one row per run: measured, lattice, continuum,
+Writes under ``--out`` (default ``results/validation_matrix``; the runs under ``--workdir``, default
+``results/validation_matrix/runs``) ``validation_matrix.csv`` (one row per run: measured, lattice, continuum,
 time-discrete values, timings) and ``continuum_vs_lattice.{png,pdf}``.
 """
 
@@ -20,13 +21,14 @@ from analysis.theory import q_hat_continuum, q_hat_lattice
 from grainsound.chain.jobs import run_points
 from grainsound.chain.validation import CONTINUOUS_MATRIX, PULSE_MATRIX, validation_run
 
-TEMPLATE = Path(__file__).resolve().parents[2] / "lammps_inputs" / "chain.lmp"
+ROOT = Path(__file__).resolve().parents[2]
+TEMPLATE = ROOT / "lammps_inputs" / "chain.lmp"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="docs/figures")
-    parser.add_argument("--workdir", default="/tmp/grainsound-matrix")
+    parser.add_argument("--out", default=ROOT / "results" / "validation_matrix")
+    parser.add_argument("--workdir", default=ROOT / "results" / "validation_matrix" / "runs")
     args = parser.parse_args()
     out, work = Path(args.out), Path(args.workdir)
     out.mkdir(parents=True, exist_ok=True)

@@ -1,6 +1,6 @@
 """Thesis Fig. 5.1 and its low-frequency envelope: what sets it, with controlled changes.
 
-    PYTHONPATH=$PWD .venv/bin/python scripts/studies/waves_envelope.py [--work /tmp/envelope]
+    PYTHONPATH=$PWD .venv/bin/python scripts/studies/waves_envelope.py [--work DIR]
 
 1. Builds one 2D packing in the thesis geometry (W = 10; ``--n-grains`` discs, P̂ = ``--pressure``).
 2. The thesis's set-up in LAMMPS: ``lammps_inputs/waves.lmp`` rendered with the drive's ramp 0 (the
@@ -13,7 +13,8 @@
 4. Controlled changes with that integrator (ramp length, absorber on/off, γ̂, ω̂, channel length ×2)
    and the closed channel's normal modes (:func:`analysis.grain_motion.channel_modes`): the spectral
    lines of the grain motion against the cavity's longitudinal modes nπc/L.
-Writes ``docs/figures/waves_envelope*.png`` (Fig. 5.1 from LAMMPS; spectra) and ``waves_envelope.csv``.
+Writes ``waves_envelope*.png`` (Fig. 5.1 from LAMMPS; spectra), ``waves_envelope.csv`` and ``.json`` under
+``--figures`` (default: ``--work``, itself ``results/waves_envelope``).
 """
 
 from __future__ import annotations
@@ -114,7 +115,7 @@ def _line_table(name, motion, system, cavity, probes_depth, t_min, omega_hat, st
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--work", type=Path, default=ROOT / "results" / "envelope")
+    parser.add_argument("--work", type=Path, default=ROOT / "results" / "waves_envelope")
     parser.add_argument("--n-grains", type=int, default=2000)
     parser.add_argument("--pressure", type=float, default=0.01)
     parser.add_argument("--seed", type=int, default=1)
@@ -122,8 +123,9 @@ def main() -> None:
     parser.add_argument("--gamma", type=float, default=0.1)
     parser.add_argument("--periods", type=int, default=300)
     parser.add_argument("--skip-lammps", action="store_true")
-    parser.add_argument("--figures", type=Path, default=ROOT / "docs" / "figures")
+    parser.add_argument("--figures", type=Path, default=None, help="default: the --work folder")
     args = parser.parse_args()
+    args.figures = args.figures or args.work
 
     spec = PackingRun(name="envelope", dimension=2, n_grains=args.n_grains, pressure_target=args.pressure,
                       seed=args.seed, width_factor=10.0)

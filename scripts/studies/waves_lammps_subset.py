@@ -7,7 +7,8 @@ through the real jobs (render → run → extract, :func:`grainsound.waves.jobs.
 campaign's packing, with the config's drive and absorber; then the same run's linear solutions,
 continuous time (what ``engine: linear`` reports) and time-discrete at the run's Δt̂ (the exact model
 of the deck), fitted by the pipeline's :func:`analysis.waves.fit_field` with the same window rules.
-Writes ``--out`` and prints the table of docs/waves.md.
+The LAMMPS runs go to ``results/waves_lammps_subset/<config name>/runs/``; writes ``--out`` (default
+``results/waves_lammps_subset/lammps_subset.csv``) and prints the table of docs/waves.md.
 """
 
 from __future__ import annotations
@@ -48,25 +49,26 @@ def main() -> None:
     parser.add_argument("--config", type=Path, default=ROOT / "config" / "thesis_2d_subset.yaml")
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--points", type=str, nargs="+", default=["0.5:1", "1:0.3"], help="omega:gamma")
-    parser.add_argument("--out", type=Path, default=ROOT / "results" / "thesis_2d_subset" / "lammps_subset.csv")
+    parser.add_argument("--out", type=Path, default=ROOT / "results" / "waves_lammps_subset" / "lammps_subset.csv")
     args = parser.parse_args()
     raw = yaml.safe_load(args.config.read_text())
     raw["engine"] = "lammps"
     raw["sweep"]["seed"] = [args.seed]
     config = validate_config(raw)
     points = {tuple(float(v) for v in p.split(":")) for p in args.points}
-    base = ROOT / "results" / config["name"]
+    base = ROOT / "results" / config["name"]  # the campaign's packings (read only)
+    runs = ROOT / "results" / "waves_lammps_subset" / config["name"] / "runs"
     rows = []
     for run in expand(config):
         if (run.omega_hat, run.gamma_hat) not in points:
             continue
         folder = base / "packings" / run.packing_id
         start = time.perf_counter()
-        done = base / "lammps_subset" / run.run_id / "result.h5"
+        done = runs / run.run_id / "result.h5"
         if done.exists():  # rerun the comparison only
             result = load_waves_run(done)
         else:
-            result = load_waves_run(run_point(run, base / "lammps_subset" / run.run_id,
+            result = load_waves_run(run_point(run, runs / run.run_id,
                                               ROOT / "lammps_inputs" / "waves.lmp", folder / "packing.h5",
                                               folder / "packing.data"))
         wall = float(result.run.get("wall_seconds", time.perf_counter() - start))

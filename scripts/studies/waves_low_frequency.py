@@ -43,7 +43,7 @@ def main() -> None:
     parser.add_argument("--window-wavelengths", type=float, default=4.0)
     parser.add_argument("--layer-wavelengths", type=float, default=3.0)
     parser.add_argument("--modes", type=int, default=40, help="lowest modes for the plane-wave c_L (0: skip)")
-    parser.add_argument("--out", type=Path, default=ROOT / "results" / "thesis_2d_subset" / "low_frequency.csv")
+    parser.add_argument("--out", type=Path, default=ROOT / "results" / "waves_low_frequency" / "low_frequency.csv")
     args = parser.parse_args()
     rows = []
     start_all = time.perf_counter()

@@ -2,9 +2,10 @@
 exact time-discrete chain q̂_Verlet(ω̂, γ̂, Δt̂) (docs/waves.md).
 
     PYTHONPATH=. .venv/bin/python scripts/studies/waves_validation.py [folder]
+
+The runs go to ``folder`` (default ``results/waves_validation``).
 """
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -13,9 +14,10 @@ from grainsound.packing.lattice import write_square_lattice
 from grainsound.waves.spec import WavesRun
 from grainsound.waves.jobs import run_point
 
-TEMPLATE = Path(__file__).resolve().parents[2] / "lammps_inputs" / "waves.lmp"
+ROOT = Path(__file__).resolve().parents[2]
+TEMPLATE = ROOT / "lammps_inputs" / "waves.lmp"
 CASES = [(1.0, 1.0, 0.0), (1.2, 0.3, 0.0), (1.0, 1.0, 20.0), (0.5, 2.0, 30.0)]
-base = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(tempfile.mkdtemp())
+base = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "results" / "waves_validation"
 print("omega_hat gamma_hat absorber dt_hat n_steps wall_s n_slabs fit_x k_rel_err alpha_rel_err k_stderr/k reliable")
 for w, g, absorber in CASES:
     folder = base / f"w{w:g}_g{g:g}_a{absorber:g}"
