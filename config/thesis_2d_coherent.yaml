@@ -1,0 +1,31 @@
+# The linear-engine half of config/thesis_2d.yaml with coherent slabs (waves.slab_average), on the
+# same 15 packings (packings_from: thesis_2d; build them first with the thesis_2d command below):
+#   snakemake --cores 2 --configfile config/thesis_2d.yaml --config engine=linear
+#   snakemake --cores 2 --configfile config/thesis_2d_coherent.yaml
+# Measured (docs/waves.md, "Campaign"): 405 solves in 153 s in one process.
+name: thesis_2d_coherent
+packings_from: thesis_2d    # the packings of config/thesis_2d.yaml (reused, identity checked)
+system: waves
+engine: linear
+dimension: 2
+n_grains: 10000
+packing:
+  width_factor: 10
+drive:
+  mode: continuous
+  amplitude: 1.0e-6     # 2A well below 10 % of the mean overlap at P̂ = 1e-3 (~1e-3 d)
+  ramp_periods: 2
+  lockin_periods: 4
+  samples_per_period: 32
+timestep:
+  tolerance: 1.0e-2
+waves:
+  absorber_length: 60.0
+  absorber_strength: 1.0
+  slab_width: 1.0
+  slab_average: coherent  # the cross-section mean per slab (docs/waves.md)
+sweep:
+  pressure: [0.1, 0.01, 0.001]
+  seed: [1, 2, 3, 4, 5]
+  omega_hat: [0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.4, 2.0]
+  gamma_hat: [0.1, 0.3, 1.0]
