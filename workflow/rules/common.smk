@@ -7,7 +7,7 @@ from pathlib import Path
 from analysis import layout
 from grainsound.common.config import ConfigError, load_schema, validate_config
 from grainsound.common.execution import LammpsJobs
-from grainsound.common.results_guard import quarantine_incomplete
+from grainsound.common.results_guard import quarantine_incomplete, release_stale_lock
 from grainsound.common.registry import SYSTEMS, SpecTable, get_system, runs_to_build
 
 try:
@@ -39,3 +39,9 @@ if getattr(workflow, "is_main_process", True):
     for _moved in quarantine_incomplete(SYSTEM.result_files(config)):
         print(f"grainsound: {_moved.name[:-len('.corrupt')]} of {_moved.parent.name} is incomplete or corrupted; "
               f"moved to {_moved} and rebuilt", file=sys.stderr)
+
+# A Snakemake killed with SIGKILL leaves its directory lock: released when it was taken on this host
+# and no Snakemake runs here any more, so that the bare command resumes (grainsound.common.results_guard).
+if getattr(workflow, "is_main_process", True):
+    if release_stale_lock(Path.cwd()):
+        print("grainsound: released the lock a killed Snakemake left in .snakemake/locks", file=sys.stderr)
