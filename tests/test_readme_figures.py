@@ -1,4 +1,5 @@
-"""The documentation's figures have one documented producer each, and studies write under results/.
+"""The documentation's figures have one documented producer each, studies write under results/, and
+config/README.md describes every shipped config.
 
 ``scripts/studies/readme_figures.py`` knows which study or sweep makes every file that README.md and
 docs/*.md show from docs/figures; these tests keep that table complete and its copying honest, without
@@ -93,3 +94,11 @@ def test_no_study_benchmark_or_tool_writes_into_docs_by_default():
                  for p in sorted((PROJECT / "scripts" / folder).glob("*.py"))
                  if p != SCRIPT and pattern.search(p.read_text())]
     assert not offenders, offenders
+
+
+def test_config_readme_describes_every_shipped_config():
+    text = (PROJECT / "config" / "README.md").read_text()
+    rows = {m.group(1): m.group(2) for m in re.finditer(r"^\| `([a-z0-9_]+\.yaml)` \| ([a-z ]+) \|", text, re.M)}
+    shipped = {p.name for p in (PROJECT / "config").glob("*.yaml")}
+    assert set(rows) == shipped
+    assert set(rows.values()) <= {"demo", "test case", "campaign", "input"}
