@@ -1,8 +1,9 @@
 """Run the validation matrix and draw the continuum-vs-lattice comparison for README, 'What is validated (1D chain)'.
 
-    .venv/bin/python scripts/studies/validation_matrix.py [--out docs/figures] [--workdir results/validation_matrix]
+    .venv/bin/python scripts/studies/validation_matrix.py [--out DIR] [--workdir DIR]
 
-Writes ``validation_matrix.csv`` (one row per run: measured, lattice, continuum,
+Writes under ``--out`` (default ``results/validation_matrix``; the runs under ``--workdir``, default
+``results/validation_matrix/runs``) ``validation_matrix.csv`` (one row per run: measured, lattice, continuum,
 time-discrete values, timings) and ``continuum_vs_lattice.{png,pdf}``.
 """
 
@@ -26,8 +27,8 @@ TEMPLATE = ROOT / "lammps_inputs" / "chain.lmp"
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="docs/figures")
-    parser.add_argument("--workdir", type=Path, default=ROOT / "results" / "validation_matrix")
+    parser.add_argument("--out", default=ROOT / "results" / "validation_matrix")
+    parser.add_argument("--workdir", default=ROOT / "results" / "validation_matrix" / "runs")
     args = parser.parse_args()
     out, work = Path(args.out), Path(args.workdir)
     out.mkdir(parents=True, exist_ok=True)

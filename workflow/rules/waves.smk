@@ -103,24 +103,34 @@ rule extract_waves:
         "../../scripts/extract_waves.py"
 
 
-# engine: linear — the same runs from the frequency-domain solve of the packing (no deck, no LAMMPS)
-rule solve_waves_linear:
-    input:
-        packing_h5=PACKING_H5_OF_RUN,
-    output:
-        result=WAVES_RUN.file(layout.LINEAR_H5),
-    params:
-        run=WAVES_RUNS.params,
-    log:
-        script=WAVES_RUN.log("solve_waves_linear"),
-    benchmark:
-        WAVES_RUN.benchmark("solve_waves_linear")
-    group:
-        "waves_run"
-    conda:
-        "../envs/grainsound.yaml"
-    script:
-        "../../scripts/solve_waves_linear.py"
+# engine: linear — the same runs from the frequency-domain solve of the packing (no deck, no LAMMPS),
+# every run of one packing in one job: a solve takes milliseconds to a second, a job's start-up seconds
+LINEAR_BATCHES = SpecTable(waves_system.linear_batches(config), "waves_packing")
+
+
+wildcard_constraints:
+    waves_packing=LINEAR_BATCHES.constraint,
+
+
+if LINEAR_BATCHES.by_id:
+
+    rule solve_waves_linear:
+        input:
+            packing_h5=LINEAR_BATCHES.path_of(layout.PACKING_RUN.file(layout.PACKING_H5), name=PACKING_SWEEP),
+        output:
+            results=waves_system.linear_batch_outputs(config, "waves_packing"),
+        params:
+            batch=LINEAR_BATCHES.params,
+        log:
+            script=layout.rule_log("solve_waves_linear", "waves_packing"),
+        benchmark:
+            layout.rule_benchmark("solve_waves_linear", "waves_packing")
+        group:
+            "waves_run"
+        conda:
+            "../envs/grainsound.yaml"
+        script:
+            "../../scripts/solve_waves_linear.py"
 
 
 rule waves_figures:
