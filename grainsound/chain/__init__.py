@@ -6,7 +6,8 @@
 the system interface the registry needs.
 """
 
-from grainsound.chain.plan import (CONSUMES, SYSTEM, check_config, cost_jobs, expand, result_files, targets)
+from grainsound.chain.plan import CONSUMES, SYSTEM, check_config, cost_jobs, expand, result_files, targets
 from grainsound.chain.summary import SUMMARY_OUTPUTS, aggregate, summary_inputs
 
-__all__ = ["CONSUMES", "SUMMARY_OUTPUTS", "SYSTEM", "aggregate", "check_config", "cost_jobs", "expand", "result_files", "summary_inputs", "targets"]
+__all__ = ["CONSUMES", "SUMMARY_OUTPUTS", "SYSTEM", "aggregate", "check_config", "cost_jobs", "expand",
+           "result_files", "summary_inputs", "targets"]

@@ -6,7 +6,9 @@ the linear system of a packing), ``lattice`` (ordered reference packings), ``job
 and ``summary`` (``packings.csv``).  The package exposes the system interface the registry needs.
 """
 
-from grainsound.packing.plan import (CONSUMES, SYSTEM, check_config, complete_config, cost_jobs, expand, result_files, targets)
+from grainsound.packing.plan import (CONSUMES, SYSTEM, check_config, complete_config, cost_jobs, expand,
+                                     result_files, targets)
 from grainsound.packing.summary import SUMMARY_OUTPUTS, aggregate, summary_inputs
 
-__all__ = ["CONSUMES", "SUMMARY_OUTPUTS", "SYSTEM", "aggregate", "check_config", "complete_config", "cost_jobs", "expand", "result_files", "summary_inputs", "targets"]
+__all__ = ["CONSUMES", "SUMMARY_OUTPUTS", "SYSTEM", "aggregate", "check_config", "complete_config", "cost_jobs",
+           "expand", "result_files", "summary_inputs", "targets"]
