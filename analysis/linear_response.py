@@ -70,8 +70,8 @@ from scipy.spatial import cKDTree
 from analysis.packing import CONTACT_OVERLAP_FRACTION, ContactNetwork
 
 __all__ = ["NETWORKS", "bonded_pairs", "find_contacts", "stiffness_matrix", "dashpot_matrix", "anchored_rattlers", "LinearSystem",
-           "chain_system", "time_discrete_factors", "AbsorbingLayer", "layer_reflection_estimate",
-           "DrivenResponse", "driven_response", "EnergyBalance", "energy_balance", "power_beyond", "LayerReflection",
+           "chain_system", "time_discrete_factors", "complex_frequency", "AbsorbingLayer", "layer_reflection_estimate",
+           "DrivenResponse", "driven_response", "undamped_equivalent", "EnergyBalance", "energy_balance", "power_beyond", "LayerReflection",
            "layer_reflection", "StandingWaveFit", "standing_wave_fit", "NormalModes", "normal_modes",
            "DensityOfStates", "density_of_states", "plane_wave_speeds", "debye_prefactor",
            "debye_departure_frequency"]
@@ -397,6 +397,38 @@ def time_discrete_factors(omega_hat: float, dt_hat: float | None) -> tuple[float
     return big_omega**2, complex(2.0 * math.sin(w * dt / 2.0) ** 2, -math.sin(w * dt)) / dt
 
 
+def complex_frequency(omega_hat: float, gamma_hat: float, kappa: float = 1.0,
+                      dt_hat: float | None = None) -> complex:
+    """Ω̂ at which the undamped bonded network responds as the damped one does at (ω̂, γ̂).
+
+    Without pre-stress every contact block of K is κ n nᵀ and every block of C is γ n nᵀ, so
+    C = (γ/κ) K and
+
+        K − iω̂ C − ω̂² M = (1 − iω̂γ̂/κ) (K − Ω̂² M),      Ω̂² = ω̂² / (1 − iω̂γ̂/κ).
+
+    The wall drive's right-hand side −A_fw û_w carries the same factor (M is diagonal, so its
+    bulk–wall block is (1 − iω̂γ̂/κ) K_fw), hence the bulk response at (ω̂, γ̂) *is* the undamped
+    response at the complex frequency Ω̂, exactly (:func:`undamped_equivalent`).  The contact
+    network's pre-stress term −(f/r)(I − n nᵀ) is in K but not in C, which breaks the factorisation
+    by O(f/(κr)) ~ O(δ/d): the pre-stress deviation (:mod:`analysis.budget`).  Principal root:
+    Re Ω̂ > 0 and 0 ≤ arg Ω̂ < π/4, i.e. Im Ω̂ ≥ 0 (e^{−iΩ̂t} grows in time, so the steady field at
+    fixed drive decays in space).
+
+    Parameters
+    ----------
+    omega_hat, gamma_hat : float
+        ω̂ = ω√(m/κ) and γ̂ = γ/√(κm) of the damped system.
+    kappa : float
+        κ in the system's units (1 in reduced units).
+    dt_hat : float, optional
+        Velocity-Verlet timestep: then (K + ŝ C − Ω̂_d² M) = (1 + ŝγ̂/κ)(K − Ω̂² M) with the
+        factors of :func:`time_discrete_factors`, Ω̂² = Ω̂_d²/(1 + ŝγ̂/κ); Ω̂ is then the
+        frequency whose *continuous-time* undamped response equals the time-discrete damped one.
+    """
+    omega2, s = time_discrete_factors(omega_hat, dt_hat)
+    return complex(np.sqrt(omega2 / (1.0 + s * gamma_hat / kappa)))
+
+
 @dataclass(frozen=True)
 class AbsorbingLayer:
     """Graded viscous damping to ground on the bulk grains in front of the right wall.
@@ -478,6 +510,7 @@ class DrivenResponse:
     Attributes
     ----------
     omega_hat, gamma_hat : float
+        The drive's ω̂ and the dashpots' γ̂; complex Ω̂ and γ̂ = 0 for :func:`undamped_equivalent`.
     dt_hat : float or None
         Timestep of the time-discrete (velocity Verlet) variant; None: continuous time.
     displacement : (N, D) complex array
@@ -485,7 +518,7 @@ class DrivenResponse:
         The left wall moves with unit amplitude along x.
     eta : (N,) array
         Absorbing-layer viscous coefficient η_i of each grain (0 outside the layer), κ-units
-        √(κm)·ν.
+        √(κm)·ν (complex, η Ω̂/ω̂, for :func:`undamped_equivalent`).
     solved : (N,) bool array
         Grains whose dofs were unknowns of the solve (bulk grains with contacts).
     residual : float
@@ -538,21 +571,62 @@ def driven_response(system: LinearSystem, omega_hat: float, gamma_hat: float,
         component), e.g. the piecewise-constant ``fix viscous`` slabs of a LAMMPS deck's absorber.
     """
     start = time.perf_counter()
-    dim, n = system.dimension, system.n_grains
-    x = system.positions[:, 0]
+    eta = _layer_damping(system, layer, eta)
+    omega2, s = time_discrete_factors(omega_hat, dt_hat)
+    return _steady_state(system, omega2, s, gamma_hat * system.dashpot + sp.diags(np.repeat(eta, system.dimension)),
+                         float(omega_hat), float(gamma_hat), dt_hat, eta, start)
+
+
+def undamped_equivalent(system: LinearSystem, omega_hat: float, gamma_hat: float,
+                        layer: AbsorbingLayer | None = None, eta: np.ndarray | None = None,
+                        dt_hat: float | None = None) -> DrivenResponse:
+    """The undamped (γ̂ = 0) steady state at the complex frequency Ω̂ = :func:`complex_frequency`.
+
+    Solves (K − iΩ̂ diag(η') − Ω̂² M) û = f̂ with the same wall drive as :func:`driven_response`.
+    For a bonded network (no pre-stress, C = (γ/κ) K) this equals ``driven_response(system,
+    omega_hat, gamma_hat, layer, eta=eta)`` exactly.  The absorbing layer's viscous term does not
+    factor like the dashpots (diag(η) is not ∝ K): dividing −iω̂η by (1 − iω̂γ̂/κ) gives
+    −iΩ̂ (ηΩ̂/ω̂), so the layer is carried over as η' = η Ω̂/ω̂ (its damping per radian, ν/ω̂, is
+    kept); an undamped solve with the layer's own η at Ω̂ is a different system.
+
+    With ``dt_hat`` the damped system is the time-discrete one (K + ŝ C_tot − Ω̂_d² M) and the
+    undamped equivalent is still solved in continuous time, at Ω̂ = ``complex_frequency(..., dt_hat)``
+    with η' = η ŝ / ((1 + ŝγ̂/κ)(−iΩ̂)) (which is η Ω̂/ω̂ for ŝ = −iω̂).
+
+    On the contact network (pre-stress) the result differs from the damped solve by the pre-stress
+    deviation.  ``DrivenResponse.omega_hat`` is the complex Ω̂, ``gamma_hat`` 0, ``dt_hat`` None;
+    ``eta`` holds the complex η'.
+    """
+    start = time.perf_counter()
+    big_omega = complex_frequency(omega_hat, gamma_hat, system.kappa, dt_hat)
+    _, s = time_discrete_factors(omega_hat, dt_hat)
+    mapped = _layer_damping(system, layer, eta) * (s / ((1.0 + s * gamma_hat / system.kappa) * (-1j * big_omega)))
+    return _steady_state(system, big_omega**2, -1j * big_omega, sp.diags(np.repeat(mapped, system.dimension)),
+                         big_omega, 0.0, None, mapped, start)
+
+
+def _layer_damping(system: LinearSystem, layer: AbsorbingLayer | None, eta: np.ndarray | None) -> np.ndarray:
+    """Per-grain viscous coefficient η_i (real, ≥ 0) from ``layer`` on the bulk grains, or ``eta`` as given."""
+    n = system.n_grains
     if eta is not None and layer is not None:
         raise ValueError("give either an absorbing layer or per-grain eta, not both")
     if eta is not None:
         eta = np.asarray(eta, dtype=float).copy()
         if eta.shape != (n,) or not np.all(np.isfinite(eta)) or (eta < 0).any():
             raise ValueError(f"eta must be {n} finite non-negative values")
-    else:
-        eta = np.zeros(n)
+        return eta
+    eta = np.zeros(n)
     if layer is not None:
         bulk = system.walls == 0
-        eta[bulk] = system.masses[bulk] * layer.rate(x[bulk])
-    omega2, s = time_discrete_factors(omega_hat, dt_hat)
-    damping = gamma_hat * system.dashpot + sp.diags(np.repeat(eta, dim))
+        eta[bulk] = system.masses[bulk] * layer.rate(system.positions[bulk, 0])
+    return eta
+
+
+def _steady_state(system: LinearSystem, omega2: complex, s: complex, damping: sp.spmatrix, omega_hat, gamma_hat: float,
+                  dt_hat: float | None, eta: np.ndarray, start: float) -> DrivenResponse:
+    """Solve (K + s·damping − ω̂² M) û = f̂ with the walls prescribed (see :func:`driven_response`)."""
+    dim, n = system.dimension, system.n_grains
+    x = system.positions[:, 0]
     matrix = (system.stiffness.astype(complex) + s * damping - omega2 * sp.diags(system.mass_dofs)).tocsr()
 
     solved = (system.walls == 0) & ~system.isolated
@@ -573,7 +647,7 @@ def driven_response(system: LinearSystem, omega_hat: float, gamma_hat: float,
     u[free] = u_free
     norm = np.linalg.norm(rhs)
     residual = float(np.linalg.norm(a_ff @ u_free - rhs) / norm) if norm > 0 else 0.0
-    return DrivenResponse(omega_hat=float(omega_hat), gamma_hat=float(gamma_hat), dt_hat=dt_hat,
+    return DrivenResponse(omega_hat=omega_hat, gamma_hat=gamma_hat, dt_hat=dt_hat,
                           displacement=u.reshape(n, dim), eta=eta, solved=solved, residual=residual,
                           solve_seconds=time.perf_counter() - start, n_unknowns=int(len(free)))
 
@@ -608,8 +682,8 @@ def energy_balance(system: LinearSystem, response: DrivenResponse) -> EnergyBala
     P_in = ½ Re(F̂_ext · conj(−iω̂ û_wall)); the losses are contact-by-contact and grain-by-grain
     sums.  They agree when the bulk equations hold, so the residual measures the solve.
     """
-    if response.dt_hat is not None:
-        raise ValueError("the energy balance is that of the continuous-time solve (dt_hat=None)")
+    if response.dt_hat is not None or isinstance(response.omega_hat, complex):
+        raise ValueError("the energy balance is that of the continuous-time solve at a real ω̂")
     w, g, dim = response.omega_hat, response.gamma_hat, system.dimension
     u = response.displacement.ravel()
     damping = g * system.dashpot + sp.diags(np.repeat(response.eta, dim))
@@ -635,8 +709,8 @@ def power_beyond(system: LinearSystem, response: DrivenResponse, x_cut: float) -
     power entering an absorbing layer that reaches the wall: the amplitude of the wave that
     crosses the layer twice is about that fraction (it is exp(−2∫α dx) for a uniform wave).
     """
-    if response.dt_hat is not None:
-        raise ValueError("power_beyond needs the continuous-time solve (dt_hat=None)")
+    if response.dt_hat is not None or isinstance(response.omega_hat, complex):
+        raise ValueError("power_beyond needs the continuous-time solve at a real ω̂")
     w, g = response.omega_hat, response.gamma_hat
     x = system.positions[:, 0]
     net = system.network

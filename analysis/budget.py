@@ -1,0 +1,253 @@
+"""The attenuation budget of the coherent wave: viscous with dispersion, scattering and pre-stress.
+
+In this contact model the dashpot matrix of a network without pre-stress is C = (γ/κ) K, so its
+damped response at (ω̂, γ̂) is its undamped response at the complex frequency Ω̂,
+Ω̂² = ω̂²/(1 − iω̂γ̂/κ) (:func:`analysis.linear_response.complex_frequency`, exact).  Non-affine
+motion raises the dissipated and the stored energy together, so by itself it cannot raise the
+attenuation above that of the complex frequency.  What separates a packing from a 1D Kelvin–Voigt
+medium with γ_eff = γ is then
+
+* **dispersion**: the undamped network's k̂(ω̂) is not ∝ ω̂; continued to Ω̂ it gives
+  α̂_visc = Im k̂(Ω̂) ≈ (k̂ω̂γ̂/2)(ĉ_phase/ĉ_group) (:func:`viscous_attenuation`);
+* **scattering**: the undamped network's coherent wave decays at real ω̂ (α̂_scatt, the γ̂ → 0 limit);
+* **pre-stress**: the contact network's geometric term −(f/r)(I − n nᵀ) is in K but not in C, so
+  the identity holds only up to it (:func:`prestress_deviation`: contacts against bonds on the same
+  packing, which is the whole of the deviation because the two networks differ only there and in
+  the bonds at round-off overlaps).
+
+:func:`attenuation_budget` puts the measured α̂ (contact network) next to α̂_pred, the undamped
+bonded network's complex-frequency response (scattering and dispersion included), and splits the
+difference; the budget closes if α̂_scatt + α̂_visc + α̂_prestress reproduces the measured α̂.
+Units as in :mod:`analysis.linear_response` (κ = m_small = d_small = 1; α̂, k̂ per d_small).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from analysis.linear_response import (AbsorbingLayer, LinearSystem, complex_frequency, driven_response,
+                                      undamped_equivalent)
+from analysis.waves import fit_slabs
+
+__all__ = ["PrestressDeviation", "prestress_deviation", "viscous_attenuation", "kelvin_voigt_attenuation",
+           "BudgetPoint", "attenuation_budget", "zero_damping_limit"]
+
+
+@dataclass(frozen=True)
+class PrestressDeviation:
+    """The contact network against the bonded network of the same packing at one (ω̂, γ̂).
+
+    Attributes
+    ----------
+    omega_hat, gamma_hat : float
+    field_difference : float
+        ‖û_contacts − û_bonds‖ / ‖û_bonds‖ of the complex x amplitudes over the window's grains.
+    identity_residual : float
+        ‖û_contacts(ω̂, γ̂) − û_contacts,undamped(Ω̂)‖ / ‖û_contacts(ω̂, γ̂)‖ over the same grains: how far
+        the contact network itself is from the complex-frequency identity (0 to round-off for bonds).
+    k_contacts, k_bonds, alpha_contacts, alpha_bonds : float
+        Coherent slab fits (per d_small) of the two fields over the window.
+    n_grains : int
+        Grains in the window (bulk, not rattlers of the contact network).
+    extra_bonds : int
+        Pairs the bonded network bonds beyond the contact network's contacts (round-off overlaps).
+    """
+
+    omega_hat: float
+    gamma_hat: float
+    field_difference: float
+    identity_residual: float
+    k_contacts: float
+    k_bonds: float
+    alpha_contacts: float
+    alpha_bonds: float
+    n_grains: int
+    extra_bonds: int
+
+    @property
+    def k_relative(self) -> float:
+        """(k̂_contacts − k̂_bonds)/k̂_bonds."""
+        return (self.k_contacts - self.k_bonds) / self.k_bonds
+
+    @property
+    def alpha_relative(self) -> float:
+        """(α̂_contacts − α̂_bonds)/α̂_bonds."""
+        return (self.alpha_contacts - self.alpha_bonds) / self.alpha_bonds
+
+
+def prestress_deviation(contacts: LinearSystem, bonds: LinearSystem, omega_hat: float, gamma_hat: float,
+                        x_min: float, x_max: float, layer: AbsorbingLayer | None = None,
+                        slab_width: float = 2.0) -> PrestressDeviation:
+    """Contacts against bonds on the same packing: the field and the fitted α̂, k̂ (:class:`PrestressDeviation`).
+
+    Parameters
+    ----------
+    contacts, bonds : LinearSystem
+        ``LinearSystem.from_packing(packing, ...)`` with ``network="contacts"`` and ``"bonds"``
+        (same packing, same geometry and copies).
+    omega_hat, gamma_hat : float
+        ω̂ and γ̂ (γ̂ > 0, or a layer: an undamped closed channel has resonances).
+    x_min, x_max : float
+        The fit window in the systems' x (d_small).
+    layer : AbsorbingLayer, optional
+        The same layer on both.
+    slab_width : float
+        Slab width of the coherent fit, d_small.
+    """
+    if contacts.positions.shape != bonds.positions.shape or not np.array_equal(contacts.positions, bonds.positions):
+        raise ValueError("contacts and bonds must be built from the same packing")
+    if not contacts.prestress or bonds.prestress:
+        raise ValueError("pass the contact network first and the bonded network (network='bonds') second")
+    x = contacts.positions[:, 0]
+    mask = (contacts.walls == 0) & ~contacts.rattler & (x >= x_min) & (x < x_max)
+    if not mask.any():
+        raise ValueError(f"no bulk grain in the window [{x_min:g}, {x_max:g})")
+    u_c = driven_response(contacts, omega_hat, gamma_hat, layer).x_amplitude
+    u_b = driven_response(bonds, omega_hat, gamma_hat, layer).x_amplitude
+    u_eq = undamped_equivalent(contacts, omega_hat, gamma_hat, layer).x_amplitude
+    fits = [fit_slabs(x, u, mask, slab_width=slab_width, x_min=x_min, x_max=x_max, omega_hat=omega_hat, clip=0.0,
+                      average="coherent") for u in (u_c, u_b)]
+    contact_pairs = {tuple(p) for p in contacts.network.pairs}
+    return PrestressDeviation(
+        omega_hat=float(omega_hat), gamma_hat=float(gamma_hat),
+        field_difference=float(np.linalg.norm(u_c[mask] - u_b[mask]) / np.linalg.norm(u_b[mask])),
+        identity_residual=float(np.linalg.norm(u_c[mask] - u_eq[mask]) / np.linalg.norm(u_c[mask])),
+        k_contacts=fits[0].k_hat, k_bonds=fits[1].k_hat, alpha_contacts=fits[0].alpha_hat,
+        alpha_bonds=fits[1].alpha_hat, n_grains=int(mask.sum()),
+        extra_bonds=int(sum(tuple(p) not in contact_pairs for p in bonds.network.pairs)))
+
+
+def viscous_attenuation(k_hat: float, dispersion_exponent: float, omega_hat: float, gamma_hat: float,
+                        kappa: float = 1.0) -> float:
+    """α̂_visc = Im k̂(Ω̂) of a dispersive, non-scattering medium, per d_small.
+
+    The undamped network's real k̂(ω) is taken locally as k̂ (ω/ω̂)^s with s = d ln k̂/d ln ω̂
+    (= ĉ_phase/ĉ_group) and continued to the complex frequency Ω̂ of (ω̂, γ̂):
+    α̂_visc = k̂ |Ω̂/ω̂|^s sin(s arg Ω̂).  To first order in ω̂γ̂ this is (k̂ω̂γ̂/2) s, the 1D viscous
+    attenuation times the ratio of phase to group speed; s = 1 is the 1D Kelvin–Voigt medium with
+    γ_eff = γ (:func:`kelvin_voigt_attenuation`).
+
+    Parameters
+    ----------
+    k_hat : float
+        The undamped network's coherent wavenumber at ω̂ (per d_small).
+    dispersion_exponent : float
+        s = d ln k̂ / d ln ω̂ of the undamped network.
+    omega_hat, gamma_hat, kappa : float
+        The drive, the dashpots and the stiffness (reduced units).
+    """
+    ratio = complex_frequency(omega_hat, gamma_hat, kappa) / omega_hat
+    return float(k_hat * abs(ratio) ** dispersion_exponent * math.sin(dispersion_exponent * np.angle(ratio)))
+
+
+def kelvin_voigt_attenuation(k_hat: float, omega_hat: float, gamma_hat: float, kappa: float = 1.0) -> float:
+    """α̂ of a non-dispersive 1D Kelvin–Voigt medium with γ_eff = γ and the undamped wavenumber k̂:
+    q̂ = k̂ Ω̂/ω̂, α̂ = k̂ Im Ω̂/ω̂ (first order: k̂ω̂γ̂/2)."""
+    return viscous_attenuation(k_hat, 1.0, omega_hat, gamma_hat, kappa)
+
+
+def zero_damping_limit(gammas: np.ndarray, values: np.ndarray) -> float:
+    """The γ̂ → 0 limit of a quantity measured at the two smallest positive γ̂, linearly extrapolated
+    (first order in γ̂, as ``scripts/studies/lr_attenuation_split.py`` defines α̂_scatt)."""
+    gammas = np.asarray(gammas, float)
+    values = np.asarray(values, float)
+    order = np.argsort(gammas)
+    positive = order[gammas[order] > 0][:2]
+    if len(positive) < 2:
+        raise ValueError("the γ̂ → 0 limit needs two positive γ̂")
+    (g1, g2), (v1, v2) = gammas[positive], values[positive]
+    return float(v1 - g1 / (g2 - g1) * (v2 - v1))
+
+
+@dataclass(frozen=True)
+class BudgetPoint:
+    """The attenuation budget at one (P̂, ω̂, γ̂) (per d_small).
+
+    Attributes
+    ----------
+    pressure, omega_hat, gamma_hat : float
+    alpha_measured : float
+        The contact network's coherent α̂ at (ω̂, γ̂).
+    alpha_predicted : float
+        The undamped bonded network's α̂ at the complex frequency Ω̂ (scattering and dispersion
+        included; equal to the damped bonded network's by the identity).
+    alpha_scattering : float
+        The undamped bonded network's α̂ at real ω̂ (γ̂ → 0 limit, :func:`zero_damping_limit`).
+    alpha_viscous : float
+        :func:`viscous_attenuation` with the undamped bonded network's k̂ and s.
+    alpha_kelvin_voigt : float
+        :func:`kelvin_voigt_attenuation`: what γ_eff = γ in a 1D medium gives.
+    k_undamped, dispersion_exponent : float
+        The bonded network's k̂ (γ̂ → 0 limit) and s = d ln k̂/d ln ω̂ (= ĉ_phase/ĉ_group).
+    """
+
+    pressure: float
+    omega_hat: float
+    gamma_hat: float
+    alpha_measured: float
+    alpha_predicted: float
+    alpha_scattering: float
+    alpha_viscous: float
+    alpha_kelvin_voigt: float
+    k_undamped: float
+    dispersion_exponent: float
+
+    @property
+    def alpha_prestress(self) -> float:
+        """α̂_measured − α̂_predicted: the contact network's pre-stress part."""
+        return self.alpha_measured - self.alpha_predicted
+
+    @property
+    def alpha_dispersion(self) -> float:
+        """α̂_visc − α̂_KV: the part of the viscous attenuation that phase over group speed adds."""
+        return self.alpha_viscous - self.alpha_kelvin_voigt
+
+    @property
+    def closure(self) -> float:
+        """(α̂_scatt + α̂_visc + α̂_prestress − α̂_measured)/α̂_measured
+        = (α̂_scatt + α̂_visc − α̂_predicted)/α̂_measured: how well scattering at ω̂ plus the
+        dispersive viscous decay at Ω̂ add up to the exact complex-frequency response."""
+        return (self.alpha_scattering + self.alpha_viscous - self.alpha_predicted) / self.alpha_measured
+
+
+def attenuation_budget(pressure: float, omegas: np.ndarray, gammas: np.ndarray, alpha_contacts: np.ndarray,
+                       alpha_bonds: np.ndarray, k_bonds: np.ndarray, kappa: float = 1.0) -> list[BudgetPoint]:
+    """The budget of every (ω̂, γ̂ > 0) of a grid (:class:`BudgetPoint`).
+
+    Parameters
+    ----------
+    pressure : float
+        P̂ (a label).
+    omegas : (W,) array
+        ω̂, ascending (≥ 2 values: the dispersion exponent is d ln k̂/d ln ω̂ across them,
+        central differences inside, one-sided at the ends).
+    gammas : (G,) array
+        γ̂; the two smallest positive ones give the γ̂ → 0 limits.
+    alpha_contacts : (W, G) array
+        Measured α̂ of the contact network.
+    alpha_bonds, k_bonds : (W, G) arrays
+        α̂, k̂ of the undamped bonded network at Ω̂(ω̂, γ̂).
+    """
+    omegas = np.asarray(omegas, float)
+    gammas = np.asarray(gammas, float)
+    if len(omegas) < 2 or np.any(np.diff(omegas) <= 0):
+        raise ValueError("omegas must be at least 2 ascending values")
+    alpha_scatt = np.array([zero_damping_limit(gammas, row) for row in np.asarray(alpha_bonds)])
+    k0 = np.array([zero_damping_limit(gammas, row) for row in np.asarray(k_bonds)])
+    slope = np.gradient(np.log(k0), np.log(omegas))
+    points = []
+    for i, w in enumerate(omegas):
+        for j, g in enumerate(gammas):
+            if g <= 0:
+                continue
+            points.append(BudgetPoint(
+                pressure=float(pressure), omega_hat=float(w), gamma_hat=float(g),
+                alpha_measured=float(alpha_contacts[i][j]), alpha_predicted=float(alpha_bonds[i][j]),
+                alpha_scattering=float(alpha_scatt[i]),
+                alpha_viscous=viscous_attenuation(k0[i], slope[i], w, g, kappa),
+                alpha_kelvin_voigt=kelvin_voigt_attenuation(k0[i], w, g, kappa),
+                k_undamped=float(k0[i]), dispersion_exponent=float(slope[i])))
+    return points
