@@ -30,10 +30,11 @@ import numpy as np
 
 from analysis.linear_response import (AbsorbingLayer, LinearSystem, complex_frequency, driven_response,
                                       undamped_equivalent)
+from analysis.lr_physics import copies_for_length, jackknife_ensemble_fit, slab_profile
 from analysis.waves import fit_slabs
 
 __all__ = ["PrestressDeviation", "prestress_deviation", "viscous_attenuation", "kelvin_voigt_attenuation",
-           "BudgetPoint", "attenuation_budget", "zero_damping_limit"]
+           "BudgetPoint", "attenuation_budget", "zero_damping_limit", "channel_fits"]
 
 
 @dataclass(frozen=True)
@@ -251,3 +252,57 @@ def attenuation_budget(pressure: float, omegas: np.ndarray, gammas: np.ndarray, 
                 alpha_kelvin_voigt=kelvin_voigt_attenuation(k0[i], w, g, kappa),
                 k_undamped=float(k0[i]), dispersion_exponent=float(slope[i])))
     return points
+
+
+def channel_fits(packings: list, omega_hat: float, gammas: list[float], network: str = "contacts",
+                 slab_width: float = 2.0, c_guess: float = 0.65, systems: dict | None = None) -> dict:
+    """Ensemble coherent fits of one ω̂ at several γ̂ in the channels of the attenuation split.
+
+    The geometry of ``scripts/studies/lr_attenuation_split.py`` (docs/linear_response.md, 'Attenuation:
+    viscous and scattering parts'): each packing followed by periodic copies that hold a designed
+    3 λ absorbing layer (λ from ``c_guess``), the fit window the first copy from 3 d after the driven
+    wall to 6 d before its end, slabs of ``slab_width``, the coherent field averaged over slabs and
+    packings, jackknife errors over packings.  ``network="contacts"`` solves the damped contact
+    network (:func:`driven_response`); ``"bonds"`` the undamped bonded network at the complex frequency
+    Ω̂ (:func:`undamped_equivalent`, layer mapped), which is its damped response by the identity.
+
+    Parameters
+    ----------
+    packings : list of PackingResult
+    omega_hat : float
+    gammas : list of float
+    network : str
+    slab_width, c_guess : float
+        Slab width (d_small) and the speed that sizes the layer and the copies.
+    systems : dict, optional
+        Cache of built systems by (packing index, copies, network), shared between calls.
+
+    The fitted grains are the contact network's bulk non-rattlers for either network (the bonded
+    network also bonds the round-off overlaps of rattlers, which would otherwise enter its fit).
+
+    Returns
+    -------
+    dict
+        γ̂ → (SlabFit, α̂ jackknife error, k̂ jackknife error).
+    """
+    systems = {} if systems is None else systems
+    window = min(p.box_lengths[0] for p in packings) - 9.0
+    edges = np.arange(3.0, 3.0 + window + 1e-9, slab_width)
+    wavelength = 2 * math.pi * c_guess / omega_hat
+    profiles = {g: [] for g in gammas}
+    for index, packing in enumerate(packings):
+        n = copies_for_length(packing.box_lengths[0], packing.box_lengths[0] + 3 * wavelength + 10.0)
+        for net in {"contacts", network}:
+            if (index, n, net) not in systems:
+                systems[(index, n, net)] = LinearSystem.from_packing(packing, copies=n, network=net)
+        system = systems[(index, n, network)]
+        x = system.positions[:, 0] - system.positions[system.walls == -1, 0].max()
+        layer = AbsorbingLayer.designed(system, omega_hat, omega_hat / c_guess, 3.0)
+        # the same grains for both networks: the contact network's bulk non-rattlers
+        contacts = systems[(index, n, "contacts")]
+        mask = (contacts.walls == 0) & ~contacts.rattler
+        for gamma in gammas:
+            solve = driven_response if network == "contacts" else undamped_equivalent
+            response = solve(system, omega_hat, gamma, layer)
+            profiles[gamma].append(slab_profile(x, response.x_amplitude, mask, edges))
+    return {g: jackknife_ensemble_fit(profiles[g], omega_hat, slab_width) for g in gammas}
