@@ -1,11 +1,9 @@
 """Physics and cost studies built on the exact linear response (:mod:`analysis.linear_response`).
 
 Pieces reused by ``scripts/studies/lr_attenuation_split.py``, ``scripts/studies/lr_table21.py``,
-``scripts/studies/lr_boson_peak.py`` and ``scripts/benchmarks/lr_cost.py``:
+``scripts/studies/lr_boson_peak.py`` and ``scripts/benchmarks/lr_cost.py`` (the ensemble-coherent
+field over slabs and seeds is :mod:`analysis.coherent`'s):
 
-* :func:`slab_profile` and :func:`ensemble_fit`: the coherent field as the mean of the complex x
-  amplitude over the cross-section (slabs) *and* over independent packings (seeds), then the line
-  fit of :func:`analysis.waves.fit_slabs` (``average='coherent'``);
 * :func:`power_law_fit`: a weighted log-log fit α̂ = A ω̂^n with the standard error of n;
 * :func:`boson_peak_frequency`: ω* as the maximum of the reduced density of states
   D(ω)/ω^(D−1), and :func:`excess_coordination` (ΔZ = Z − 2D of the rattler-free backbone);
@@ -23,10 +21,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from analysis.linear_response import LinearSystem
-from analysis.waves import SlabFit, fit_slabs
 from analysis.physical import PhysicalChain, PhysicalCurves, dem_to_physical
 
-__all__ = ["TABLE_2_1", "slab_profile", "ensemble_fit", "jackknife_ensemble_fit", "PowerLaw", "power_law_fit", "BosonPeak",
+__all__ = ["TABLE_2_1", "PowerLaw", "power_law_fit", "BosonPeak",
            "boson_peak_frequency", "excess_coordination", "copies_for_length", "physical_case",
            "LammpsCost", "lammps_cost_estimate"]
 
@@ -36,65 +33,6 @@ TABLE_2_1 = {
     "case 1": dict(kappa=5e3, gamma=0.1, diameter=1e-4, rho_grain=2500.0),
     "case 2": dict(kappa=3.3e5, gamma=10.0, diameter=1e-4, rho_grain=2500.0, rho_fluid=1000.0, porosity=0.4),
 }
-
-
-def slab_profile(x: np.ndarray, amplitude: np.ndarray, mask: np.ndarray, edges: np.ndarray
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per-slab grain count, summed x and summed complex amplitude on fixed slab ``edges``.
-
-    Sums (not means) are returned so that profiles of several packings can be added before
-    dividing: the ensemble coherent field of slab s is Σ_seeds Σ_grains û / Σ_seeds count.
-
-    Parameters
-    ----------
-    x : (N,) array
-        Grain x, measured from a common origin (e.g. the inner face of the driven wall).
-    amplitude : (N,) complex array
-        Complex x amplitudes.
-    mask : (N,) bool array
-        Grains to use (bulk, not rattlers).
-    edges : (S + 1,) array
-        Slab edges, ascending.
-
-    Returns
-    -------
-    count, x_sum, u_sum : (S,) arrays
-    """
-    x = np.asarray(x, float)
-    z = np.asarray(amplitude, complex)
-    use = np.asarray(mask, bool) & np.isfinite(z) & (x >= edges[0]) & (x < edges[-1])
-    index = np.searchsorted(edges, x[use], side="right") - 1
-    n = len(edges) - 1
-    count = np.bincount(index, minlength=n)
-    x_sum = np.bincount(index, weights=x[use], minlength=n)
-    u_sum = (np.bincount(index, weights=z[use].real, minlength=n)
-             + 1j * np.bincount(index, weights=z[use].imag, minlength=n))
-    return count, x_sum, u_sum
-
-
-def ensemble_fit(profiles: list[tuple[np.ndarray, np.ndarray, np.ndarray]], omega_hat: float,
-                 slab_width: float) -> SlabFit:
-    """Fit the ensemble coherent field of several :func:`slab_profile` results (same edges).
-
-    The complex amplitudes of all packings are averaged slab by slab (cross-section and
-    ensemble mean: the coherent field ⟨û⟩(x)); ln|⟨û⟩| and arg⟨û⟩ are then line-fitted by
-    :func:`analysis.waves.fit_slabs` (coherent, no clipping) with one point per slab.  The standard errors are
-    those of the line fit to the residual scatter of the slab means (with few seeds the
-    remaining incoherent field is correlated along x over ~1/α̂, so they are lower bounds; the
-    scripts also report the scatter of the per-seed fits).
-    """
-    count = sum(p[0] for p in profiles)
-    x_sum = sum(p[1] for p in profiles)
-    u_sum = sum(p[2] for p in profiles)
-    present = count > 0
-    xs = x_sum[present] / count[present]
-    us = u_sum[present] / count[present]
-    # one point per slab: re-binning the slab means at their own spacing could merge two of them
-    width = 0.5 * float(np.min(np.diff(xs))) if len(xs) > 1 else slab_width
-    fit = fit_slabs(xs, us, np.ones(len(xs), bool), slab_width=width, x_min=float(xs[0]) - 0.5 * width,
-                    x_max=float(xs[-1]) + 0.5 * width, omega_hat=omega_hat, clip=0.0, average="coherent")
-    fit.slabs["count"] = count[present]
-    return fit
 
 
 @dataclass(frozen=True)
@@ -288,23 +226,3 @@ def lammps_cost_estimate(omega_hat: float, dt_hat: float, n_grains: int, channel
     atom_steps = float(n_grains) * n_steps
     return LammpsCost(dt_hat=dt_hat, limited_by=limited_by, duration=duration, n_steps=n_steps,
                       atom_steps=atom_steps, seconds=atom_steps / atom_steps_per_second)
-
-
-def jackknife_ensemble_fit(profiles: list[tuple[np.ndarray, np.ndarray, np.ndarray]], omega_hat: float,
-                           slab_width: float) -> tuple[SlabFit, float, float]:
-    """:func:`ensemble_fit` of all packings plus leave-one-out (jackknife) standard errors.
-
-    Returns (fit, α̂ stderr, k̂ stderr).  The jackknife error, √((n−1)/n Σ (θ_(i) − θ̄)²), measures
-    how much the result depends on which packings were drawn: it includes the incoherent field
-    that the line fit's own error treats as independent slab noise.  NaN for fewer than 3 packings.
-    """
-    full = ensemble_fit(profiles, omega_hat, slab_width)
-    n = len(profiles)
-    if n < 3:
-        return full, math.nan, math.nan
-    subs = [ensemble_fit(profiles[:i] + profiles[i + 1:], omega_hat, slab_width) for i in range(n)]
-    a = np.array([s.alpha_hat for s in subs])
-    k = np.array([s.k_hat for s in subs])
-    factor = (n - 1) / n
-    return (full, float(math.sqrt(factor * np.sum((a - a.mean()) ** 2))),
-            float(math.sqrt(factor * np.sum((k - k.mean()) ** 2))))

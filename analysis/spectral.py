@@ -52,7 +52,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from analysis.waves import ALPHA_ABS_ERR, MAX_ALPHA_REL_ERR, MAX_K_REL_ERR, MIN_SLABS, SlabFit, WavesFit
+from analysis.waves import SlabFit, WavesFit, reliability
 
 __all__ = ["SpectralRatioFit", "spectral_ratio", "chain_spectral_ratio", "packing_spectral_ratio", "fit_pulse_waves",
            "PACKING_MAX_REL_ERR", "light_cone_window_end", "slab_series",
@@ -469,11 +469,5 @@ def fit_pulse_waves(time, displacement, x0, walls, rattler, omega_hat: float, *,
                   fit_x_min=float(lo[0]), fit_x_max=float(lo[n - 1] + slab_width), n_fit=int(count[:n].sum()),
                   n_slabs=n, max_phase_step=float(np.abs(step[: max(n - 1, 0)]).max(initial=0.0)), status="ok",
                   slabs=slabs)
-    reason = "ok"
-    if n < MIN_SLABS:
-        reason = f"only {n} slabs (need {MIN_SLABS})"
-    elif not (k > 0 and ke < MAX_K_REL_ERR * k):
-        reason = f"k̂ = {k:.4g} ± {ke:.2g}: relative error above {MAX_K_REL_ERR:g}"
-    elif not ae < max(MAX_ALPHA_REL_ERR * abs(a), ALPHA_ABS_ERR):
-        reason = f"α̂ = {a:.4g} ± {ae:.2g}: error too large"
+    reason = reliability(k, ke, a, ae, fit.fit_x_max - fit.fit_x_min, n)
     return WavesFit(fit, reason == "ok", reason, limits, grains), band

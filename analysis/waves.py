@@ -28,8 +28,9 @@ import numpy as np
 from analysis.chain_fit import line_fit
 from analysis.signals import lockin_windows
 
-__all__ = ["SlabFit", "slab_medians", "fit_slabs", "WavesFit", "fit_waves", "fit_field", "MIN_SLABS", "MAX_UNSTEADINESS",
-           "MIN_SNR", "MAX_PHASE_STEP"]
+__all__ = ["SlabFit", "slab_medians", "fit_slabs", "WavesFit", "fit_waves", "fit_field", "reliability", "MIN_SLABS",
+           "MAX_UNSTEADINESS", "MIN_SNR", "MAX_PHASE_STEP", "MAX_K_REL_ERR", "MAX_ALPHA_REL_ERR", "MIN_WAVELENGTHS",
+           "MIN_DECAY_LENGTHS"]
 
 #: Fewest slabs in a fit window.
 MIN_SLABS = 5
@@ -41,9 +42,12 @@ MIN_SNR = 1.0e3
 MAX_PHASE_STEP = math.pi / 2
 #: A fit is reliable only if k̂ is known to this relative standard error ...
 MAX_K_REL_ERR = 0.05
-#: ... and α̂ to this relative standard error (or to ``ALPHA_ABS_ERR`` absolutely, for α̂ ≈ 0).
-MAX_ALPHA_REL_ERR = 0.2
-ALPHA_ABS_ERR = 2.0e-3
+#: ... and α̂ to this one: measured, never floored, so a small α̂ needs a small error (:func:`reliability`).
+MAX_ALPHA_REL_ERR = 0.10
+#: ... and its window holds this many wavelengths 2π/k̂ or ``MIN_DECAY_LENGTHS`` decay lengths 1/α̂,
+#: whichever is shorter (a strongly damped wave cannot show a wavelength before it has gone).
+MIN_WAVELENGTHS = 1.0
+MIN_DECAY_LENGTHS = 3.0
 
 
 @dataclass
@@ -320,13 +324,44 @@ def fit_field(z: np.ndarray, x0: np.ndarray, bulk: np.ndarray, rattler: np.ndarr
     fit = fit_slabs(x0, z, base, slab_width, x_min, x_max, omega_hat=omega_hat, average=average)
     if fit.status != "ok":
         return WavesFit(fit, False, fit.status, limits, grains)
-    reason = "ok"
-    if fit.n_slabs < MIN_SLABS:
-        reason = f"only {fit.n_slabs} slabs (need {MIN_SLABS})"
-    elif fit.max_phase_step > MAX_PHASE_STEP:
-        reason = f"phase step {fit.max_phase_step:.3g} rad between slabs > π/2 (slabs too wide for k̂)"
-    elif not (fit.k_hat > 0 and fit.k_hat_err < MAX_K_REL_ERR * fit.k_hat):
-        reason = f"k̂ = {fit.k_hat:.4g} ± {fit.k_hat_err:.2g}: relative error above {MAX_K_REL_ERR:g}"
-    elif not fit.alpha_hat_err < max(MAX_ALPHA_REL_ERR * abs(fit.alpha_hat), ALPHA_ABS_ERR):
-        reason = f"α̂ = {fit.alpha_hat:.4g} ± {fit.alpha_hat_err:.2g}: error too large"
+    reason = reliability(fit.k_hat, fit.k_hat_err, fit.alpha_hat, fit.alpha_hat_err, fit.fit_x_max - fit.fit_x_min,
+                         fit.n_slabs, fit.max_phase_step)
     return WavesFit(fit, reason == "ok", reason, limits, grains)
+
+
+def reliability(k_hat: float, k_hat_err: float, alpha_hat: float, alpha_hat_err: float, window_length: float,
+                n_slabs: int, max_phase_step: float | None = None) -> str:
+    """Why a fitted (k̂, α̂) is not reliable, or ``"ok"``: the one criterion of every fit.
+
+    A point is reliable when it has at least :data:`MIN_SLABS` slabs, neighbouring slab phases
+    differ by less than :data:`MAX_PHASE_STEP` (when given: the unwrapping is trusted), k̂ > 0 with
+    a relative standard error of at most :data:`MAX_K_REL_ERR`, α̂ > 0 with one of at most
+    :data:`MAX_ALPHA_REL_ERR` (no absolute floor: the error is measured, and a small α̂ needs a
+    small error), and its window holds at least :data:`MIN_WAVELENGTHS` wavelengths 2π/k̂ or
+    :data:`MIN_DECAY_LENGTHS` decay lengths 1/α̂, whichever is shorter.
+
+    Parameters
+    ----------
+    k_hat, k_hat_err, alpha_hat, alpha_hat_err : float
+        The fit and its standard errors (per d_small); the errors may come from the line fit or
+        from resampling (:mod:`analysis.coherent`).
+    window_length : float
+        Length of the fitted window (d_small).
+    n_slabs : int
+        Slabs in the fit.
+    max_phase_step : float, optional
+        Largest phase change between neighbouring slabs (rad); None skips the test (a spectral fit).
+    """
+    if n_slabs < MIN_SLABS:
+        return f"only {n_slabs} slabs (need {MIN_SLABS})"
+    if max_phase_step is not None and not max_phase_step <= MAX_PHASE_STEP:
+        return f"phase step {max_phase_step:.3g} rad between slabs > π/2 (slabs too wide for k̂)"
+    if not (k_hat > 0 and k_hat_err <= MAX_K_REL_ERR * k_hat):
+        return f"k̂ = {k_hat:.4g} ± {k_hat_err:.2g}: relative error above {MAX_K_REL_ERR:g}"
+    if not (alpha_hat > 0 and alpha_hat_err <= MAX_ALPHA_REL_ERR * alpha_hat):
+        return f"α̂ = {alpha_hat:.4g} ± {alpha_hat_err:.2g}: relative error above {MAX_ALPHA_REL_ERR:g}"
+    needed = min(MIN_WAVELENGTHS * 2 * math.pi / k_hat, MIN_DECAY_LENGTHS / alpha_hat)
+    if not window_length >= needed:
+        return (f"window {window_length:.3g} d holds less than {MIN_WAVELENGTHS:g} wavelength (2π/k̂ = "
+                f"{2 * math.pi / k_hat:.3g} d) and {MIN_DECAY_LENGTHS:g} decay lengths (1/α̂ = {1 / alpha_hat:.3g} d)")
+    return "ok"

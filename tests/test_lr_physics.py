@@ -9,9 +9,9 @@ import pytest
 from scipy import stats
 
 from analysis.linear_response import LinearSystem, chain_system, driven_response
-from analysis.lr_physics import (TABLE_2_1, boson_peak_frequency, copies_for_length, ensemble_fit,
-                                 excess_coordination, jackknife_ensemble_fit, lammps_cost_estimate,
-                                 physical_case, power_law_fit, slab_profile)
+from analysis.coherent import ensemble_fit, jackknife_ensemble_fit, slab_profile
+from analysis.lr_physics import (TABLE_2_1, boson_peak_frequency, copies_for_length, excess_coordination,
+                                 lammps_cost_estimate, physical_case, power_law_fit)
 from analysis.theory import q_hat_lattice
 from tests.test_linear_response import triangular_crystal
 

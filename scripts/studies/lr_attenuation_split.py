@@ -7,7 +7,7 @@ For every packing (2000 discs, one channel of length L0) and ω̂ the system is 
 by enough periodic copies to hold an absorbing layer of 3 wavelengths (``copies=``); the field is
 fitted only inside the first copy (the original, non-periodic disorder), from 3 d after the
 driven wall to 6 d before the first copy ends.  Coherent field = mean of the complex x amplitude
-over the slab cross-section *and* over the seeds (:func:`analysis.lr_physics.ensemble_fit`), with
+over the slab cross-section *and* over the seeds (:func:`analysis.coherent.ensemble_fit`), with
 jackknife errors over seeds.  α̂_scatt is the γ̂ → 0 limit of α̂_total(γ̂), linearly extrapolated
 from the two smallest positive γ̂ (0.03, 0.1); the direct γ̂ = 0 fit is reported next to it (above
 ω̂ ≈ 0.1 its coherent field sinks below the incoherent noise of 8 seeds).  α̂_visc = α̂(γ̂) − α̂_scatt,
@@ -28,7 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from analysis.linear_response import AbsorbingLayer, LinearSystem, driven_response
-from analysis.lr_physics import copies_for_length, jackknife_ensemble_fit, power_law_fit, slab_profile
+from analysis.coherent import jackknife_ensemble_fit, slab_profile
+from analysis.lr_physics import copies_for_length, power_law_fit
 from analysis.results import load_packing
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -1,0 +1,348 @@
+"""The ensemble-coherent wave: the configurational average ⟨Z(x)⟩ over packings (no LAMMPS).
+
+One realisation's cross-section mean (``waves.slab_average: coherent``) is the projection of its
+field on k_y = 0; below a channel's transverse cut-on the channel is quasi-1D and forward- and
+back-scattered longitudinal waves pass straight through that projection.  Averaging the complex
+lock-in amplitude over independent packings (seeds) as well removes them: what survives is the
+coherent wave, whose decay is the extinction (absorption + scattering out of the coherent beam),
+not the typical decay of one realisation (docs/waves.md, "The ensemble-coherent wave").
+
+* :func:`slab_profile`: one packing's per-slab sums on fixed slab edges (count, x, Z, |Z|², ln|Z|);
+* :func:`ensemble_profile`: the profiles of several packings combined slab by slab: the coherent
+  field ⟨Z⟩ (grains of every seed pooled), the coherent intensity |⟨Z⟩|², the total ⟨|Z|²⟩, the
+  incoherent remainder of the n-seed mean and the typical log-amplitude ⟨ln|Z|⟩;
+* :func:`coherent_extent`: how far from the driven side the coherent intensity dominates that
+  remainder (the fit window's end);
+* :func:`ensemble_fit`, :func:`jackknife_ensemble_fit`: the line fit of ⟨Z⟩
+  (:func:`analysis.waves.fit_slabs`, one point per slab) and its leave-one-seed-out errors;
+* :func:`coherent_wave`: all of it for one (P̂, ω̂, γ̂): window, α̂, k̂, ĉ with jackknife errors (no
+  floor), the typical decay rate and ξ̂, and the reliability of :func:`analysis.waves.reliability`;
+* :func:`extinction`: the γ̂ → 0 limit of the coherent α̂ per (P̂, ω̂), the extinction length ℓ̂.
+
+Units: κ = m_small = d_small = 1; x, ξ̂, ℓ̂ in d_small, α̂ and k̂ per d_small.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+
+from analysis.chain_fit import line_fit
+from analysis.waves import SlabFit, fit_slabs, reliability
+
+__all__ = ["SlabProfile", "slab_profile", "ensemble_profile", "coherent_extent", "ensemble_fit",
+           "jackknife_ensemble_fit", "jackknife", "CoherentWave", "coherent_wave", "extinction",
+           "COHERENT_DOMINANCE", "MIN_JACKKNIFE_SEEDS"]
+
+#: The window ends before the first slab where the coherent intensity |⟨Z⟩|² falls below this
+#: multiple of the incoherent remainder of the n-seed mean (amplitude noise ≲ 1/√10 ≈ 30 % per slab).
+COHERENT_DOMINANCE = 10.0
+#: Fewest seeds for a leave-one-out error: with two, each leave-one-out mean is one packing.
+MIN_JACKKNIFE_SEEDS = 3
+
+
+class SlabProfile(NamedTuple):
+    """One packing's per-slab sums on fixed edges (sums, so that packings add before dividing).
+
+    Attributes
+    ----------
+    count : (S,) int array
+        Grains per slab.
+    x_sum : (S,) array
+        Σ x.
+    u_sum : (S,) complex array
+        Σ Z.
+    intensity_sum : (S,) array
+        Σ |Z|².
+    log_sum : (S,) array
+        Σ ln|Z| (grains with Z ≠ 0).
+    """
+
+    count: np.ndarray
+    x_sum: np.ndarray
+    u_sum: np.ndarray
+    intensity_sum: np.ndarray
+    log_sum: np.ndarray
+
+
+def slab_profile(x: np.ndarray, amplitude: np.ndarray, mask: np.ndarray, edges: np.ndarray) -> SlabProfile:
+    """Per-slab grain count and sums of x, Z, |Z|² and ln|Z| on fixed slab ``edges``.
+
+    Parameters
+    ----------
+    x : (N,) array
+        Grain x, measured from a common origin (e.g. the inner face of the driven wall), d_small.
+    amplitude : (N,) complex array
+        Complex x amplitudes Z.
+    mask : (N,) bool array
+        Grains to use (bulk, not rattlers); grains with a non-finite or zero Z are left out.
+    edges : (S + 1,) array
+        Slab edges, ascending.
+    """
+    x = np.asarray(x, float)
+    z = np.asarray(amplitude, complex)
+    edges = np.asarray(edges, float)
+    use = np.asarray(mask, bool) & np.isfinite(z) & (np.abs(z) > 0) & (x >= edges[0]) & (x < edges[-1])
+    index = np.searchsorted(edges, x[use], side="right") - 1
+    n = len(edges) - 1
+    zu = z[use]
+
+    def total(weights):
+        return np.bincount(index, weights=weights, minlength=n)
+
+    return SlabProfile(np.bincount(index, minlength=n), total(x[use]), total(zu.real) + 1j * total(zu.imag),
+                       total(np.abs(zu) ** 2), total(np.log(np.abs(zu))))
+
+
+def ensemble_profile(profiles: list[SlabProfile]) -> dict:
+    """The coherent field and the intensities of several packings' profiles (same edges), per slab.
+
+    Only slabs with grains in every packing are kept.  Per kept slab, with c_s the count and Z̄_s
+    the cross-section mean of packing s and w_s = c_s/Σc the pooled weights:
+
+    * ``x``: the pooled mean x; ``amplitude``: ⟨Z⟩ = Σ_s c_s Z̄_s / Σ c_s (the coherent field);
+    * ``coherent_intensity`` |⟨Z⟩|², ``total_intensity`` ⟨|Z|²⟩ over every grain of every packing;
+    * ``incoherent_of_mean``: the variance of ⟨Z⟩ from packing to packing, Σw_s² · σ̂², with
+      σ̂² = Σ w_s |Z̄_s − ⟨Z⟩|² / (1 − Σw_s²) the unbiased spread of the cross-section means (for
+      equal counts (⟨|Z̄|²⟩ − |⟨Z⟩|²)/(n − 1)): the incoherent part an n-seed mean still carries;
+      NaN for one packing;
+    * ``log_amplitude_typical``: ⟨ln|Z|⟩ over every grain (the typical, not the mean, amplitude);
+    * ``per_seed``: (n, S) the Z̄_s; ``index``: the kept slabs' indices into the edges.
+    """
+    count = np.array([p.count for p in profiles], float)
+    present = (count > 0).all(axis=0)
+    c = count[:, present]
+    total = c.sum(axis=0)
+    per_seed = np.array([p.u_sum for p in profiles])[:, present] / c
+    weights = c / total
+    mean = (weights * per_seed).sum(axis=0)
+    w2 = (weights ** 2).sum(axis=0)
+    n = len(profiles)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        spread = (weights * np.abs(per_seed - mean) ** 2).sum(axis=0) / (1.0 - w2)
+        incoherent = w2 * spread if n > 1 else np.full(len(mean), np.nan)
+    return {"index": np.flatnonzero(present), "x": sum(p.x_sum for p in profiles)[present] / total,
+            "amplitude": mean, "coherent_intensity": np.abs(mean) ** 2,
+            "total_intensity": sum(p.intensity_sum for p in profiles)[present] / total,
+            "incoherent_of_mean": incoherent,
+            "log_amplitude_typical": sum(p.log_sum for p in profiles)[present] / total,
+            "count": total.astype(int), "per_seed": per_seed, "n_seeds": n}
+
+
+def coherent_extent(profile: dict, dominance: float = COHERENT_DOMINANCE) -> int:
+    """How many slabs, from the driven side, the coherent intensity dominates: the first ``m`` slabs
+    of :func:`ensemble_profile` have |⟨Z⟩|² ≥ ``dominance`` × the incoherent remainder of the mean,
+    slab ``m`` does not.  All of them for one packing (no remainder can be measured; such a point is
+    never reliable, :func:`coherent_wave`)."""
+    ratio_ok = profile["coherent_intensity"] >= dominance * profile["incoherent_of_mean"]
+    if profile["n_seeds"] < 2:
+        return len(ratio_ok)
+    bad = np.flatnonzero(~ratio_ok)
+    return int(bad[0]) if len(bad) else len(ratio_ok)
+
+
+def _line_fit_slabs(xs: np.ndarray, values: np.ndarray, omega_hat: float, slab_width: float) -> SlabFit:
+    """:func:`analysis.waves.fit_slabs` of one complex value per slab (coherent, no clipping)."""
+    if len(xs) < 3:
+        return SlabFit(n_slabs=len(xs), status=f"only {len(xs)} slabs")
+    # one point per slab: re-binning the slab means at their own spacing could merge two of them
+    width = 0.5 * float(np.min(np.diff(xs)))
+    fit = fit_slabs(xs, values, np.ones(len(xs), bool), slab_width=width, x_min=float(xs[0]) - 0.5 * width,
+                    x_max=float(xs[-1]) + 0.5 * width, omega_hat=omega_hat, clip=0.0, average="coherent")
+    return fit
+
+
+def ensemble_fit(profiles: list[SlabProfile], omega_hat: float, slab_width: float,
+                 n_slabs: int | None = None) -> SlabFit:
+    """Fit the ensemble coherent field ⟨Z⟩ of several :func:`slab_profile` results (same edges).
+
+    ln|⟨Z⟩| and arg⟨Z⟩ of the first ``n_slabs`` kept slabs (default all) are line-fitted by
+    :func:`analysis.waves.fit_slabs` (coherent, no clipping) with one point per slab.  The standard
+    errors are the line fit's, from the residual scatter of the slab means; the incoherent field an
+    n-seed mean still carries is correlated along x over ~1/α̂, so they are lower bounds — the
+    resampled errors are :func:`jackknife_ensemble_fit`'s.
+    """
+    profile = ensemble_profile(profiles)
+    end = len(profile["x"]) if n_slabs is None else n_slabs
+    fit = _line_fit_slabs(profile["x"][:end], profile["amplitude"][:end], omega_hat, slab_width)
+    fit.slabs["count"] = profile["count"][:end]
+    return fit
+
+
+def jackknife(values: np.ndarray) -> float:
+    """Jackknife standard error √((n−1)/n Σ(θ_(i) − θ̄)²) of leave-one-out estimates θ_(i)."""
+    values = np.asarray(values, float)
+    n = len(values)
+    return float(math.sqrt((n - 1) / n * np.sum((values - values.mean()) ** 2)))
+
+
+def jackknife_ensemble_fit(profiles: list[SlabProfile], omega_hat: float, slab_width: float,
+                           n_slabs: int | None = None) -> tuple[SlabFit, float, float]:
+    """:func:`ensemble_fit` of all packings plus leave-one-out (jackknife) standard errors.
+
+    Returns (fit, α̂ stderr, k̂ stderr), every fit over the same first ``n_slabs`` slabs.  The
+    jackknife error measures how much the result depends on which packings were drawn: it includes
+    the incoherent field that the line fit's own error treats as independent slab noise.  NaN for
+    fewer than :data:`MIN_JACKKNIFE_SEEDS` packings.
+    """
+    full = ensemble_fit(profiles, omega_hat, slab_width, n_slabs)
+    n = len(profiles)
+    if n < MIN_JACKKNIFE_SEEDS:
+        return full, math.nan, math.nan
+    subs = [ensemble_fit(profiles[:i] + profiles[i + 1:], omega_hat, slab_width, n_slabs) for i in range(n)]
+    return full, jackknife([s.alpha_hat for s in subs]), jackknife([s.k_hat for s in subs])
+
+
+def _typical_rate(profile: dict) -> float:
+    """−d⟨ln|Z|⟩/dx over every kept slab (the typical decay rate; NaN below 3 slabs)."""
+    if len(profile["x"]) < 3:
+        return math.nan
+    return -line_fit(profile["x"], profile["log_amplitude_typical"])[0]
+
+
+@dataclass
+class CoherentWave:
+    """The ensemble-coherent wave of one (P̂, ω̂, γ̂) and its typical decay.
+
+    Attributes
+    ----------
+    n_seeds : int
+        Packings averaged.
+    alpha_hat, k_hat, c_hat : float
+        Line fit of ln|⟨Z⟩| and arg⟨Z⟩ over the window (per d_small; ĉ = ω̂/k̂).
+    alpha_hat_err, k_hat_err, c_hat_err : float
+        Jackknife standard errors over seeds (NaN below :data:`MIN_JACKKNIFE_SEEDS`), never floored.
+    alpha_hat_fit_err, k_hat_fit_err : float
+        The line fit's own standard errors (lower bounds, for comparison).
+    fit_x_min, fit_x_max : float
+        The window: slab edges, from the common origin of the profiles.
+    n_slabs : int
+        Slabs in the window; ``coherent_slabs`` of ``slabs_available`` kept slabs were dominated by the
+        coherent intensity (the window's end).
+    alpha_typical, alpha_typical_err : float
+        −d⟨ln|Z|⟩/dx over every kept slab and its jackknife error: the typical decay rate.
+    xi_hat : float
+        1/α̂_typical: in a quasi-1D channel at γ̂ → 0, the localisation length.
+    reliable, reason : bool, str
+        :func:`analysis.waves.reliability` with the jackknife errors; fewer seeds than the jackknife
+        needs are never reliable.
+    profile : dict
+        :func:`ensemble_profile` of every kept slab, with ``edges_lo`` (each slab's lower edge).
+    """
+
+    n_seeds: int
+    alpha_hat: float = math.nan
+    alpha_hat_err: float = math.nan
+    k_hat: float = math.nan
+    k_hat_err: float = math.nan
+    c_hat: float = math.nan
+    c_hat_err: float = math.nan
+    alpha_hat_fit_err: float = math.nan
+    k_hat_fit_err: float = math.nan
+    fit_x_min: float = math.nan
+    fit_x_max: float = math.nan
+    n_slabs: int = 0
+    coherent_slabs: int = 0
+    slabs_available: int = 0
+    max_phase_step: float = math.nan
+    alpha_typical: float = math.nan
+    alpha_typical_err: float = math.nan
+    xi_hat: float = math.nan
+    reliable: bool = False
+    reason: str = "not run"
+    profile: dict = field(default_factory=dict)
+
+    def scalars(self) -> dict:
+        out = {key: value for key, value in self.__dict__.items() if key != "profile"}
+        return out
+
+
+def coherent_wave(profiles: list[SlabProfile], edges: np.ndarray, omega_hat: float,
+                  dominance: float = COHERENT_DOMINANCE) -> CoherentWave:
+    """The ensemble-coherent wave of several packings' :func:`slab_profile` on the same ``edges``.
+
+    The window runs from the first kept slab to the last slab where the coherent intensity
+    dominates the incoherent remainder of the n-seed mean (:func:`coherent_extent`); α̂, k̂ are the
+    line fit of ⟨Z⟩ over it (:func:`ensemble_fit`), their errors the jackknife over seeds with the
+    window held fixed (:func:`jackknife_ensemble_fit`).  The typical decay rate is fitted to
+    ⟨ln|Z|⟩ over every kept slab (it goes on long after the coherent wave is lost), with its own
+    jackknife error.  Reliability: :func:`analysis.waves.reliability` with the jackknife errors.
+
+    Parameters
+    ----------
+    profiles : list of SlabProfile
+        One per packing (seed), all on ``edges``.
+    edges : (S + 1,) array
+        The slab edges (d_small from the common origin).
+    omega_hat : float
+        Drive frequency, for ĉ.
+    dominance : float
+        :data:`COHERENT_DOMINANCE`.
+    """
+    edges = np.asarray(edges, float)
+    n = len(profiles)
+    out = CoherentWave(n_seeds=n)
+    if n == 0:
+        out.reason = "no seeds"
+        return out
+    profile = ensemble_profile(profiles)
+    profile["edges_lo"] = edges[profile["index"]]
+    out.profile = profile
+    out.slabs_available = len(profile["x"])
+    end = coherent_extent(profile, dominance)
+    out.coherent_slabs = end
+    slab_width = float(np.min(np.diff(edges)))
+    fit, a_err, k_err = jackknife_ensemble_fit(profiles, omega_hat, slab_width, end)
+    typical = _typical_rate(profile)
+    if n >= MIN_JACKKNIFE_SEEDS:
+        subs = [ensemble_profile(profiles[:i] + profiles[i + 1:]) for i in range(n)]
+        out.alpha_typical_err = jackknife([_typical_rate(s) for s in subs])
+    out.alpha_typical = typical
+    out.xi_hat = 1.0 / typical if typical > 0 else math.nan
+    if fit.status != "ok":
+        out.n_slabs = fit.n_slabs
+        out.reason = f"coherent window: {fit.status} (of {out.slabs_available} common slabs)"
+        return out
+    lo = profile["edges_lo"][:end]
+    hi = edges[profile["index"][end - 1] + 1]
+    out.alpha_hat, out.k_hat, out.c_hat = fit.alpha_hat, fit.k_hat, fit.c_hat
+    out.alpha_hat_err, out.k_hat_err = a_err, k_err
+    out.c_hat_err = abs(fit.c_hat) * k_err / abs(fit.k_hat) if fit.k_hat != 0 else math.nan
+    out.alpha_hat_fit_err, out.k_hat_fit_err = fit.alpha_hat_err, fit.k_hat_err
+    out.fit_x_min, out.fit_x_max = float(lo[0]), float(hi)
+    out.n_slabs, out.max_phase_step = fit.n_slabs, fit.max_phase_step
+    if n < MIN_JACKKNIFE_SEEDS:
+        out.reason = f"{n} seeds: the jackknife error needs at least {MIN_JACKKNIFE_SEEDS}"
+    else:
+        out.reason = reliability(out.k_hat, k_err, out.alpha_hat, a_err, out.fit_x_max - out.fit_x_min,
+                                 out.n_slabs, out.max_phase_step)
+    out.reliable = out.reason == "ok"
+    return out
+
+
+def extinction(gamma_hat: np.ndarray, alpha_hat: np.ndarray, alpha_hat_err: np.ndarray) -> tuple[float, float]:
+    """The γ̂ → 0 limit α̂₀ of the coherent α̂ at one (P̂, ω̂), and its standard error.
+
+    Kelvin–Voigt absorption grows as γ̂ at ω̂γ̂ ≪ 1, so the coherent α̂(γ̂) = α̂₀ + bγ̂ to first
+    order; α̂₀ is what scattering alone takes out of the coherent wave, the extinction length is
+    ℓ̂ = 1/(2α̂₀) (the coherent *intensity* decays as e^{−x/ℓ̂}).  A weighted (1/σ²) line through the
+    given points, its intercept α̂₀; with a single point at γ̂ = 0, that point.  NaN with fewer than
+    two distinct γ̂ (and no γ̂ = 0 point) or non-finite errors.
+    """
+    g = np.asarray(gamma_hat, float)
+    a = np.asarray(alpha_hat, float)
+    e = np.asarray(alpha_hat_err, float)
+    ok = np.isfinite(g) & np.isfinite(a) & np.isfinite(e) & (e > 0)
+    g, a, e = g[ok], a[ok], e[ok]
+    if len(g) and (g == 0).any() and len(np.unique(g)) == 1:
+        return float(a.mean()), float(e.mean() / math.sqrt(len(e)))
+    if len(np.unique(g)) < 2:
+        return math.nan, math.nan
+    w = 1.0 / e ** 2
+    design = np.column_stack([np.ones_like(g), g])
+    cov = np.linalg.inv(design.T @ (design * w[:, None]))
+    intercept = float((cov @ (design.T @ (w * a)))[0])
+    return intercept, float(math.sqrt(cov[0, 0]))
