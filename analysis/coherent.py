@@ -17,7 +17,9 @@ not the typical decay of one realisation (docs/waves.md, "The ensemble-coherent 
   (:func:`analysis.waves.fit_slabs`, one point per slab) and its leave-one-seed-out errors;
 * :func:`coherent_wave`: all of it for one (P̂, ω̂, γ̂): window, α̂, k̂, ĉ with jackknife errors (no
   floor), the typical decay rate and ξ̂, and the reliability of :func:`analysis.waves.reliability`;
-* :func:`extinction`: the γ̂ → 0 limit of the coherent α̂ per (P̂, ω̂), the extinction length ℓ̂.
+* :func:`extinction`: the γ̂ → 0 limit of the coherent α̂ per (P̂, ω̂), the extinction length ℓ̂;
+* :func:`coherent_table`: a sweep's ``waves_coherent.csv`` and its slab profiles from its runs' fields
+  (:class:`Realisation`, made by ``grainsound.waves.summary``).
 
 Units: κ = m_small = d_small = 1; x, ξ̂, ℓ̂ in d_small, α̂ and k̂ per d_small.
 """
@@ -34,8 +36,9 @@ from analysis.chain_fit import line_fit
 from analysis.waves import SlabFit, fit_slabs, reliability
 
 __all__ = ["SlabProfile", "slab_profile", "ensemble_profile", "coherent_extent", "ensemble_fit",
-           "jackknife_ensemble_fit", "jackknife", "CoherentWave", "coherent_wave", "extinction",
-           "COHERENT_DOMINANCE", "MIN_JACKKNIFE_SEEDS"]
+           "jackknife_ensemble_fit", "jackknife", "CoherentWave", "coherent_wave", "extinction", "Realisation",
+           "coherent_table", "COHERENT_DOMINANCE", "MIN_JACKKNIFE_SEEDS", "WAVES_COHERENT_COLUMNS",
+           "WAVES_COHERENT_PROFILE_COLUMNS"]
 
 #: The window ends before the first slab where the coherent intensity |⟨Z⟩|² falls below this
 #: multiple of the incoherent remainder of the n-seed mean (amplitude noise ≲ 1/√10 ≈ 30 % per slab).
@@ -346,3 +349,106 @@ def extinction(gamma_hat: np.ndarray, alpha_hat: np.ndarray, alpha_hat_err: np.n
     cov = np.linalg.inv(design.T @ (design * w[:, None]))
     intercept = float((cov @ (design.T @ (w * a)))[0])
     return intercept, float(math.sqrt(cov[0, 0]))
+
+
+# ------------------------------------------------------------------------------ a sweep's table
+#: Columns of a waves sweep's waves_coherent.csv, one row per (dimension, engine, P̂, ω̂, γ̂).
+WAVES_COHERENT_COLUMNS = [
+    "dimension", "engine", "pressure", "omega_hat", "gamma_hat", "omega_gamma", "n_seeds", "seeds",
+    "alpha_hat", "alpha_hat_err", "k_hat", "k_hat_err", "c_hat", "c_hat_err", "alpha_hat_fit_err", "k_hat_fit_err",
+    "fit_x_min", "fit_x_max", "n_slabs", "coherent_slabs", "slabs_available", "reliable", "reason",
+    "alpha_typical", "alpha_typical_err", "xi_hat", "alpha_scattering", "alpha_scattering_err", "ell_hat", "k_ell",
+]
+#: Columns of waves_coherent_profiles.csv, one row per slab of every point.
+WAVES_COHERENT_PROFILE_COLUMNS = [
+    "dimension", "engine", "pressure", "omega_hat", "gamma_hat", "x_lo", "x", "count", "in_window",
+    "amplitude_real", "amplitude_imag", "coherent_intensity", "total_intensity", "incoherent_of_mean",
+    "log_amplitude_typical",
+]
+#: What a point of the table is keyed by.
+POINT_KEYS = ("dimension", "engine", "pressure", "omega_hat", "gamma_hat")
+
+
+@dataclass(frozen=True)
+class Realisation:
+    """One run's field for the ensemble: a packing (seed) at one (dimension, engine, P̂, ω̂, γ̂).
+
+    Attributes
+    ----------
+    point : tuple
+        (dimension, engine, P̂, ω̂, γ̂): the runs of one point are averaged together.
+    seed : int
+    x : (N,) array
+        Initial x of every grain from the driven wall's inner face (d_small): packings differ in
+        where their wall sits, so they share this origin.
+    amplitude : (N,) complex array
+        The lock-in (or solved) amplitude Z.
+    mask : (N,) bool array
+        Grains that may enter (bulk, not rattlers).
+    x_start, x_end : float
+        The run's own window limits from the same origin (clear of the driven wall; before the right
+        wall, the absorber, the reflection and the unsteady or noisy far field).
+    slab_width : float
+        d_small.
+    """
+
+    point: tuple
+    seed: int
+    x: np.ndarray
+    amplitude: np.ndarray
+    mask: np.ndarray
+    x_start: float
+    x_end: float
+    slab_width: float
+
+
+def coherent_table(realisations: list[Realisation]):
+    """The ensemble-coherent wave of every point of a sweep: (waves_coherent table, profiles table).
+
+    Per point: slabs of the runs' slab width from the largest ``x_start`` to the smallest ``x_end``
+    of its seeds (the window every seed shares), :func:`coherent_wave` on them; then, per
+    (dimension, engine, P̂, ω̂), :func:`extinction` over the reliable γ̂ points: α̂₀ =
+    ``alpha_scattering``, ℓ̂ = 1/(2α̂₀) (``ell_hat``) and k̂ℓ̂ (``k_ell``, k̂ of the smallest reliable
+    γ̂), the same on every row of that (P̂, ω̂).
+    """
+    import pandas as pd
+
+    groups: dict[tuple, list[Realisation]] = {}
+    for r in realisations:
+        groups.setdefault(tuple(r.point), []).append(r)
+    rows, profile_rows = [], []
+    for point in sorted(groups):
+        runs = sorted(groups[point], key=lambda r: r.seed)
+        width = runs[0].slab_width
+        start, end = max(r.x_start for r in runs), min(r.x_end for r in runs)
+        edges = start + width * np.arange(max(int(math.floor((end - start) / width + 1e-9)), 0) + 1)
+        key = dict(zip(POINT_KEYS, point))
+        if len(edges) < 2:
+            wave = CoherentWave(n_seeds=len(runs), reason=f"no common window ([{start:.4g}, {end:.4g}))")
+        else:
+            profiles = [slab_profile(r.x, r.amplitude, r.mask, edges) for r in runs]
+            wave = coherent_wave(profiles, edges, point[3])
+        rows.append({**key, "omega_gamma": point[3] * point[4], "seeds": " ".join(str(r.seed) for r in runs),
+                     **wave.scalars()})
+        p = wave.profile
+        for i in range(len(p.get("x", ()))):
+            profile_rows.append({**key, "x_lo": p["edges_lo"][i], "x": p["x"][i], "count": p["count"][i],
+                                 "in_window": i < wave.coherent_slabs, "amplitude_real": p["amplitude"][i].real,
+                                 "amplitude_imag": p["amplitude"][i].imag,
+                                 **{name: p[name][i] for name in ("coherent_intensity", "total_intensity",
+                                                                  "incoherent_of_mean", "log_amplitude_typical")}})
+    table = pd.DataFrame(rows)
+    for name in ("alpha_scattering", "alpha_scattering_err", "ell_hat", "k_ell"):
+        table[name] = math.nan
+    if len(table):
+        for _, group in table.groupby(["dimension", "engine", "pressure", "omega_hat"]):
+            good = group[group["reliable"].astype(bool)]
+            a0, a0_err = extinction(good["gamma_hat"], good["alpha_hat"], good["alpha_hat_err"])
+            table.loc[group.index, ["alpha_scattering", "alpha_scattering_err"]] = [a0, a0_err]
+            if a0 > 0:
+                ell = 1.0 / (2.0 * a0)
+                k_low = float(good.sort_values("gamma_hat")["k_hat"].iloc[0])
+                table.loc[group.index, ["ell_hat", "k_ell"]] = [ell, k_low * ell]
+    table = pd.DataFrame(table, columns=WAVES_COHERENT_COLUMNS)
+    profiles = pd.DataFrame(profile_rows, columns=WAVES_COHERENT_PROFILE_COLUMNS)
+    return table, profiles

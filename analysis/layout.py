@@ -14,7 +14,7 @@ Three groups:
   (``CHAIN_RUN.file(RESULT_H5)`` is ``results/{name}/runs/{run_id}/result.h5``), so a new system
   gets its paths from its folder and wildcard, without new constants;
 * **sweep files**: the patterns of one sweep's tables, figures, logs and benchmarks, including
-  the system-specific ones (``PACKINGS_TABLE``, ``WAVES_BY_PRESSURE``, the figure stems).
+  the system-specific ones (``PACKINGS_TABLE``, ``WAVES_BY_PRESSURE``, ``WAVES_COHERENT``, the figure stems).
 """
 
 from __future__ import annotations
@@ -165,6 +165,9 @@ TIMINGS = f"{RESULTS}/{TIMINGS_CSV}"
 PACKINGS_TABLE = f"{RESULTS}/packings.csv"
 #: System waves: mean ± std over seeds per (P̂, ω̂, γ̂), written by rule aggregate beside the summary.
 WAVES_BY_PRESSURE = f"{RESULTS}/waves_by_pressure.csv"
+#: System waves: the ensemble-coherent wave per (P̂, ω̂, γ̂) (analysis.coherent), and its slab profiles.
+WAVES_COHERENT = f"{RESULTS}/waves_coherent.csv"
+WAVES_COHERENT_PROFILES = f"{RESULTS}/waves_coherent_profiles.csv"
 #: System fit: the fitted (c0, f*).
 FIT_JSON = f"{RESULTS}/fit.json"
 #: The cost model's estimate of the sweep (rule estimate): the printed table and its numbers.

@@ -196,9 +196,10 @@ def check_reused_packings(config: dict) -> None:
 
 def targets(config: dict) -> list[str]:
     """Everything ``rule all`` builds for a waves sweep: the summary, the over-seed table, the
-    figures and every run result."""
+    ensemble-coherent table and its profiles, the figures and every run result."""
     name = config["name"]
     return [layout.SUMMARY.format(name=name), layout.WAVES_BY_PRESSURE.format(name=name),
+            layout.WAVES_COHERENT.format(name=name), layout.WAVES_COHERENT_PROFILES.format(name=name),
             *figure_files(config), *result_files(config)]
 
 
