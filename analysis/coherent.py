@@ -37,12 +37,17 @@ from analysis.waves import SlabFit, fit_slabs, reliability
 
 __all__ = ["SlabProfile", "slab_profile", "ensemble_profile", "coherent_extent", "ensemble_fit",
            "jackknife_ensemble_fit", "jackknife", "CoherentWave", "coherent_wave", "extinction", "Realisation",
-           "coherent_table", "COHERENT_DOMINANCE", "MIN_JACKKNIFE_SEEDS", "WAVES_COHERENT_COLUMNS",
+           "coherent_table", "COHERENT_DOMINANCE", "COHERENT_POOL_SLABS", "MIN_JACKKNIFE_SEEDS", "WAVES_COHERENT_COLUMNS",
            "WAVES_COHERENT_PROFILE_COLUMNS"]
 
-#: The window ends before the first slab where the coherent intensity |⟨Z⟩|² falls below this
-#: multiple of the incoherent remainder of the n-seed mean (amplitude noise ≲ 1/√10 ≈ 30 % per slab).
-COHERENT_DOMINANCE = 10.0
+#: The window ends before the first slab from which the coherent intensity |⟨Z⟩|² of the next
+#: ``COHERENT_POOL_SLABS`` slabs falls below this multiple of their incoherent remainder of the
+#: n-seed mean (amplitude noise of the mean ≲ 1/√4 = 50 % per slab) ...
+COHERENT_DOMINANCE = 4.0
+#: ... pooled over this many slabs: the remainder is estimated from n seeds (2(n − 1) degrees of
+#: freedom per slab: with 3 seeds a single slab overestimates it threefold once in 60), and one
+#: unlucky slab must not end the window.
+COHERENT_POOL_SLABS = 3
 #: Fewest seeds for a leave-one-out error: with two, each leave-one-out mean is one packing.
 MIN_JACKKNIFE_SEEDS = 3
 
@@ -135,16 +140,24 @@ def ensemble_profile(profiles: list[SlabProfile]) -> dict:
             "count": total.astype(int), "per_seed": per_seed, "n_seeds": n}
 
 
-def coherent_extent(profile: dict, dominance: float = COHERENT_DOMINANCE) -> int:
-    """How many slabs, from the driven side, the coherent intensity dominates: the first ``m`` slabs
-    of :func:`ensemble_profile` have |⟨Z⟩|² ≥ ``dominance`` × the incoherent remainder of the mean,
-    slab ``m`` does not.  All of them for one packing (no remainder can be measured; such a point is
-    never reliable, :func:`coherent_wave`)."""
-    ratio_ok = profile["coherent_intensity"] >= dominance * profile["incoherent_of_mean"]
+def coherent_extent(profile: dict, dominance: float = COHERENT_DOMINANCE, pool: int = COHERENT_POOL_SLABS) -> int:
+    """How many slabs, from the driven side, the coherent intensity dominates.
+
+    Returns the first slab ``m`` of :func:`ensemble_profile` from which the summed coherent intensity
+    |⟨Z⟩|² of slabs m … m + ``pool`` − 1 (fewer at the end) is below ``dominance`` × their summed
+    incoherent remainder of the mean; the number of slabs if there is none.  All of them for one
+    packing (no remainder can be measured; such a point is never reliable, :func:`coherent_wave`).
+    """
+    coherent = profile["coherent_intensity"]
+    n = len(coherent)
     if profile["n_seeds"] < 2:
-        return len(ratio_ok)
-    bad = np.flatnonzero(~ratio_ok)
-    return int(bad[0]) if len(bad) else len(ratio_ok)
+        return n
+    incoherent = profile["incoherent_of_mean"]
+    for m in range(n):
+        window = slice(m, min(m + pool, n))
+        if coherent[window].sum() < dominance * incoherent[window].sum():
+            return m
+    return n
 
 
 def _line_fit_slabs(xs: np.ndarray, values: np.ndarray, omega_hat: float, slab_width: float) -> SlabFit:

@@ -87,7 +87,8 @@ def test_window_stops_where_an_incoherent_floor_takes_over():
     rms η per slab (the incoherent floor).  The remainder of the n-seed mean is η²/n, so the
     coherent intensity e^{−2α̂x} stops dominating it by ``COHERENT_DOMINANCE`` at
     x* = ln(n/(D η²))/(2α̂); the window must end there (within 5 d: the remainder is estimated from
-    n = 20 seeds), and without the floor it runs to the end."""
+    n = 20 seeds, and pooling ``COHERENT_POOL_SLABS`` slabs moves the end ~1 d earlier), and without
+    the floor it runs to the end."""
     rng = np.random.default_rng(5)
     n, eta, alpha = 20, 1.0e-3, 0.1
     edges = np.arange(0.0, 150.0 + 1e-9, 1.0)
