@@ -30,7 +30,8 @@ import numpy as np
 
 from analysis.linear_response import (AbsorbingLayer, LinearSystem, complex_frequency, driven_response,
                                       undamped_equivalent)
-from analysis.lr_physics import copies_for_length, jackknife_ensemble_fit, slab_profile
+from analysis.coherent import jackknife_ensemble_fit, slab_profile
+from analysis.lr_physics import copies_for_length
 from analysis.waves import fit_slabs
 
 __all__ = ["PrestressDeviation", "prestress_deviation", "viscous_attenuation", "kelvin_voigt_attenuation",
