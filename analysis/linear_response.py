@@ -159,16 +159,56 @@ def bonded_pairs(system: "LinearSystem") -> np.ndarray:
 
 
 def _pair_blocks_to_sparse(n_grains: int, pairs: np.ndarray, blocks: np.ndarray) -> sp.csr_matrix:
-    """Assemble Σ_c [[B, −B], [−B, B]] on the dofs (i·D + a) of each pair into a CSR matrix."""
+    """Assemble Σ_c [[B, −B], [−B, B]] on the dofs (i·D + a) of each pair into a CSR matrix.
+
+    Written straight into CSR order from the grain-level pattern (each grain's own block and one
+    block per contact partner): no COO triplets, and no duplicate entries whose summed-away slack
+    the CSR conversion would keep allocated.  A pair listed twice falls back to the COO sum.
+    """
     n_c, dim, _ = blocks.shape
-    a, b = np.meshgrid(np.arange(dim), np.arange(dim), indexing="ij")
-    i = pairs[:, 0][:, None, None] * dim
-    j = pairs[:, 1][:, None, None] * dim
-    rows = np.concatenate([(i + a).ravel(), (j + a).ravel(), (i + a).ravel(), (j + a).ravel()])
-    cols = np.concatenate([(i + b).ravel(), (j + b).ravel(), (j + b).ravel(), (i + b).ravel()])
-    vals = np.concatenate([blocks.ravel(), blocks.ravel(), -blocks.ravel(), -blocks.ravel()])
     n = n_grains * dim
-    return sp.coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsr()
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    # grain-level pattern: (i, j) and (j, i) per contact, (g, g) per grain with a contact
+    touching = np.flatnonzero(np.bincount(pairs.ravel(), minlength=n_grains))
+    block_row = np.concatenate([pairs[:, 0], pairs[:, 1], touching])
+    block_col = np.concatenate([pairs[:, 1], pairs[:, 0], touching])
+    order = np.lexsort((block_col, block_row))
+    block_row, block_col = block_row[order], block_col[order]
+    if n_c and np.any((np.diff(block_row) == 0) & (np.diff(block_col) == 0)):
+        a, b = np.meshgrid(np.arange(dim), np.arange(dim), indexing="ij")
+        i = pairs[:, 0][:, None, None] * dim
+        j = pairs[:, 1][:, None, None] * dim
+        rows = np.concatenate([(i + a).ravel(), (j + a).ravel(), (i + a).ravel(), (j + a).ravel()])
+        cols = np.concatenate([(i + b).ravel(), (j + b).ravel(), (j + b).ravel(), (i + b).ravel()])
+        vals = np.concatenate([blocks.ravel(), blocks.ravel(), -blocks.ravel(), -blocks.ravel()])
+        return sp.coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsr()
+    diagonal = np.zeros((n_grains, dim, dim))
+    np.add.at(diagonal, pairs[:, 0], blocks)
+    np.add.at(diagonal, pairs[:, 1], blocks)
+    block_values = np.concatenate([-blocks, -blocks, diagonal[touching]])[order]
+    del diagonal
+    per_row = np.bincount(block_row, minlength=n_grains)
+    block_ptr = np.concatenate([[0], np.cumsum(per_row)])
+    # entry (a, b) of block k in grain row g goes to dof row g·D + a, after the a earlier dof rows
+    # of g (m_g·D entries each) and the earlier blocks of that dof row
+    index_type = np.int32 if dim * dim * len(block_row) < np.iinfo(np.int32).max else np.int64
+    start = (dim * dim * block_ptr[block_row] + dim * (np.arange(len(block_row)) - block_ptr[block_row])).astype(index_type)
+    stride = (dim * per_row[block_row]).astype(index_type)
+    a = np.arange(dim, dtype=index_type)
+    target = start[:, None, None] + stride[:, None, None] * a[None, :, None] + a[None, None, :]
+    del start, stride
+    data = np.empty(dim * dim * len(block_row))
+    data[target.ravel()] = block_values.ravel()
+    del block_values
+    indices = np.empty(len(data), dtype=index_type)
+    indices[target.ravel()] = np.broadcast_to((block_col.astype(index_type) * dim)[:, None, None] + a[None, None, :],
+                                              target.shape).ravel()
+    del target
+    indptr = np.zeros(n + 1, dtype=index_type)
+    indptr[1:] = np.cumsum(np.repeat(dim * per_row, dim))
+    matrix = sp.csr_matrix((data, indices, indptr), shape=(n, n))
+    matrix.has_sorted_indices = True
+    return matrix
 
 
 def stiffness_matrix(n_grains: int, network: ContactNetwork, kappa: float = 1.0,
