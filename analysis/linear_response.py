@@ -511,6 +511,176 @@ def layer_reflection_estimate(kl: float, rate_over_omega: float) -> tuple[float,
     return math.exp(-kl * rate_over_omega / 3.0), rate_over_omega / (8.0 * kl**2)
 
 
+#: Blocks of the channel solve hold at least this many unknowns: slabs one contact wide are merged
+#: along x until they do (fewer, larger dense blocks: less Python per grain, cost ∝ block size).
+MIN_BLOCK_UNKNOWNS = 32
+
+
+@dataclass(frozen=True)
+class _ChannelBlocks:
+    """The free dofs cut into slabs along x that only touch their neighbours (block tridiagonal).
+
+    ``dofs[start[b]:start[b + 1]]`` are the global dof indices of block b; ``block_of_dof`` and
+    ``local_of_dof`` map a global dof to its block and its position in it (−1: not an unknown).
+    """
+
+    dofs: np.ndarray
+    start: np.ndarray
+    block_of_dof: np.ndarray
+    local_of_dof: np.ndarray
+
+    @property
+    def n_blocks(self) -> int:
+        return len(self.start) - 1
+
+
+def _channel_blocks(system: LinearSystem, free_grains: np.ndarray) -> _ChannelBlocks | None:
+    """Slabs of the free grains along x, each at least one contact reach wide, so that a contact
+    joins grains of the same or of neighbouring slabs; None when the network does not allow it
+    (a contact across a periodic x face)."""
+    dim, x = system.dimension, system.positions[:, 0]
+    pairs = system.network.pairs
+    grain_block = np.full(system.n_grains, -1, dtype=np.int64)
+    if len(free_grains) == 0:
+        return None
+    is_free = np.zeros(system.n_grains, bool)
+    is_free[free_grains] = True
+    inner = is_free[pairs[:, 0]] & is_free[pairs[:, 1]]
+    reach = float(np.abs(x[pairs[inner, 1]] - x[pairs[inner, 0]]).max()) if inner.any() else 1.0
+    reach = max(reach, 1e-12)
+    slab = np.floor((x[free_grains] - x[free_grains].min()) / reach).astype(np.int64)
+    order = np.argsort(slab, kind="stable")  # free_grains arrive sorted by x: stays sorted
+    free_grains, slab = free_grains[order], slab[order]
+    # merge consecutive slabs until a block holds MIN_BLOCK_UNKNOWNS dofs (still tridiagonal)
+    _, first, counts = np.unique(slab, return_index=True, return_counts=True)
+    block_start, filled = [0], 0
+    for index, count in zip(first, counts):
+        filled += count * dim
+        if filled >= MIN_BLOCK_UNKNOWNS:
+            block_start.append(int(index + count))
+            filled = 0
+    if filled:
+        block_start.append(len(free_grains))
+    block_start = np.asarray(block_start, dtype=np.int64)
+    grain_block[free_grains] = np.repeat(np.arange(len(block_start) - 1), np.diff(block_start))
+    touching = (grain_block[pairs[:, 0]] >= 0) & (grain_block[pairs[:, 1]] >= 0)
+    if np.any(np.abs(grain_block[pairs[touching, 0]] - grain_block[pairs[touching, 1]]) > 1):
+        return None
+    dofs = (free_grains[:, None] * dim + np.arange(dim)).ravel()
+    block_of_dof = np.full(system.n_grains * dim, -1, dtype=np.int64)
+    block_of_dof[dofs] = np.repeat(grain_block[free_grains], dim)
+    start = block_start * dim
+    local_of_dof = np.full(system.n_grains * dim, -1, dtype=np.int64)
+    local_of_dof[dofs] = np.arange(len(dofs)) - np.repeat(start[:-1], np.diff(start))
+    return _ChannelBlocks(dofs=dofs, start=start, block_of_dof=block_of_dof, local_of_dof=local_of_dof)
+
+
+def _rows(matrix: sp.csr_matrix, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(local row, column, value) of the stored entries of ``rows`` of a CSR matrix."""
+    begin, end = matrix.indptr[rows], matrix.indptr[rows + 1]
+    counts = end - begin
+    offsets = np.cumsum(counts) - counts
+    position = np.repeat(begin - offsets, counts) + np.arange(int(counts.sum()))
+    return np.repeat(np.arange(len(rows)), counts), matrix.indices[position], matrix.data[position]
+
+
+class _ChannelOperator:
+    """Blocks of A = K + ŝ C_tot − Ω̂² M on the channel's slabs, built on demand from the real K and C
+    (the complex matrix of the whole channel is never formed)."""
+
+    def __init__(self, system: LinearSystem, blocks: _ChannelBlocks, coefficients: "_Coefficients",
+                 rhs: np.ndarray):
+        self.system, self.blocks, self.coefficients, self.rhs = system, blocks, coefficients, rhs
+
+    def block(self, b: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(A_{b,b−1}, A_{b,b}, A_{b,b+1}, f_b): the dense couplings of block b and its right-hand side."""
+        blocks, system = self.blocks, self.system
+        rows = blocks.dofs[blocks.start[b]:blocks.start[b + 1]]
+        size = len(rows)
+        sizes = [blocks.start[c + 1] - blocks.start[c] if 0 <= c < blocks.n_blocks else 0 for c in (b - 1, b + 1)]
+        coupling = {b - 1: np.zeros((size, sizes[0]), complex), b: np.zeros((size, size), complex),
+                    b + 1: np.zeros((size, sizes[1]), complex)}
+        terms = self.coefficients
+        for matrix, factor in ((system.stiffness, 1.0), (system.dashpot, terms.dashpot)):
+            local_row, column, value = _rows(matrix, rows)
+            value = factor * value
+            target = self.blocks.block_of_dof[column]
+            for c, dense in coupling.items():
+                if not 0 <= c < blocks.n_blocks:
+                    continue  # block −1 is "no unknown": walls, whose part is in the right-hand side
+                mine = target == c
+                np.add.at(dense, (local_row[mine], blocks.local_of_dof[column[mine]]), value[mine])
+        diagonal = np.arange(size)
+        coupling[b][diagonal, diagonal] += terms.viscous * terms.eta_dofs[rows] - terms.mass * system.mass_dofs[rows]
+        return coupling[b - 1], coupling[b], coupling[b + 1], self.rhs[rows]
+
+
+def _block_tridiagonal_solve(operator: _ChannelOperator) -> np.ndarray:
+    """Block LU along the channel (the recursive Green's function sweep), checkpointed.
+
+    Forward: S_0 = A_00, S_b = A_bb − A_{b,b−1} S_{b−1}⁻¹ A_{b−1,b}, y_b = f_b − A_{b,b−1} S_{b−1}⁻¹ y_{b−1};
+    backward: û_b = S_b⁻¹ (y_b − A_{b,b+1} û_{b+1}).  Keeping every S_b for the backward sweep would
+    cost a dense block per slab; instead the forward sweep keeps (S_b, y_b) only every √n_blocks
+    blocks and each segment is swept again, last first, right before its back-substitution, so the
+    memory is O(√n_blocks) blocks for twice the forward work.  Within a block the LU pivots
+    (LAPACK); the residual of the caller checks the result.
+    """
+    n_blocks = operator.blocks.n_blocks
+    segment = max(1, math.isqrt(n_blocks))
+    checkpoints = {}
+    schur, y, upper_prev = None, None, None
+    for b in range(n_blocks):
+        lower, diag, upper, forcing = operator.block(b)
+        if b > 0:
+            eliminated = scipy.linalg.lu_solve(schur, np.column_stack([upper_prev, y]), check_finite=False)
+            diag = diag - lower @ eliminated[:, :-1]
+            forcing = forcing - lower @ eliminated[:, -1]
+        if b % segment == 0:
+            checkpoints[b] = (diag, forcing)
+        schur = scipy.linalg.lu_factor(diag, check_finite=False)
+        y, upper_prev = forcing, upper
+    u = np.zeros(len(operator.blocks.dofs), complex)
+    start = operator.blocks.start
+    following = np.zeros(0, complex)
+    for first in sorted(checkpoints, reverse=True):
+        last = min(first + segment, n_blocks)
+        stored = []
+        for b in range(first, last):
+            lower, diag, upper, forcing = operator.block(b)
+            if b == first:
+                diag, forcing = checkpoints.pop(first)
+            else:
+                schur, y, upper_prev = stored[-1]
+                eliminated = scipy.linalg.lu_solve(schur, np.column_stack([upper_prev, y]), check_finite=False)
+                diag = diag - lower @ eliminated[:, :-1]
+                forcing = forcing - lower @ eliminated[:, -1]
+            stored.append((scipy.linalg.lu_factor(diag, check_finite=False), forcing, upper))
+        for b in range(last - 1, first - 1, -1):
+            schur, y, upper = stored.pop()
+            local = scipy.linalg.lu_solve(schur, y - upper @ following, check_finite=False)
+            u[start[b]:start[b + 1]] = local
+            following = local
+    return u
+
+
+@dataclass(frozen=True)
+class _Coefficients:
+    """A = K + ``dashpot`` C + diag(``viscous`` η − ``mass`` m) per dof: ``dashpot`` = ŝγ̂, ``viscous`` = ŝ,
+    ``mass`` = Ω̂² (ω̂² and −iω̂ in continuous time)."""
+
+    dashpot: complex
+    viscous: complex
+    mass: float
+    eta_dofs: np.ndarray
+
+    def apply(self, system: LinearSystem, u: np.ndarray) -> np.ndarray:
+        """A u for a complex u on every dof, with the real K and C (no complex copy of either)."""
+        out = system.stiffness @ u.real + 1j * (system.stiffness @ u.imag)
+        out += self.dashpot * (system.dashpot @ u.real + 1j * (system.dashpot @ u.imag))
+        out += (self.viscous * self.eta_dofs - self.mass * system.mass_dofs) * u
+        return out
+
+
 @dataclass
 class DrivenResponse:
     """Steady state of the wall-driven packing.
@@ -592,30 +762,38 @@ def driven_response(system: LinearSystem, omega_hat: float, gamma_hat: float,
         bulk = system.walls == 0
         eta[bulk] = system.masses[bulk] * layer.rate(x[bulk])
     omega2, s = time_discrete_factors(omega_hat, dt_hat)
-    damping = gamma_hat * system.dashpot + sp.diags(np.repeat(eta, dim))
-    matrix = (system.stiffness.astype(complex) + s * damping - omega2 * sp.diags(system.mass_dofs)).tocsr()
+    terms = _Coefficients(dashpot=s * gamma_hat, viscous=s, mass=omega2, eta_dofs=np.repeat(eta, dim))
 
     solved = (system.walls == 0) & ~system.isolated
     free_grains = np.flatnonzero(solved)
     free_grains = free_grains[np.argsort(x[free_grains], kind="stable")]
-    wall_grains = np.flatnonzero(system.walls != 0)
     free = (free_grains[:, None] * dim + np.arange(dim)).ravel()
-    fixed = (wall_grains[:, None] * dim + np.arange(dim)).ravel()
     u = np.zeros(n * dim, complex)
     left = np.flatnonzero(system.walls == -1)
     u[left * dim] = 1.0
-    rhs = -(matrix[free][:, fixed] @ u[fixed])
-    a_ff = matrix[free][:, free].tocsc()
-    u_free = spla.spsolve(a_ff, rhs)
-    if not np.all(np.isfinite(u_free)):
+    rhs = -terms.apply(system, u)  # f̂ = −A_fw û_w on the free dofs
+    rhs[np.repeat(system.walls != 0, dim)] = 0.0
+    norm = np.linalg.norm(rhs)
+    blocks = _channel_blocks(system, free_grains)
+    if blocks is None:
+        u[free] = _sparse_solve(system, terms, free, rhs[free])
+    else:
+        u[blocks.dofs] = _block_tridiagonal_solve(_ChannelOperator(system, blocks, terms, rhs))
+    if not np.all(np.isfinite(u)):
         raise np.linalg.LinAlgError(f"the driven solve at ω̂ = {omega_hat:g}, γ̂ = {gamma_hat:g} is singular "
                                     "(an undamped resonance, or a bulk grain held by nothing)")
-    u[free] = u_free
-    norm = np.linalg.norm(rhs)
-    residual = float(np.linalg.norm(a_ff @ u_free - rhs) / norm) if norm > 0 else 0.0
+    misfit = terms.apply(system, u)[free]  # A_ff û_f + A_fw û_w = A_ff û_f − f̂
+    residual = float(np.linalg.norm(misfit) / norm) if norm > 0 else 0.0
     return DrivenResponse(omega_hat=float(omega_hat), gamma_hat=float(gamma_hat), dt_hat=dt_hat,
                           displacement=u.reshape(n, dim), eta=eta, solved=solved, residual=residual,
                           solve_seconds=time.perf_counter() - start, n_unknowns=int(len(free)))
+
+
+def _sparse_solve(system: LinearSystem, terms: _Coefficients, free: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """A_ff û_f = f̂ by SuperLU on the assembled complex matrix (networks that are no channel)."""
+    damping = terms.dashpot * system.dashpot + sp.diags(terms.viscous * terms.eta_dofs)
+    matrix = (system.stiffness.astype(complex) + damping - terms.mass * sp.diags(system.mass_dofs)).tocsr()
+    return spla.spsolve(matrix[free][:, free].tocsc(), rhs)
 
 
 @dataclass(frozen=True)
