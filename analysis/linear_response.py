@@ -591,6 +591,7 @@ class _ChannelOperator:
     def __init__(self, system: LinearSystem, blocks: _ChannelBlocks, coefficients: "_Coefficients",
                  rhs: np.ndarray):
         self.system, self.blocks, self.coefficients, self.rhs = system, blocks, coefficients, rhs
+        self.mass_dofs = system.mass_dofs  # a property that repeats the masses: once, not per block
 
     def block(self, b: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(A_{b,b−1}, A_{b,b}, A_{b,b+1}, f_b): the dense couplings of block b and its right-hand side."""
@@ -611,7 +612,7 @@ class _ChannelOperator:
                 mine = target == c
                 np.add.at(dense, (local_row[mine], blocks.local_of_dof[column[mine]]), value[mine])
         diagonal = np.arange(size)
-        coupling[b][diagonal, diagonal] += terms.viscous * terms.eta_dofs[rows] - terms.mass * system.mass_dofs[rows]
+        coupling[b][diagonal, diagonal] += terms.viscous * terms.eta_dofs[rows] - terms.mass * self.mass_dofs[rows]
         return coupling[b - 1], coupling[b], coupling[b + 1], self.rhs[rows]
 
 
@@ -619,26 +620,25 @@ def _block_tridiagonal_solve(operator: _ChannelOperator) -> np.ndarray:
     """Block LU along the channel (the recursive Green's function sweep), checkpointed.
 
     Forward: S_0 = A_00, S_b = A_bb − A_{b,b−1} S_{b−1}⁻¹ A_{b−1,b}, y_b = f_b − A_{b,b−1} S_{b−1}⁻¹ y_{b−1};
-    backward: û_b = S_b⁻¹ (y_b − A_{b,b+1} û_{b+1}).  Keeping every S_b for the backward sweep would
+    backward: û_b = S_b⁻¹ (y_b − A_{b,b+1} û_{b+1}).  Keeping every S_b⁻¹ for the backward sweep would
     cost a dense block per slab; instead the forward sweep keeps (S_b, y_b) only every √n_blocks
     blocks and each segment is swept again, last first, right before its back-substitution, so the
-    memory is O(√n_blocks) blocks for twice the forward work.  Within a block the LU pivots
-    (LAPACK); the residual of the caller checks the result.
+    memory is O(√n_blocks) blocks for twice the forward work.  The small dense S_b are inverted by
+    numpy's LAPACK (pivoted LU): scipy's threaded getrs costs milliseconds per 32 × 32 block on a
+    loaded machine.  The caller's residual checks the result.
     """
     n_blocks = operator.blocks.n_blocks
     segment = max(1, math.isqrt(n_blocks))
     checkpoints = {}
-    schur, y, upper_prev = None, None, None
+    inverse, y, upper_prev = None, None, None
     for b in range(n_blocks):
         lower, diag, upper, forcing = operator.block(b)
         if b > 0:
-            eliminated = scipy.linalg.lu_solve(schur, np.column_stack([upper_prev, y]), check_finite=False)
-            diag = diag - lower @ eliminated[:, :-1]
-            forcing = forcing - lower @ eliminated[:, -1]
+            diag = diag - lower @ (inverse @ upper_prev)
+            forcing = forcing - lower @ (inverse @ y)
         if b % segment == 0:
             checkpoints[b] = (diag, forcing)
-        schur = scipy.linalg.lu_factor(diag, check_finite=False)
-        y, upper_prev = forcing, upper
+        inverse, y, upper_prev = np.linalg.inv(diag), forcing, upper
     u = np.zeros(len(operator.blocks.dofs), complex)
     start = operator.blocks.start
     following = np.zeros(0, complex)
@@ -650,16 +650,14 @@ def _block_tridiagonal_solve(operator: _ChannelOperator) -> np.ndarray:
             if b == first:
                 diag, forcing = checkpoints.pop(first)
             else:
-                schur, y, upper_prev = stored[-1]
-                eliminated = scipy.linalg.lu_solve(schur, np.column_stack([upper_prev, y]), check_finite=False)
-                diag = diag - lower @ eliminated[:, :-1]
-                forcing = forcing - lower @ eliminated[:, -1]
-            stored.append((scipy.linalg.lu_factor(diag, check_finite=False), forcing, upper))
+                inverse, y, upper_prev = stored[-1]
+                diag = diag - lower @ (inverse @ upper_prev)
+                forcing = forcing - lower @ (inverse @ y)
+            stored.append((np.linalg.inv(diag), forcing, upper))
         for b in range(last - 1, first - 1, -1):
-            schur, y, upper = stored.pop()
-            local = scipy.linalg.lu_solve(schur, y - upper @ following, check_finite=False)
-            u[start[b]:start[b + 1]] = local
-            following = local
+            inverse, y, upper = stored.pop()
+            following = inverse @ (y - upper @ following)
+            u[start[b]:start[b + 1]] = following
     return u
 
 
