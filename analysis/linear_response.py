@@ -66,6 +66,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.optimize import least_squares
 from scipy.spatial import cKDTree
+from threadpoolctl import threadpool_limits
 
 from analysis.packing import CONTACT_OVERLAP_FRACTION, ContactNetwork
 
@@ -79,6 +80,8 @@ __all__ = ["NETWORKS", "bonded_pairs", "find_contacts", "stiffness_matrix", "das
 #: The contact laws a packing's linear system can represent: the contact network (Hookean contacts
 #: with their pre-stress) or the fixed bonded network of unstressed springs (waves.network).
 NETWORKS = ("contacts", "bonds")
+#: How :func:`driven_response` solves: the channel sweep where possible, the sweep, or SuperLU.
+SOLVERS = ("auto", "channel", "sparse")
 #: Shift σ (in κ/m_small) of the shift-invert eigen-solver: just below the zero modes, so that
 #: K − σM is non-singular and the lowest modes (zero modes included) converge first.
 EIGEN_SHIFT = -1.0e-6
@@ -513,7 +516,7 @@ def layer_reflection_estimate(kl: float, rate_over_omega: float) -> tuple[float,
 
 #: Blocks of the channel solve hold at least this many unknowns: slabs one contact wide are merged
 #: along x until they do (fewer, larger dense blocks: less Python per grain, cost ∝ block size).
-MIN_BLOCK_UNKNOWNS = 32
+MIN_BLOCK_UNKNOWNS = 16
 
 
 @dataclass(frozen=True)
@@ -624,8 +627,8 @@ def _block_tridiagonal_solve(operator: _ChannelOperator) -> np.ndarray:
     cost a dense block per slab; instead the forward sweep keeps (S_b, y_b) only every √n_blocks
     blocks and each segment is swept again, last first, right before its back-substitution, so the
     memory is O(√n_blocks) blocks for twice the forward work.  The small dense S_b are inverted by
-    numpy's LAPACK (pivoted LU): scipy's threaded getrs costs milliseconds per 32 × 32 block on a
-    loaded machine.  The caller's residual checks the result.
+    numpy's LAPACK (pivoted LU; scipy's getrs adds milliseconds of per-call overhead on a loaded
+    machine).  The caller's residual checks the result.
     """
     n_blocks = operator.blocks.n_blocks
     segment = max(1, math.isqrt(n_blocks))
@@ -721,7 +724,7 @@ class DrivenResponse:
 
 def driven_response(system: LinearSystem, omega_hat: float, gamma_hat: float,
                     layer: AbsorbingLayer | None = None, dt_hat: float | None = None,
-                    eta: np.ndarray | None = None) -> DrivenResponse:
+                    eta: np.ndarray | None = None, solver: str = "auto") -> DrivenResponse:
     """Solve (K − iω̂ C_tot − ω̂² M) û = f̂ for the bulk grains with the walls prescribed.
 
     The left wall (walls = −1) moves rigidly with û = (1, 0, 0) (unit x amplitude, rigid in
@@ -730,8 +733,11 @@ def driven_response(system: LinearSystem, omega_hat: float, gamma_hat: float,
     are left out (û = 0 is their exact response).  With ``dt_hat`` the time-discrete operator
     K + ŝ C_tot − Ω̂² M is solved instead (:func:`time_discrete_factors`).
 
-    The unknowns are ordered by x (grain-major), which makes the matrix of a long channel
-    banded; SuperLU's column ordering then keeps the fill-in, and the cost, linear in length.
+    A channel (x open) is cut into slabs along x, each one contact reach wide, so that the matrix is
+    block tridiagonal, and solved by a checkpointed block-LU sweep (:func:`_block_tridiagonal_solve`):
+    the complex matrix is never assembled and the solve adds a few vectors to the memory of the
+    system (``docs/performance.md``, "Linear engine at scale").  A network that is no channel (x
+    periodic) goes to SuperLU on the assembled matrix, unknowns ordered by x.
 
     Parameters
     ----------
@@ -744,7 +750,12 @@ def driven_response(system: LinearSystem, omega_hat: float, gamma_hat: float,
     eta : (N,) array, optional
         Extra viscous coefficient η_i per grain instead of ``layer`` (force −η_i u̇_i on every
         component), e.g. the piecewise-constant ``fix viscous`` slabs of a LAMMPS deck's absorber.
+    solver : str
+        ``auto`` (the channel sweep where the network allows it, else SuperLU), ``channel`` (the
+        sweep; an error for a network that is no channel) or ``sparse`` (SuperLU).
     """
+    if solver not in SOLVERS:
+        raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
     start = time.perf_counter()
     dim, n = system.dimension, system.n_grains
     x = system.positions[:, 0]
@@ -772,11 +783,15 @@ def driven_response(system: LinearSystem, omega_hat: float, gamma_hat: float,
     rhs = -terms.apply(system, u)  # f̂ = −A_fw û_w on the free dofs
     rhs[np.repeat(system.walls != 0, dim)] = 0.0
     norm = np.linalg.norm(rhs)
-    blocks = _channel_blocks(system, free_grains)
+    blocks = None if solver == "sparse" else _channel_blocks(system, free_grains)
+    if blocks is None and solver == "channel":
+        raise ValueError("solver='channel' needs a channel: x open, contacts only between neighbouring slabs")
     if blocks is None:
         u[free] = _sparse_solve(system, terms, free, rhs[free])
     else:
-        u[blocks.dofs] = _block_tridiagonal_solve(_ChannelOperator(system, blocks, terms, rhs))
+        # the blocks are tens of unknowns: BLAS threads only add their start-up (and contention)
+        with threadpool_limits(limits=1, user_api="blas"):
+            u[blocks.dofs] = _block_tridiagonal_solve(_ChannelOperator(system, blocks, terms, rhs))
     if not np.all(np.isfinite(u)):
         raise np.linalg.LinAlgError(f"the driven solve at ω̂ = {omega_hat:g}, γ̂ = {gamma_hat:g} is singular "
                                     "(an undamped resonance, or a bulk grain held by nothing)")
