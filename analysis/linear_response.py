@@ -549,7 +549,9 @@ def _channel_blocks(system: LinearSystem, free_grains: np.ndarray) -> _ChannelBl
     is_free = np.zeros(system.n_grains, bool)
     is_free[free_grains] = True
     inner = is_free[pairs[:, 0]] & is_free[pairs[:, 1]]
-    reach = float(np.abs(x[pairs[inner, 1]] - x[pairs[inner, 0]]).max()) if inner.any() else 1.0
+    # the reach of a contact is its branch (minimum image): a contact across a periodic x face then
+    # joins the first and the last slab, and the check below refuses the network
+    reach = float(np.abs(system.network.branch[inner, 0]).max()) if inner.any() else 1.0
     reach = max(reach, 1e-12)
     slab = np.floor((x[free_grains] - x[free_grains].min()) / reach).astype(np.int64)
     order = np.argsort(slab, kind="stable")  # free_grains arrive sorted by x: stays sorted

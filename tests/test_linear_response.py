@@ -605,3 +605,64 @@ def test_replicated_packing_is_a_force_balanced_long_channel(packings):
     assert long.positions[long.walls == 1, 0].min() > 2 * packing.box_lengths[0]
     response = driven_response(long, 0.5, 1.0)
     assert abs(energy_balance(long, response).relative_residual) < 1e-12
+
+
+# ------------------------------------------------------------------------------------------
+# The channel sweep against SuperLU
+# ------------------------------------------------------------------------------------------
+
+#: (ω̂, γ̂, Δt̂, layer) of the solver comparisons: damped, over-damped, time-discrete, and the
+#: undamped channel whose only loss is the layer.
+SOLVER_POINTS = [(0.5, 1.0, None, False), (0.05, 1.0, None, True), (2.0, 40.0, None, False),
+                 (1.0, 0.1, 0.05, True), (1.5, 0.0, None, True)]
+
+
+def _solvers_agree(system, omega, gamma, dt, with_layer):
+    """max over the grains of |û_channel − û_SuperLU| / max |û|, and the sweep's residual."""
+    layer = (AbsorbingLayer.before_right_wall(system, 0.3 * np.ptp(system.positions[:, 0]), 0.5 * omega)
+             if with_layer else None)
+    sweep = driven_response(system, omega, gamma, layer, dt, solver="channel")
+    superlu = driven_response(system, omega, gamma, layer, dt, solver="sparse")
+    scale = np.abs(superlu.displacement).max()
+    return np.abs(sweep.displacement - superlu.displacement).max() / scale, sweep.residual
+
+
+@pytest.mark.parametrize("omega,gamma,dt,with_layer", SOLVER_POINTS)
+def test_channel_sweep_is_the_sparse_solve_on_a_lattice_channel(omega, gamma, dt, with_layer):
+    """The checkpointed block sweep and SuperLU solve the same equations: they agree to round-off
+    times the condition number (measured ≤ 2.2e-12 here, the undamped channel; its residual 1.8e-12);
+    the tolerance is the engine's 1e-10 for both."""
+    difference, residual = _solvers_agree(disordered_lattice_channel(), omega, gamma, dt, with_layer)
+    assert difference < 1e-10 and residual < 1e-10
+
+
+def test_channel_sweep_on_the_chain_is_the_exact_lattice_solution():
+    """In 1D and 3D the sweep (blocks of several grains) reproduces the exact finite chain."""
+    for dimension in (1, 3):
+        system = chain_system(N_CHAIN, OVERLAP, dimension=dimension)
+        response = driven_response(system, 0.7, 3.0, solver="channel")
+        exact = exact_chain_field(chain_q(0.7, 3.0, None), N_CHAIN)
+        assert np.abs(response.x_amplitude - exact).max() / np.abs(exact).max() < 1e-10
+
+
+def test_solver_choice_is_validated(chain_2d):
+    with pytest.raises(ValueError, match="solver must be one of"):
+        driven_response(chain_2d, 0.5, 1.0, solver="gmres")
+    pos, box, *_ = triangular_crystal(spacing=0.95, columns=6, row_pairs=3)
+    periodic = LinearSystem.from_arrays(pos, np.ones(len(pos)), np.ones(len(pos)), np.zeros(len(pos), int),
+                                        box, [True, True])
+    with pytest.raises(ValueError, match="solver='channel' needs a channel"):
+        driven_response(periodic, 0.5, 1.0, solver="channel")
+
+
+@pytest.mark.lammps
+@pytest.mark.parametrize("key", [(2, 1e-2), (2, 1e-1), (3, 1e-2)])
+@pytest.mark.parametrize("copies", [1, 3])
+def test_channel_sweep_is_the_sparse_solve_on_packings(packings, key, copies):
+    """Real 2D and 3D packings (rattlers, walls, isolated grains), single and replicated along x:
+    the sweep equals SuperLU to 1e-10 at every solver point."""
+    system = LinearSystem.from_packing(packings[key][0], copies=copies)
+    for omega, gamma, dt, with_layer in SOLVER_POINTS:
+        difference, residual = _solvers_agree(system, omega, gamma, dt, with_layer)
+        assert difference < 1e-10, (omega, gamma, dt, with_layer, difference)
+        assert residual < 1e-10
