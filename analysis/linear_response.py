@@ -523,14 +523,13 @@ MIN_BLOCK_UNKNOWNS = 16
 class _ChannelBlocks:
     """The free dofs cut into slabs along x that only touch their neighbours (block tridiagonal).
 
-    ``dofs[start[b]:start[b + 1]]`` are the global dof indices of block b; ``block_of_dof`` and
-    ``local_of_dof`` map a global dof to its block and its position in it (−1: not an unknown).
+    ``dofs[start[b]:start[b + 1]]`` are the global dof indices of block b; ``position_of_dof`` maps a
+    global dof to its index in ``dofs`` (−1: not an unknown).
     """
 
     dofs: np.ndarray
     start: np.ndarray
-    block_of_dof: np.ndarray
-    local_of_dof: np.ndarray
+    position_of_dof: np.ndarray
 
     @property
     def n_blocks(self) -> int:
@@ -572,12 +571,9 @@ def _channel_blocks(system: LinearSystem, free_grains: np.ndarray) -> _ChannelBl
     if np.any(np.abs(grain_block[pairs[touching, 0]] - grain_block[pairs[touching, 1]]) > 1):
         return None
     dofs = (free_grains[:, None] * dim + np.arange(dim)).ravel()
-    block_of_dof = np.full(system.n_grains * dim, -1, dtype=np.int64)
-    block_of_dof[dofs] = np.repeat(grain_block[free_grains], dim)
-    start = block_start * dim
-    local_of_dof = np.full(system.n_grains * dim, -1, dtype=np.int64)
-    local_of_dof[dofs] = np.arange(len(dofs)) - np.repeat(start[:-1], np.diff(start))
-    return _ChannelBlocks(dofs=dofs, start=start, block_of_dof=block_of_dof, local_of_dof=local_of_dof)
+    position_of_dof = np.full(system.n_grains * dim, -1, dtype=np.int64)
+    position_of_dof[dofs] = np.arange(len(dofs))
+    return _ChannelBlocks(dofs=dofs, start=block_start * dim, position_of_dof=position_of_dof)
 
 
 def _rows(matrix: sp.csr_matrix, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -597,28 +593,42 @@ class _ChannelOperator:
                  rhs: np.ndarray):
         self.system, self.blocks, self.coefficients, self.rhs = system, blocks, coefficients, rhs
         self.mass_dofs = system.mass_dofs  # a property that repeats the masses: once, not per block
+        k, c = system.stiffness, system.dashpot
+        self.same_pattern = (k.has_canonical_format and c.has_canonical_format
+                             and np.array_equal(k.indptr, c.indptr) and np.array_equal(k.indices, c.indices))
 
     def block(self, b: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(A_{b,b−1}, A_{b,b}, A_{b,b+1}, f_b): the dense couplings of block b and its right-hand side."""
-        blocks, system = self.blocks, self.system
-        rows = blocks.dofs[blocks.start[b]:blocks.start[b + 1]]
-        size = len(rows)
-        sizes = [blocks.start[c + 1] - blocks.start[c] if 0 <= c < blocks.n_blocks else 0 for c in (b - 1, b + 1)]
-        coupling = {b - 1: np.zeros((size, sizes[0]), complex), b: np.zeros((size, size), complex),
-                    b + 1: np.zeros((size, sizes[1]), complex)}
-        terms = self.coefficients
-        for matrix, factor in ((system.stiffness, 1.0), (system.dashpot, terms.dashpot)):
-            local_row, column, value = _rows(matrix, rows)
-            value = factor * value
-            target = self.blocks.block_of_dof[column]
-            for c, dense in coupling.items():
-                if not 0 <= c < blocks.n_blocks:
-                    continue  # block −1 is "no unknown": walls, whose part is in the right-hand side
-                mine = target == c
-                np.add.at(dense, (local_row[mine], blocks.local_of_dof[column[mine]]), value[mine])
-        diagonal = np.arange(size)
-        coupling[b][diagonal, diagonal] += terms.viscous * terms.eta_dofs[rows] - terms.mass * self.mass_dofs[rows]
-        return coupling[b - 1], coupling[b], coupling[b + 1], self.rhs[rows]
+        blocks, system, terms = self.blocks, self.system, self.coefficients
+        start = blocks.start
+        rows = blocks.dofs[start[b]:start[b + 1]]
+        # the columns of blocks b − 1, b, b + 1 are contiguous in the blocks' dof order
+        low, high = start[max(b - 1, 0)], start[min(b + 2, blocks.n_blocks)]
+        dense = np.zeros((len(rows), high - low), complex)
+        local_row, column, value = _rows(system.stiffness, rows)
+        if self.same_pattern:  # K and C share one sparsity pattern (as assembled): one scatter
+            value = value + terms.dashpot * system.dashpot.data[self._positions(rows)]
+            position = blocks.position_of_dof[column]
+            unknown = position >= 0  # the other columns are walls, whose part is in the right-hand side
+            dense[local_row[unknown], position[unknown] - low] = value[unknown]
+        else:
+            for matrix, factor in ((system.stiffness, 1.0), (system.dashpot, terms.dashpot)):
+                local_row, column, value = _rows(matrix, rows)
+                position = blocks.position_of_dof[column]
+                unknown = position >= 0
+                np.add.at(dense, (local_row[unknown], position[unknown] - low), factor * value[unknown])
+        diagonal = np.arange(len(rows))
+        dense[diagonal, start[b] - low + diagonal] += (terms.viscous * terms.eta_dofs[rows]
+                                                       - terms.mass * self.mass_dofs[rows])
+        return (dense[:, :start[b] - low], dense[:, start[b] - low:start[b + 1] - low],
+                dense[:, start[b + 1] - low:], self.rhs[rows])
+
+    def _positions(self, rows: np.ndarray) -> np.ndarray:
+        """Indices into the CSR data of the stored entries of ``rows`` (in :func:`_rows` order)."""
+        indptr = self.system.dashpot.indptr
+        begin, end = indptr[rows], indptr[rows + 1]
+        counts = end - begin
+        return np.repeat(begin - (np.cumsum(counts) - counts), counts) + np.arange(int(counts.sum()))
 
 
 def _block_tridiagonal_solve(operator: _ChannelOperator) -> np.ndarray:
