@@ -47,11 +47,10 @@ viscous force, applied in ``post_force``) sees the half-step velocity v_{n−1/2
 
 i.e. ω² → Ω̂² and −iω → ŝ, the mapping of :func:`analysis.theory.q_hat_lattice_verlet`.
 
-Performance (measured on the development machine, one core, scipy 1.17 SuperLU): a 2000-grain 2D
-channel (P̂ = 10⁻², 197 × 13.6 d, 3846 unknowns) takes 0.015–0.023 s per driven solve (building the
-complex matrix included; the Verlet variant the same) and 0.01–0.03 s to assemble K and C.  Replicated
-along x (``LinearSystem.from_packing(..., copies=n)``) the cost is linear in length, 7–14 µs per
-grain: 16 000 grains 0.18 s, 128 000 grains 1.6 s (``scripts/benchmarks/linear_response.py``).
+Performance: a channel (x open) is solved by a checkpointed block-tridiagonal sweep along x
+(:func:`driven_response`): the complex matrix is never assembled and the solve adds a few vectors to
+the system's own memory, ≈ 1.2 kB per grain at 10⁶ grains in 2D, linear in N
+(``scripts/benchmarks/linear_scale.py``, ``docs/performance.md`` "Linear engine at scale").
 """
 
 from __future__ import annotations

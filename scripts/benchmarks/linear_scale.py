@@ -160,8 +160,8 @@ def main() -> None:
     rows = []
     if args.out.exists():  # keep the other solver's rows: the figure compares them
         with open(args.out) as fh:
-            rows = [{k: (v if k == "solver" else float(v)) for k, v in r.items()} for r in csv.DictReader(fh)
-                    if r["solver"] != args.solver]
+            rows = [{k: (v if k == "solver" else int(v) if v.lstrip("-").isdigit() else float(v))
+                     for k, v in r.items()} for r in csv.DictReader(fh) if r["solver"] != args.solver]
     for dim, sizes in ((2, args.sizes_2d), (3, args.sizes_3d)):
         packing_h5 = tile_packing(dim)
         tile = len(load_packing(packing_h5).grains["diameters"])
