@@ -575,13 +575,12 @@ def _channel_blocks(system: LinearSystem, free_grains: np.ndarray) -> _ChannelBl
     return _ChannelBlocks(dofs=dofs, start=block_start * dim, position_of_dof=position_of_dof)
 
 
-def _rows(matrix: sp.csr_matrix, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(local row, column, value) of the stored entries of ``rows`` of a CSR matrix."""
+def _row_entries(matrix: sp.csr_matrix, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(local row, index into ``data``/``indices``) of the stored entries of ``rows`` of a CSR matrix."""
     begin, end = matrix.indptr[rows], matrix.indptr[rows + 1]
     counts = end - begin
-    offsets = np.cumsum(counts) - counts
-    position = np.repeat(begin - offsets, counts) + np.arange(int(counts.sum()))
-    return np.repeat(np.arange(len(rows)), counts), matrix.indices[position], matrix.data[position]
+    entry = np.repeat(begin - (np.cumsum(counts) - counts), counts) + np.arange(int(counts.sum()))
+    return np.repeat(np.arange(len(rows)), counts), entry
 
 
 class _ChannelOperator:
@@ -604,30 +603,27 @@ class _ChannelOperator:
         # the columns of blocks b − 1, b, b + 1 are contiguous in the blocks' dof order
         low, high = start[max(b - 1, 0)], start[min(b + 2, blocks.n_blocks)]
         dense = np.zeros((len(rows), high - low), complex)
-        local_row, column, value = _rows(system.stiffness, rows)
         if self.same_pattern:  # K and C share one sparsity pattern (as assembled): one scatter
-            value = value + terms.dashpot * system.dashpot.data[self._positions(rows)]
+            local_row, entry = _row_entries(system.stiffness, rows)
+            parts = [(local_row, system.stiffness.indices[entry],
+                      system.stiffness.data[entry] + terms.dashpot * system.dashpot.data[entry])]
+        else:
+            parts = []
+            for matrix, factor in ((system.stiffness, 1.0), (system.dashpot, terms.dashpot)):
+                local_row, entry = _row_entries(matrix, rows)
+                parts.append((local_row, matrix.indices[entry], factor * matrix.data[entry]))
+        for local_row, column, value in parts:
             position = blocks.position_of_dof[column]
             unknown = position >= 0  # the other columns are walls, whose part is in the right-hand side
-            dense[local_row[unknown], position[unknown] - low] = value[unknown]
-        else:
-            for matrix, factor in ((system.stiffness, 1.0), (system.dashpot, terms.dashpot)):
-                local_row, column, value = _rows(matrix, rows)
-                position = blocks.position_of_dof[column]
-                unknown = position >= 0
-                np.add.at(dense, (local_row[unknown], position[unknown] - low), factor * value[unknown])
+            if len(parts) == 1:  # canonical CSR: every (row, column) once
+                dense[local_row[unknown], position[unknown] - low] = value[unknown]
+            else:
+                np.add.at(dense, (local_row[unknown], position[unknown] - low), value[unknown])
         diagonal = np.arange(len(rows))
         dense[diagonal, start[b] - low + diagonal] += (terms.viscous * terms.eta_dofs[rows]
                                                        - terms.mass * self.mass_dofs[rows])
         return (dense[:, :start[b] - low], dense[:, start[b] - low:start[b + 1] - low],
                 dense[:, start[b + 1] - low:], self.rhs[rows])
-
-    def _positions(self, rows: np.ndarray) -> np.ndarray:
-        """Indices into the CSR data of the stored entries of ``rows`` (in :func:`_rows` order)."""
-        indptr = self.system.dashpot.indptr
-        begin, end = indptr[rows], indptr[rows + 1]
-        counts = end - begin
-        return np.repeat(begin - (np.cumsum(counts) - counts), counts) + np.arange(int(counts.sum()))
 
 
 def _block_tridiagonal_solve(operator: _ChannelOperator) -> np.ndarray:
@@ -802,7 +798,10 @@ def driven_response(system: LinearSystem, omega_hat: float, gamma_hat: float,
     else:
         # the blocks are tens of unknowns: BLAS threads only add their start-up (and contention)
         with threadpool_limits(limits=1, user_api="blas"):
-            u[blocks.dofs] = _block_tridiagonal_solve(_ChannelOperator(system, blocks, terms, rhs))
+            try:
+                u[blocks.dofs] = _block_tridiagonal_solve(_ChannelOperator(system, blocks, terms, rhs))
+            except np.linalg.LinAlgError:
+                u[:] = np.nan  # a singular block: reported as the singular solve below
     if not np.all(np.isfinite(u)):
         raise np.linalg.LinAlgError(f"the driven solve at ω̂ = {omega_hat:g}, γ̂ = {gamma_hat:g} is singular "
                                     "(an undamped resonance, or a bulk grain held by nothing)")
