@@ -853,8 +853,9 @@ def energy_balance(system: LinearSystem, response: DrivenResponse) -> EnergyBala
         raise ValueError("the energy balance is that of the continuous-time solve (dt_hat=None)")
     w, g, dim = response.omega_hat, response.gamma_hat, system.dimension
     u = response.displacement.ravel()
-    damping = g * system.dashpot + sp.diags(np.repeat(response.eta, dim))
-    force_ext = system.stiffness @ u - 1j * w * (damping @ u)
+    # (K − iω̂ C_tot) û: the operator of the continuous-time solve without its mass term
+    force_ext = _Coefficients(dashpot=-1j * w * g, viscous=-1j * w, mass=0.0,
+                              eta_dofs=np.repeat(response.eta, dim)).apply(system, u)
     driven = np.flatnonzero(np.repeat(system.walls == -1, dim))
     power_in = 0.5 * float(np.real(np.sum(force_ext[driven] * np.conj(-1j * w * u[driven]))))
     net = system.network
