@@ -47,11 +47,10 @@ viscous force, applied in ``post_force``) sees the half-step velocity v_{n−1/2
 
 i.e. ω² → Ω̂² and −iω → ŝ, the mapping of :func:`analysis.theory.q_hat_lattice_verlet`.
 
-Performance (measured on the development machine, one core, scipy 1.17 SuperLU): a 2000-grain 2D
-channel (P̂ = 10⁻², 197 × 13.6 d, 3846 unknowns) takes 0.015–0.023 s per driven solve (building the
-complex matrix included; the Verlet variant the same) and 0.01–0.03 s to assemble K and C.  Replicated
-along x (``LinearSystem.from_packing(..., copies=n)``) the cost is linear in length, 7–14 µs per
-grain: 16 000 grains 0.18 s, 128 000 grains 1.6 s (``scripts/benchmarks/linear_response.py``).
+Performance: a channel (x open) is solved by a checkpointed block-tridiagonal sweep along x
+(:func:`driven_response`): the complex matrix is never assembled and the solve adds a few vectors to
+the system's own memory, ≈ 1.2 kB per grain at 10⁶ grains in 2D, linear in N
+(``scripts/benchmarks/linear_scale.py``, ``docs/performance.md`` "Linear engine at scale").
 """
 
 from __future__ import annotations
@@ -66,6 +65,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.optimize import least_squares
 from scipy.spatial import cKDTree
+from threadpoolctl import threadpool_limits
 
 from analysis.packing import CONTACT_OVERLAP_FRACTION, ContactNetwork
 
@@ -79,6 +79,8 @@ __all__ = ["NETWORKS", "bonded_pairs", "find_contacts", "stiffness_matrix", "das
 #: The contact laws a packing's linear system can represent: the contact network (Hookean contacts
 #: with their pre-stress) or the fixed bonded network of unstressed springs (waves.network).
 NETWORKS = ("contacts", "bonds")
+#: How :func:`driven_response` solves: the channel sweep where possible, the sweep, or SuperLU.
+SOLVERS = ("auto", "channel", "sparse")
 #: Shift σ (in κ/m_small) of the shift-invert eigen-solver: just below the zero modes, so that
 #: K − σM is non-singular and the lowest modes (zero modes included) converge first.
 EIGEN_SHIFT = -1.0e-6
@@ -159,16 +161,56 @@ def bonded_pairs(system: "LinearSystem") -> np.ndarray:
 
 
 def _pair_blocks_to_sparse(n_grains: int, pairs: np.ndarray, blocks: np.ndarray) -> sp.csr_matrix:
-    """Assemble Σ_c [[B, −B], [−B, B]] on the dofs (i·D + a) of each pair into a CSR matrix."""
+    """Assemble Σ_c [[B, −B], [−B, B]] on the dofs (i·D + a) of each pair into a CSR matrix.
+
+    Written straight into CSR order from the grain-level pattern (each grain's own block and one
+    block per contact partner): no COO triplets, and no duplicate entries whose summed-away slack
+    the CSR conversion would keep allocated.  A pair listed twice falls back to the COO sum.
+    """
     n_c, dim, _ = blocks.shape
-    a, b = np.meshgrid(np.arange(dim), np.arange(dim), indexing="ij")
-    i = pairs[:, 0][:, None, None] * dim
-    j = pairs[:, 1][:, None, None] * dim
-    rows = np.concatenate([(i + a).ravel(), (j + a).ravel(), (i + a).ravel(), (j + a).ravel()])
-    cols = np.concatenate([(i + b).ravel(), (j + b).ravel(), (j + b).ravel(), (i + b).ravel()])
-    vals = np.concatenate([blocks.ravel(), blocks.ravel(), -blocks.ravel(), -blocks.ravel()])
     n = n_grains * dim
-    return sp.coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsr()
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    # grain-level pattern: (i, j) and (j, i) per contact, (g, g) per grain with a contact
+    touching = np.flatnonzero(np.bincount(pairs.ravel(), minlength=n_grains))
+    block_row = np.concatenate([pairs[:, 0], pairs[:, 1], touching])
+    block_col = np.concatenate([pairs[:, 1], pairs[:, 0], touching])
+    order = np.lexsort((block_col, block_row))
+    block_row, block_col = block_row[order], block_col[order]
+    if n_c and np.any((np.diff(block_row) == 0) & (np.diff(block_col) == 0)):
+        a, b = np.meshgrid(np.arange(dim), np.arange(dim), indexing="ij")
+        i = pairs[:, 0][:, None, None] * dim
+        j = pairs[:, 1][:, None, None] * dim
+        rows = np.concatenate([(i + a).ravel(), (j + a).ravel(), (i + a).ravel(), (j + a).ravel()])
+        cols = np.concatenate([(i + b).ravel(), (j + b).ravel(), (j + b).ravel(), (i + b).ravel()])
+        vals = np.concatenate([blocks.ravel(), blocks.ravel(), -blocks.ravel(), -blocks.ravel()])
+        return sp.coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsr()
+    diagonal = np.zeros((n_grains, dim, dim))
+    np.add.at(diagonal, pairs[:, 0], blocks)
+    np.add.at(diagonal, pairs[:, 1], blocks)
+    block_values = np.concatenate([-blocks, -blocks, diagonal[touching]])[order]
+    del diagonal
+    per_row = np.bincount(block_row, minlength=n_grains)
+    block_ptr = np.concatenate([[0], np.cumsum(per_row)])
+    # entry (a, b) of block k in grain row g goes to dof row g·D + a, after the a earlier dof rows
+    # of g (m_g·D entries each) and the earlier blocks of that dof row
+    index_type = np.int32 if dim * dim * len(block_row) < np.iinfo(np.int32).max else np.int64
+    start = (dim * dim * block_ptr[block_row] + dim * (np.arange(len(block_row)) - block_ptr[block_row])).astype(index_type)
+    stride = (dim * per_row[block_row]).astype(index_type)
+    a = np.arange(dim, dtype=index_type)
+    target = start[:, None, None] + stride[:, None, None] * a[None, :, None] + a[None, None, :]
+    del start, stride
+    data = np.empty(dim * dim * len(block_row))
+    data[target.ravel()] = block_values.ravel()
+    del block_values
+    indices = np.empty(len(data), dtype=index_type)
+    indices[target.ravel()] = np.broadcast_to((block_col.astype(index_type) * dim)[:, None, None] + a[None, None, :],
+                                              target.shape).ravel()
+    del target
+    indptr = np.zeros(n + 1, dtype=index_type)
+    indptr[1:] = np.cumsum(np.repeat(dim * per_row, dim))
+    matrix = sp.csr_matrix((data, indices, indptr), shape=(n, n))
+    matrix.has_sorted_indices = True
+    return matrix
 
 
 def stiffness_matrix(n_grains: int, network: ContactNetwork, kappa: float = 1.0,
@@ -503,6 +545,182 @@ def layer_reflection_estimate(kl: float, rate_over_omega: float) -> tuple[float,
     return math.exp(-kl * rate_over_omega / 3.0), rate_over_omega / (8.0 * kl**2)
 
 
+#: Blocks of the channel solve hold at least this many unknowns: slabs one contact wide are merged
+#: along x until they do (fewer, larger dense blocks: less Python per grain, cost ∝ block size).
+MIN_BLOCK_UNKNOWNS = 16
+
+
+@dataclass(frozen=True)
+class _ChannelBlocks:
+    """The free dofs cut into slabs along x that only touch their neighbours (block tridiagonal).
+
+    ``dofs[start[b]:start[b + 1]]`` are the global dof indices of block b; ``position_of_dof`` maps a
+    global dof to its index in ``dofs`` (−1: not an unknown).
+    """
+
+    dofs: np.ndarray
+    start: np.ndarray
+    position_of_dof: np.ndarray
+
+    @property
+    def n_blocks(self) -> int:
+        return len(self.start) - 1
+
+
+def _channel_blocks(system: LinearSystem, free_grains: np.ndarray) -> _ChannelBlocks | None:
+    """Slabs of the free grains along x, each at least one contact reach wide, so that a contact
+    joins grains of the same or of neighbouring slabs; None when the network does not allow it
+    (a contact across a periodic x face)."""
+    dim, x = system.dimension, system.positions[:, 0]
+    pairs = system.network.pairs
+    grain_block = np.full(system.n_grains, -1, dtype=np.int64)
+    if len(free_grains) == 0:
+        return None
+    is_free = np.zeros(system.n_grains, bool)
+    is_free[free_grains] = True
+    inner = is_free[pairs[:, 0]] & is_free[pairs[:, 1]]
+    # the reach of a contact is its branch (minimum image): a contact across a periodic x face then
+    # joins the first and the last slab, and the check below refuses the network
+    reach = float(np.abs(system.network.branch[inner, 0]).max()) if inner.any() else 1.0
+    reach = max(reach, 1e-12)
+    slab = np.floor((x[free_grains] - x[free_grains].min()) / reach).astype(np.int64)
+    order = np.argsort(slab, kind="stable")  # free_grains arrive sorted by x: stays sorted
+    free_grains, slab = free_grains[order], slab[order]
+    # merge consecutive slabs until a block holds MIN_BLOCK_UNKNOWNS dofs (still tridiagonal)
+    _, first, counts = np.unique(slab, return_index=True, return_counts=True)
+    block_start, filled = [0], 0
+    for index, count in zip(first, counts):
+        filled += count * dim
+        if filled >= MIN_BLOCK_UNKNOWNS:
+            block_start.append(int(index + count))
+            filled = 0
+    if filled:
+        block_start.append(len(free_grains))
+    block_start = np.asarray(block_start, dtype=np.int64)
+    grain_block[free_grains] = np.repeat(np.arange(len(block_start) - 1), np.diff(block_start))
+    touching = (grain_block[pairs[:, 0]] >= 0) & (grain_block[pairs[:, 1]] >= 0)
+    if np.any(np.abs(grain_block[pairs[touching, 0]] - grain_block[pairs[touching, 1]]) > 1):
+        return None
+    dofs = (free_grains[:, None] * dim + np.arange(dim)).ravel()
+    position_of_dof = np.full(system.n_grains * dim, -1, dtype=np.int64)
+    position_of_dof[dofs] = np.arange(len(dofs))
+    return _ChannelBlocks(dofs=dofs, start=block_start * dim, position_of_dof=position_of_dof)
+
+
+def _row_entries(matrix: sp.csr_matrix, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(local row, index into ``data``/``indices``) of the stored entries of ``rows`` of a CSR matrix."""
+    begin, end = matrix.indptr[rows], matrix.indptr[rows + 1]
+    counts = end - begin
+    entry = np.repeat(begin - (np.cumsum(counts) - counts), counts) + np.arange(int(counts.sum()))
+    return np.repeat(np.arange(len(rows)), counts), entry
+
+
+class _ChannelOperator:
+    """Blocks of A = K + ŝ C_tot − Ω̂² M on the channel's slabs, built on demand from the real K and C
+    (the complex matrix of the whole channel is never formed)."""
+
+    def __init__(self, system: LinearSystem, blocks: _ChannelBlocks, coefficients: "_Coefficients",
+                 rhs: np.ndarray):
+        self.system, self.blocks, self.coefficients, self.rhs = system, blocks, coefficients, rhs
+        self.mass_dofs = system.mass_dofs  # a property that repeats the masses: once, not per block
+        k, c = system.stiffness, system.dashpot
+        self.same_pattern = (k.has_canonical_format and c.has_canonical_format
+                             and np.array_equal(k.indptr, c.indptr) and np.array_equal(k.indices, c.indices))
+
+    def block(self, b: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(A_{b,b−1}, A_{b,b}, A_{b,b+1}, f_b): the dense couplings of block b and its right-hand side."""
+        blocks, system, terms = self.blocks, self.system, self.coefficients
+        start = blocks.start
+        rows = blocks.dofs[start[b]:start[b + 1]]
+        # the columns of blocks b − 1, b, b + 1 are contiguous in the blocks' dof order
+        low, high = start[max(b - 1, 0)], start[min(b + 2, blocks.n_blocks)]
+        dense = np.zeros((len(rows), high - low), complex)
+        if self.same_pattern:  # K and C share one sparsity pattern (as assembled): one scatter
+            local_row, entry = _row_entries(system.stiffness, rows)
+            parts = [(local_row, system.stiffness.indices[entry],
+                      system.stiffness.data[entry] + terms.dashpot * system.dashpot.data[entry])]
+        else:
+            parts = []
+            for matrix, factor in ((system.stiffness, 1.0), (system.dashpot, terms.dashpot)):
+                local_row, entry = _row_entries(matrix, rows)
+                parts.append((local_row, matrix.indices[entry], factor * matrix.data[entry]))
+        for local_row, column, value in parts:
+            position = blocks.position_of_dof[column]
+            unknown = position >= 0  # the other columns are walls, whose part is in the right-hand side
+            if len(parts) == 1:  # canonical CSR: every (row, column) once
+                dense[local_row[unknown], position[unknown] - low] = value[unknown]
+            else:
+                np.add.at(dense, (local_row[unknown], position[unknown] - low), value[unknown])
+        diagonal = np.arange(len(rows))
+        dense[diagonal, start[b] - low + diagonal] += (terms.viscous * terms.eta_dofs[rows]
+                                                       - terms.mass * self.mass_dofs[rows])
+        return (dense[:, :start[b] - low], dense[:, start[b] - low:start[b + 1] - low],
+                dense[:, start[b + 1] - low:], self.rhs[rows])
+
+
+def _block_tridiagonal_solve(operator: _ChannelOperator) -> np.ndarray:
+    """Block LU along the channel (the recursive Green's function sweep), checkpointed.
+
+    Forward: S_0 = A_00, S_b = A_bb − A_{b,b−1} S_{b−1}⁻¹ A_{b−1,b}, y_b = f_b − A_{b,b−1} S_{b−1}⁻¹ y_{b−1};
+    backward: û_b = S_b⁻¹ (y_b − A_{b,b+1} û_{b+1}).  Keeping every S_b⁻¹ for the backward sweep would
+    cost a dense block per slab; instead the forward sweep keeps (S_b, y_b) only every √n_blocks
+    blocks and each segment is swept again, last first, right before its back-substitution, so the
+    memory is O(√n_blocks) blocks for twice the forward work.  The small dense S_b are inverted by
+    numpy's LAPACK (pivoted LU; scipy's getrs adds milliseconds of per-call overhead on a loaded
+    machine).  The caller's residual checks the result.
+    """
+    n_blocks = operator.blocks.n_blocks
+    segment = max(1, math.isqrt(n_blocks))
+    checkpoints = {}
+    inverse, y, upper_prev = None, None, None
+    for b in range(n_blocks):
+        lower, diag, upper, forcing = operator.block(b)
+        if b > 0:
+            diag = diag - lower @ (inverse @ upper_prev)
+            forcing = forcing - lower @ (inverse @ y)
+        if b % segment == 0:
+            checkpoints[b] = (diag, forcing)
+        inverse, y, upper_prev = np.linalg.inv(diag), forcing, upper
+    u = np.zeros(len(operator.blocks.dofs), complex)
+    start = operator.blocks.start
+    following = np.zeros(0, complex)
+    for first in sorted(checkpoints, reverse=True):
+        last = min(first + segment, n_blocks)
+        stored = []
+        for b in range(first, last):
+            lower, diag, upper, forcing = operator.block(b)
+            if b == first:
+                diag, forcing = checkpoints.pop(first)
+            else:
+                inverse, y, upper_prev = stored[-1]
+                diag = diag - lower @ (inverse @ upper_prev)
+                forcing = forcing - lower @ (inverse @ y)
+            stored.append((np.linalg.inv(diag), forcing, upper))
+        for b in range(last - 1, first - 1, -1):
+            inverse, y, upper = stored.pop()
+            following = inverse @ (y - upper @ following)
+            u[start[b]:start[b + 1]] = following
+    return u
+
+
+@dataclass(frozen=True)
+class _Coefficients:
+    """A = K + ``dashpot`` C + diag(``viscous`` η − ``mass`` m) per dof: ``dashpot`` = ŝγ̂, ``viscous`` = ŝ,
+    ``mass`` = Ω̂² (ω̂² and −iω̂ in continuous time)."""
+
+    dashpot: complex
+    viscous: complex
+    mass: complex
+    eta_dofs: np.ndarray
+
+    def apply(self, system: LinearSystem, u: np.ndarray) -> np.ndarray:
+        """A u for a complex u on every dof, with the real K and C (no complex copy of either)."""
+        out = system.stiffness @ u.real + 1j * (system.stiffness @ u.imag)
+        out += self.dashpot * (system.dashpot @ u.real + 1j * (system.dashpot @ u.imag))
+        out += (self.viscous * self.eta_dofs - self.mass * system.mass_dofs) * u
+        return out
+
+
 @dataclass
 class DrivenResponse:
     """Steady state of the wall-driven packing.
@@ -518,7 +736,7 @@ class DrivenResponse:
         The left wall moves with unit amplitude along x.
     eta : (N,) array
         Absorbing-layer viscous coefficient η_i of each grain (0 outside the layer), κ-units
-        √(κm)·ν (complex, η Ω̂/ω̂, for :func:`undamped_equivalent`).
+        √(κm)·ν.
     solved : (N,) bool array
         Grains whose dofs were unknowns of the solve (bulk grains with contacts).
     residual : float
@@ -546,7 +764,7 @@ class DrivenResponse:
 
 def driven_response(system: LinearSystem, omega_hat: float, gamma_hat: float,
                     layer: AbsorbingLayer | None = None, dt_hat: float | None = None,
-                    eta: np.ndarray | None = None) -> DrivenResponse:
+                    eta: np.ndarray | None = None, solver: str = "auto") -> DrivenResponse:
     """Solve (K − iω̂ C_tot − ω̂² M) û = f̂ for the bulk grains with the walls prescribed.
 
     The left wall (walls = −1) moves rigidly with û = (1, 0, 0) (unit x amplitude, rigid in
@@ -555,8 +773,11 @@ def driven_response(system: LinearSystem, omega_hat: float, gamma_hat: float,
     are left out (û = 0 is their exact response).  With ``dt_hat`` the time-discrete operator
     K + ŝ C_tot − Ω̂² M is solved instead (:func:`time_discrete_factors`).
 
-    The unknowns are ordered by x (grain-major), which makes the matrix of a long channel
-    banded; SuperLU's column ordering then keeps the fill-in, and the cost, linear in length.
+    A channel (x open) is cut into slabs along x, each one contact reach wide, so that the matrix is
+    block tridiagonal, and solved by a checkpointed block-LU sweep (:func:`_block_tridiagonal_solve`):
+    the complex matrix is never assembled and the solve adds a few vectors to the memory of the
+    system (``docs/performance.md``, "Linear engine at scale").  A network that is no channel (x
+    periodic) goes to SuperLU on the assembled matrix, unknowns ordered by x.
 
     Parameters
     ----------
@@ -569,17 +790,22 @@ def driven_response(system: LinearSystem, omega_hat: float, gamma_hat: float,
     eta : (N,) array, optional
         Extra viscous coefficient η_i per grain instead of ``layer`` (force −η_i u̇_i on every
         component), e.g. the piecewise-constant ``fix viscous`` slabs of a LAMMPS deck's absorber.
+    solver : str
+        ``auto`` (the channel sweep where the network allows it, else SuperLU), ``channel`` (the
+        sweep; an error for a network that is no channel) or ``sparse`` (SuperLU).
     """
+    if solver not in SOLVERS:
+        raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
     start = time.perf_counter()
     eta = _layer_damping(system, layer, eta)
     omega2, s = time_discrete_factors(omega_hat, dt_hat)
-    return _steady_state(system, omega2, s, gamma_hat * system.dashpot + sp.diags(np.repeat(eta, system.dimension)),
-                         float(omega_hat), float(gamma_hat), dt_hat, eta, start)
+    terms = _Coefficients(dashpot=s * gamma_hat, viscous=s, mass=omega2, eta_dofs=np.repeat(eta, system.dimension))
+    return _steady_state(system, terms, float(omega_hat), float(gamma_hat), dt_hat, eta, start, solver)
 
 
 def undamped_equivalent(system: LinearSystem, omega_hat: float, gamma_hat: float,
                         layer: AbsorbingLayer | None = None, eta: np.ndarray | None = None,
-                        dt_hat: float | None = None) -> DrivenResponse:
+                        dt_hat: float | None = None, solver: str = "auto") -> DrivenResponse:
     """The undamped (γ̂ = 0) steady state at the complex frequency Ω̂ = :func:`complex_frequency`.
 
     Solves (K − iΩ̂ diag(η') − Ω̂² M) û = f̂ with the same wall drive as :func:`driven_response`.
@@ -597,12 +823,15 @@ def undamped_equivalent(system: LinearSystem, omega_hat: float, gamma_hat: float
     deviation.  ``DrivenResponse.omega_hat`` is the complex Ω̂, ``gamma_hat`` 0, ``dt_hat`` None;
     ``eta`` holds the complex η'.
     """
+    if solver not in SOLVERS:
+        raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
     start = time.perf_counter()
     big_omega = complex_frequency(omega_hat, gamma_hat, system.kappa, dt_hat)
     _, s = time_discrete_factors(omega_hat, dt_hat)
     mapped = _layer_damping(system, layer, eta) * (s / ((1.0 + s * gamma_hat / system.kappa) * (-1j * big_omega)))
-    return _steady_state(system, big_omega**2, -1j * big_omega, sp.diags(np.repeat(mapped, system.dimension)),
-                         big_omega, 0.0, None, mapped, start)
+    terms = _Coefficients(dashpot=0.0, viscous=-1j * big_omega, mass=big_omega**2,
+                          eta_dofs=np.repeat(mapped, system.dimension))
+    return _steady_state(system, terms, big_omega, 0.0, None, mapped, start, solver)
 
 
 def _layer_damping(system: LinearSystem, layer: AbsorbingLayer | None, eta: np.ndarray | None) -> np.ndarray:
@@ -622,34 +851,48 @@ def _layer_damping(system: LinearSystem, layer: AbsorbingLayer | None, eta: np.n
     return eta
 
 
-def _steady_state(system: LinearSystem, omega2: complex, s: complex, damping: sp.spmatrix, omega_hat, gamma_hat: float,
-                  dt_hat: float | None, eta: np.ndarray, start: float) -> DrivenResponse:
-    """Solve (K + s·damping − ω̂² M) û = f̂ with the walls prescribed (see :func:`driven_response`)."""
+def _steady_state(system: LinearSystem, terms: _Coefficients, omega_hat, gamma_hat: float, dt_hat: float | None,
+                  eta: np.ndarray, start: float, solver: str) -> DrivenResponse:
+    """Solve A û = f̂ (A of ``terms``) with the walls prescribed (see :func:`driven_response`)."""
     dim, n = system.dimension, system.n_grains
     x = system.positions[:, 0]
-    matrix = (system.stiffness.astype(complex) + s * damping - omega2 * sp.diags(system.mass_dofs)).tocsr()
-
     solved = (system.walls == 0) & ~system.isolated
     free_grains = np.flatnonzero(solved)
     free_grains = free_grains[np.argsort(x[free_grains], kind="stable")]
-    wall_grains = np.flatnonzero(system.walls != 0)
     free = (free_grains[:, None] * dim + np.arange(dim)).ravel()
-    fixed = (wall_grains[:, None] * dim + np.arange(dim)).ravel()
     u = np.zeros(n * dim, complex)
     left = np.flatnonzero(system.walls == -1)
     u[left * dim] = 1.0
-    rhs = -(matrix[free][:, fixed] @ u[fixed])
-    a_ff = matrix[free][:, free].tocsc()
-    u_free = spla.spsolve(a_ff, rhs)
-    if not np.all(np.isfinite(u_free)):
+    rhs = -terms.apply(system, u)  # f̂ = −A_fw û_w on the free dofs
+    rhs[np.repeat(system.walls != 0, dim)] = 0.0
+    norm = np.linalg.norm(rhs)
+    blocks = None if solver == "sparse" else _channel_blocks(system, free_grains)
+    if blocks is None and solver == "channel":
+        raise ValueError("solver='channel' needs a channel: x open, contacts only between neighbouring slabs")
+    if blocks is None:
+        u[free] = _sparse_solve(system, terms, free, rhs[free])
+    else:
+        # the blocks are tens of unknowns: BLAS threads only add their start-up (and contention)
+        with threadpool_limits(limits=1, user_api="blas"):
+            try:
+                u[blocks.dofs] = _block_tridiagonal_solve(_ChannelOperator(system, blocks, terms, rhs))
+            except np.linalg.LinAlgError:
+                u[:] = np.nan  # a singular block: reported as the singular solve below
+    if not np.all(np.isfinite(u)):
         raise np.linalg.LinAlgError(f"the driven solve at ω̂ = {omega_hat:g}, γ̂ = {gamma_hat:g} is singular "
                                     "(an undamped resonance, or a bulk grain held by nothing)")
-    u[free] = u_free
-    norm = np.linalg.norm(rhs)
-    residual = float(np.linalg.norm(a_ff @ u_free - rhs) / norm) if norm > 0 else 0.0
+    misfit = terms.apply(system, u)[free]  # A_ff û_f + A_fw û_w = A_ff û_f − f̂
+    residual = float(np.linalg.norm(misfit) / norm) if norm > 0 else 0.0
     return DrivenResponse(omega_hat=omega_hat, gamma_hat=gamma_hat, dt_hat=dt_hat,
                           displacement=u.reshape(n, dim), eta=eta, solved=solved, residual=residual,
                           solve_seconds=time.perf_counter() - start, n_unknowns=int(len(free)))
+
+
+def _sparse_solve(system: LinearSystem, terms: _Coefficients, free: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """A_ff û_f = f̂ by SuperLU on the assembled complex matrix (networks that are no channel)."""
+    damping = terms.dashpot * system.dashpot + sp.diags(terms.viscous * terms.eta_dofs)
+    matrix = (system.stiffness.astype(complex) + damping - terms.mass * sp.diags(system.mass_dofs)).tocsr()
+    return spla.spsolve(matrix[free][:, free].tocsc(), rhs)
 
 
 @dataclass(frozen=True)
@@ -686,8 +929,9 @@ def energy_balance(system: LinearSystem, response: DrivenResponse) -> EnergyBala
         raise ValueError("the energy balance is that of the continuous-time solve at a real ω̂")
     w, g, dim = response.omega_hat, response.gamma_hat, system.dimension
     u = response.displacement.ravel()
-    damping = g * system.dashpot + sp.diags(np.repeat(response.eta, dim))
-    force_ext = system.stiffness @ u - 1j * w * (damping @ u)
+    # (K − iω̂ C_tot) û: the operator of the continuous-time solve without its mass term
+    force_ext = _Coefficients(dashpot=-1j * w * g, viscous=-1j * w, mass=0.0,
+                              eta_dofs=np.repeat(response.eta, dim)).apply(system, u)
     driven = np.flatnonzero(np.repeat(system.walls == -1, dim))
     power_in = 0.5 * float(np.real(np.sum(force_ext[driven] * np.conj(-1j * w * u[driven]))))
     net = system.network
