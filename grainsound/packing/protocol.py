@@ -72,6 +72,12 @@ DECK_TOLERANCE_FACTOR = 5.0
 #: and the MD timestep (well below the stability limit, as CHECK_DT).
 DECK_COMPRESSION = {"bulk_guess": 0.3, "shear": 0.1, "max_step": 0.05, "compress_steps": 200,
                     "damping": 1.0, "md_dt": 0.05}
+#: Force tolerance of the deck's minimisations, in units of P̂ (κd · P̂).  The deck only has to land
+#: within DECK_TOLERANCE_FACTOR × pressure_tolerance = 1 % to hand the refiner a good start, and the last
+#: two decades of force (10⁻³ → 10⁻⁵ P̂) cost about half of every deck minimisation (docs/performance.md,
+#: "Packing builds").  The refiner continues from there at its loose 10⁻⁵ P̂ and corrects whatever that
+#: continued relaxation moves (up to ~2 % in one stress component at N = 3000).
+DECK_FTOL = 1.0e-3
 #: Files of the driver's working folder: its job (the run and force tolerances), rank 0's outcome
 #: (arrays, then the scalars, written last) or its failure.
 JOB_FILE, OUTCOME_ARRAYS, OUTCOME_JSON, FAILURE_JSON = "job.json", "outcome.npz", "outcome.json", "failure.json"
@@ -179,7 +185,7 @@ def build_packing(run: PackingRun, workdir: Path, templates: dict[str, Path], pr
             "phi_init": run.phi_init if run.phi_init is not None else JAMMING_PHI[dim] + 0.03,
             "kappa": run.kappa, "pressure": run.pressure_target,
             "tolerance": DECK_TOLERANCE_FACTOR * run.pressure_tolerance, "max_cycles": run.max_cycles,
-            **DECK_COMPRESSION, "ftol": 1.0e-5, "max_iterations": MAX_ITERATIONS, "fire_dt": 0.05},
+            **DECK_COMPRESSION, "ftol": DECK_FTOL, "max_iterations": MAX_ITERATIONS, "fire_dt": 0.05},
             source="lammps_inputs/packing.lmp"),
         "packing_check.lmp": render_deck(Path(templates["check"]).read_text(), {
             "kappa": run.kappa, "dt": CHECK_DT}, source="lammps_inputs/packing_check.lmp"),
