@@ -65,19 +65,13 @@ MAX_ITERATIONS = 400000
 #: Timestep t̂ of the static check (stable: ω_max ≈ 2√(Zκ/m) ≈ 6, so ω_max Δt ≈ 0.3 ≪ 2).
 CHECK_DT = 0.05
 #: The deck's own compression (packing.lmp) stops within this multiple of pressure_tolerance: 5 × 0.2 %
-#: = 1 %; the refiner takes it to the tolerance at the loose force tolerance, then tightens (``close``).
+#: = 1 %, where the refiner switches to the tight force tolerance (``close`` in build_packing).
 DECK_TOLERANCE_FACTOR = 5.0
 #: packing.lmp's compression settings (lammps_inputs/README.md): first bulk modulus and shear modulus
 #: of its Newton step, largest Δ ln V per cycle, MD steps per `fix deform` box change, fix viscous γ
 #: and the MD timestep (well below the stability limit, as CHECK_DT).
 DECK_COMPRESSION = {"bulk_guess": 0.3, "shear": 0.1, "max_step": 0.05, "compress_steps": 200,
                     "damping": 1.0, "md_dt": 0.05}
-#: Force tolerance of the deck's minimisations, in units of P̂ (κd · P̂).  The deck only has to land
-#: within DECK_TOLERANCE_FACTOR × pressure_tolerance = 1 % to hand the refiner a good start, and the last
-#: two decades of force (10⁻³ → 10⁻⁵ P̂) cost about half of every deck minimisation (docs/performance.md,
-#: "Packing builds").  The refiner continues from there at its loose 10⁻⁵ P̂ and corrects whatever that
-#: continued relaxation moves (up to ~2 % in one stress component at N = 3000).
-DECK_FTOL = 1.0e-3
 #: Files of the driver's working folder: its job (the run and force tolerances), rank 0's outcome
 #: (arrays, then the scalars, written last) or its failure.
 JOB_FILE, OUTCOME_ARRAYS, OUTCOME_JSON, FAILURE_JSON = "job.json", "outcome.npz", "outcome.json", "failure.json"
@@ -185,7 +179,7 @@ def build_packing(run: PackingRun, workdir: Path, templates: dict[str, Path], pr
             "phi_init": run.phi_init if run.phi_init is not None else JAMMING_PHI[dim] + 0.03,
             "kappa": run.kappa, "pressure": run.pressure_target,
             "tolerance": DECK_TOLERANCE_FACTOR * run.pressure_tolerance, "max_cycles": run.max_cycles,
-            **DECK_COMPRESSION, "ftol": DECK_FTOL, "max_iterations": MAX_ITERATIONS, "fire_dt": 0.05},
+            **DECK_COMPRESSION, "ftol": 1.0e-5, "max_iterations": MAX_ITERATIONS, "fire_dt": 0.05},
             source="lammps_inputs/packing.lmp"),
         "packing_check.lmp": render_deck(Path(templates["check"]).read_text(), {
             "kappa": run.kappa, "dt": CHECK_DT}, source="lammps_inputs/packing_check.lmp"),
@@ -269,11 +263,7 @@ def _protocol(lmp, run: PackingRun, ftol: float, loose_ftol: float, say) -> tupl
     say(f"[{run.run_id}] deck: P/P_target - 1 = {deck_pressure / pt - 1.0:+.2e}")
     controller = PressureController(pt, dim)
     converged = False
-    # The box search runs at the loose force tolerance: a loose minimum's stress is within
-    # ~loose_ftol/P̂ = 1e-5 of the tight one's, far inside the 0.2 % tolerance, and a tight FIRE run
-    # costs ~3e4 iterations at N = 1e4 (docs/performance.md, "Packing builds").  Only a box whose
-    # loose stress is on target is tightened and judged again; from then on every cycle is tight.
-    close = False
+    close = False  # within 5x the tolerance: from then on, the tight force tolerance
     for cycle in range(run.max_cycles):
         cycle_ftol = ftol if close else loose_ftol
         lmp.command(f"minimize 0.0 {cycle_ftol!r} {MAX_ITERATIONS} {10 * MAX_ITERATIONS}")
@@ -289,7 +279,7 @@ def _protocol(lmp, run: PackingRun, ftol: float, loose_ftol: float, say) -> tupl
         if np.abs(residual).max() < run.pressure_tolerance and fmax <= 10 * ftol:
             converged = True
             break
-        if not close and np.abs(residual).max() < run.pressure_tolerance:
+        if not close and np.abs(residual).max() < 5 * run.pressure_tolerance:
             close = True
             continue  # same box, tighter forces, then judge again
         if close and fmax > 10 * ftol:
