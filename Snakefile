@@ -9,10 +9,11 @@ min_version("9.0")
 configfile: "config/config.yaml"
 
 
-report: "workflow/report/workflow.rst"
-
-
 include: "workflow/rules/common.smk"
+
+
+# the report's front page: the active system's own description, or the generic one
+report: REPORT_CAPTION
 
 
 wildcard_constraints:

@@ -19,6 +19,10 @@ NAME = config["name"]
 SYSTEM = get_system(config["system"])
 #: Every registered system: the Snakefile includes workflow/rules/<system>.smk for each.
 SYSTEM_NAMES = sorted(SYSTEMS)
+#: The HTML report's front page (relative to the Snakefile): workflow/report/workflow_<system>.rst if the
+#: active system has one, else the generic workflow/report/workflow.rst.
+REPORT_CAPTION = next(p for p in (f"workflow/report/workflow_{config['system']}.rst", "workflow/report/workflow.rst")
+                      if (Path(workflow.basedir) / p).exists())
 #: The deck templates, absolute so that --directory elsewhere still finds them.
 TEMPLATES = Path(workflow.basedir) / "lammps_inputs"
 
