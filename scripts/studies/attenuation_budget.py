@@ -17,12 +17,13 @@ table).  Writes ``attenuation_budget.csv`` and the figure ``attenuation_budget.p
 from __future__ import annotations
 
 import argparse
-import csv
 import time
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
+from analysis.atomic import atomic_write_csv
 from analysis.budget import attenuation_budget, channel_fits
 from analysis.results import load_packing
 
@@ -67,10 +68,7 @@ def main() -> None:
                              closure=point.closure))
         print(f"P̂={pressure:g}: {len(packings)} packings, done at {time.perf_counter() - start:.1f} s", flush=True)
     args.out.mkdir(parents=True, exist_ok=True)
-    with open(args.out / "attenuation_budget.csv", "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    atomic_write_csv(pd.DataFrame(rows), args.out / "attenuation_budget.csv")
     for r in rows:
         print(f"P̂={r['pressure']:g} ω̂={r['omega_hat']:.3g} γ̂={r['gamma_hat']:g} n={r['n_seeds']}: "
               f"meas {r['alpha_measured']:.4g} pred {r['alpha_predicted']:.4g} prestress {r['alpha_prestress']:+.3g} "

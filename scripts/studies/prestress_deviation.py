@@ -22,7 +22,9 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
+from analysis.atomic import atomic_write_csv
 from analysis.budget import prestress_deviation
 from analysis.linear_response import AbsorbingLayer, LinearSystem
 from analysis.lr_physics import copies_for_length
@@ -67,10 +69,7 @@ def main() -> None:
                                      extra_bonds=dev.extra_bonds))
         print(f"P̂={pressure:g}: done at {time.perf_counter() - start:.1f} s", flush=True)
     args.out.mkdir(parents=True, exist_ok=True)
-    with open(args.out / "prestress_deviation.csv", "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    atomic_write_csv(pd.DataFrame(rows), args.out / "prestress_deviation.csv")
     summary = []
     for pressure in args.pressures:
         for gamma in args.gammas:
