@@ -24,7 +24,6 @@ import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
-from scipy.signal import hilbert
 
 from analysis.signals import ChainSignal, lockin_windows
 
@@ -224,6 +223,8 @@ class PulseDriveFit(_ChainFitBase):
     def _compute(self) -> WaveFit:
         s = self.signal
         u = s.displacement - s.displacement[:1]
+        from scipy.signal import hilbert  # here, not at import: scipy.signal costs ~1 s of every job's start-up
+
         envelope = np.abs(hilbert(u, axis=0))
         i_peak = np.argmax(envelope, axis=0)
         peak = envelope[i_peak, np.arange(s.n_grains)]

@@ -50,7 +50,7 @@ from analysis.signals import ChainSignal
 __all__ = ["SCHEMA", "SUMMARY_COLUMNS", "TIMING_COLUMNS", "timing_row", "is_complete", "IncompleteResult",
            "RunResult", "write_run", "load_run",
            "PACKING_SCHEMA", "PACKING_COLUMNS", "PackingResult", "write_packing", "load_packing", "read_packing_parameters", "packing_row",
-           "summary_row", "provenance",
+           "summary_row", "provenance", "provenance_time",
            "WAVES_SCHEMA", "WAVES_COLUMNS", "WAVES_TIMING_COLUMNS", "WavesResult", "write_waves_run", "load_waves_run",
            "waves_row", "waves_timing_row", "WAVES_BY_PRESSURE_COLUMNS", "waves_by_pressure"]
 
@@ -106,8 +106,14 @@ def provenance(lammps_version: str = "") -> dict:
         "python": platform.python_version(),
         "numpy": np.__version__,
         "h5py": h5py.__version__,
-        "created_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "created_utc": provenance_time(),
     }
+
+
+def provenance_time() -> str:
+    """The ``created_utc`` of :func:`provenance`: now, UTC, ISO 8601 to the second (for a job that
+    writes several results with one provenance)."""
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
 
 
 def _set_attrs(group, mapping: dict) -> None:

@@ -13,7 +13,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from analysis import layout
 
@@ -59,6 +58,8 @@ def read_dump_positions(path: str | Path, axes: str = "x") -> tuple[np.ndarray, 
     if not axes or any(a not in "xyz" for a in axes):
         raise ValueError(f"axes must be a combination of x, y, z, not {axes!r}")
     columns = sorted(set("abz") | set(axes), key="abxyz".index)
+    import pandas as pd  # here, not at import: pandas costs ~0.5 s of the start-up of every job importing this module
+
     reader = pd.read_csv(path, sep=" ", header=None, names=["a", "b", "x", "y", "z"], usecols=columns,
                          comment="I", engine="c", skip_blank_lines=True, chunksize=DUMP_BLOCK_LINES)
     for block in reader:

@@ -7,6 +7,9 @@ with the same system under other settings:
 * :func:`strip_output` / :func:`no_output_deck`: the rendered deck with output items removed
   (the signal dump, the drive log, the health section, the every-step opening count, thermo);
   the physics (pair style, drive, integration, timestep, steps) is untouched;
+* :func:`strip_waves_output` / :func:`waves_no_output_deck`: the same for a rendered waves deck
+  (``lammps_inputs/waves.lmp``: the signal dump, the contact-change check, the wall force, thermo,
+  the initial and final files);
 * :func:`set_neighbor`: other ``neighbor`` / ``neigh_modify`` settings;
 * :func:`gran_hooke_gamma`: the dashpot of the same contact law written with ``pair gran/hooke``
   (chain.lmp's ``contact_model``).
@@ -22,7 +25,8 @@ offered for the chain (one mass) only.
 
 from __future__ import annotations
 
-__all__ = ["OUTPUT_ITEMS", "commands", "strip_output", "no_output_deck", "set_neighbor", "gran_hooke_gamma"]
+__all__ = ["OUTPUT_ITEMS", "WAVES_OUTPUT_ITEMS", "commands", "strip_output", "no_output_deck", "strip_waves_output",
+           "waves_no_output_deck", "set_neighbor", "gran_hooke_gamma"]
 
 #: The output items of chain.lmp that :func:`strip_output` can remove.
 OUTPUT_ITEMS = ("signal dump", "drive log", "health", "openings", "thermo", "final files")
@@ -88,6 +92,57 @@ def strip_output(text: str, items) -> str:
 def no_output_deck(text: str) -> str:
     """The same system with no output at all: every :data:`OUTPUT_ITEMS` removed, one thermo line."""
     return strip_output(text, [i for i in OUTPUT_ITEMS if i != "openings"])
+
+
+#: The output and health items of waves.lmp that :func:`strip_waves_output` can remove.
+WAVES_OUTPUT_ITEMS = ("signal dump", "contact check", "wall force", "thermo", "final files")
+
+
+def _cut_section(text: str, start: str, end: str) -> str:
+    a = text.index(f"# ---------------------------- {start}")
+    b = text.index(f"# ---------------------------- {end}")
+    return text[:a] + text[b:]
+
+
+def strip_waves_output(text: str, items) -> str:
+    """``text`` (a rendered waves deck) without the given :data:`WAVES_OUTPUT_ITEMS`.
+
+    ``"contact check"`` removes the contact-change section (``compute contact/atom`` and the running
+    maximum kept by ``fix store/state``) and what reads it (thermo's count, the final dump's columns,
+    ``contacts.txt``); ``"wall force"`` the energy-balance section (the wall-force reduction and its
+    file); ``"final files"`` the initial and final dumps and ``contacts.txt``.  The physics (pair style,
+    drive, absorber, integration, timestep, steps) is untouched.
+    """
+    items = set(items)
+    unknown = items - set(WAVES_OUTPUT_ITEMS)
+    if unknown:
+        raise ValueError(f"unknown output items {sorted(unknown)}; allowed {WAVES_OUTPUT_ITEMS}")
+    if "contact check" in items:
+        text = _cut_section(text, "contact changes", "energy balance")
+    if "wall force" in items:
+        text = _cut_section(text, "energy balance", "run ")
+    kept = []
+    for cmd in commands(text):
+        words = cmd.split()
+        word, name = (words + ["", ""])[:2]
+        if "signal dump" in items and word in ("dump", "dump_modify") and name == "signal":
+            continue
+        if "thermo" in items and word == "thermo":
+            cmd = "thermo          0\n"
+        if "contact check" in items and word == "thermo_style":
+            cmd = cmd.replace(" c_nchanged", "")
+        if ("contact check" in items or "final files" in items) and (
+                word == "write_dump" and "final.dump" in cmd or word == "print" and "file contacts.txt" in cmd):
+            continue
+        if "final files" in items and word == "write_dump":
+            continue
+        kept.append(cmd)
+    return "".join(kept)
+
+
+def waves_no_output_deck(text: str) -> str:
+    """The same waves system with no output and no health at all: every :data:`WAVES_OUTPUT_ITEMS` removed."""
+    return strip_waves_output(text, WAVES_OUTPUT_ITEMS)
 
 
 def set_neighbor(text: str, skin: float | None = None, style: str | None = None, every: int | None = None,

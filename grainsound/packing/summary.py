@@ -10,13 +10,15 @@ share a name.  Rule ``aggregate`` (``workflow/rules/aggregate.smk``) declares
 from __future__ import annotations
 
 from pathlib import Path
-
-import pandas as pd
+from typing import TYPE_CHECKING
 
 from analysis import layout
 from analysis.atomic import atomic_write_csv
 from analysis.results import PACKING_COLUMNS, load_packing, packing_row
 from grainsound.packing.plan import result_files
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["SUMMARY_OUTPUTS", "summary_inputs", "aggregate"]
 
@@ -32,6 +34,8 @@ def summary_inputs(config: dict) -> list[str]:
 def aggregate(results: list[Path], summary: Path) -> pd.DataFrame:
     """Load every packing file and write the table ``summary`` (sorted, deterministic)."""
     rows = [packing_row(load_packing(path)) for path in results]
+    import pandas as pd  # here, not at import: the registry imports this module into every job
+
     table = pd.DataFrame(rows, columns=PACKING_COLUMNS)
     table = table.sort_values(["dimension", "pressure_target", "seed"]).reset_index(drop=True)
     atomic_write_csv(table, Path(summary))

@@ -17,15 +17,13 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from analysis import layout
 from analysis.elastic import longitudinal_modulus
 from analysis.health import WAVES_ENERGY_RTOL, read_wall_force, waves_energy_balance
 from analysis.linear_response import LinearSystem, driven_response, energy_balance
-from analysis.figures import save_figure_files, waves_dispersion_figure, waves_field_figure, waves_grain_motion_figure
 from analysis.atomic import atomic_write_csv, atomic_write_text
-from analysis.results import load_packing, load_waves_run, provenance, write_waves_run
+from analysis.results import load_packing, load_waves_run, provenance, provenance_time, write_waves_run
 from analysis.signals import read_dump_positions
 from analysis.spectral import fit_pulse_waves
 from analysis.theory import q_hat_lattice, q_hat_lattice_verlet
@@ -244,44 +242,75 @@ def solve_linear_run(run_params: dict, packing_h5: Path, result: Path) -> None:
     steady state) and an SNR against round-off.  The result file has the waves schema with an
     empty time signal, so ``summary.csv`` has the same columns.
     """
-    run = spec_from_dict(WavesRun, run_params)
-    packing = load_packing(packing_h5)
-    bounds = packing_bounds(packing)
-    check_against_packing(run, bounds)  # the amplitude against the mean overlap, as for LAMMPS
-    g = packing.grains
-    walls, rattler = np.asarray(g["walls"]), np.asarray(g["rattler"], bool)
-    x0 = np.asarray(g["positions"], float)[:, 0]
-    system = LinearSystem.from_packing(packing, network=run.network)
-    eta = absorber_damping(run, x0, walls)
-    response = driven_response(system, run.omega_hat, run.gamma_hat, eta=eta)
-    balance = energy_balance(system, response)
-    z = run.amplitude * 1j * response.x_amplitude  # the deck's drive A sin ω̂t̂ has lock-in amplitude iA
-    finite_ok = bool(np.isfinite(z).all())
-    snr = np.abs(z) / (LINEAR_ROUNDOFF * np.abs(z).max())
-    fit = fit_field(z, x0, walls == 0, rattler, run.omega_hat, x_left=bounds.x_left, x_right=bounds.x_right,
-                    d_max=bounds.d_max, slab_width=run.slab_width, wall_skip=WALL_SKIP,
-                    absorber_length=run.absorber_length, snr=snr, average=run.slab_average)
-    energy_ok = abs(balance.relative_residual) < LINEAR_ENERGY_TOLERANCE
-    health = {"finite_ok": finite_ok, "contacts_changed": 0, "contacts_changed_backbone": 0,
-              "contacts_closed_backbone": 0, "contacts_ok": True,  # the linear model's contact network is fixed by construction
-              "power_in": balance.power_in, "energy_residual": balance.relative_residual, "energy_ok": energy_ok,
-              "valid": bool(finite_ok and energy_ok),
-              "reason": "ok" if finite_ok and energy_ok else
-              f"solve energy residual {balance.relative_residual:.3g}" if finite_ok else "non-finite solve"}
-    packing_info = _packing_info(run.packing_id, packing, packing_h5, result, system)
-    plan = {"dt_hat": float("nan"), "integrator_error": 0.0, "duration": float("nan"),
-            **{f"packing_{k}": v for k, v in asdict(bounds).items()}}
-    info = {"wall_seconds": response.solve_seconds, "n_steps": 0, "loop_seconds": float("nan"),
-            "atom_steps_per_second": float("nan"), "solve_residual": response.residual,
-            "n_unknowns": response.n_unknowns}
-    grains = {**fit.grains, "walls": walls, "rattler": rattler}
-    write_waves_run(result, parameters=run.as_dict(), plan=plan, deck_text="", packing=packing_info,
-                    time=np.zeros(0), displacement=np.zeros((0, len(x0))), grains=grains, fit=fit.scalars(),
-                    slabs=dict(fit.fit.slabs), theory={}, health=health, run_info=info, prov=provenance())
-    f = fit.fit
-    log.info("linear %s: k̂=%.6g±%.2g α̂=%.6g±%.2g over x∈[%.4g, %.4g) (%d slabs), reliable=%s (%s); energy "
-             "residual %.2e; %.3f s", run.run_id, f.k_hat, f.k_hat_err, f.alpha_hat, f.alpha_hat_err, f.fit_x_min,
-             f.fit_x_max, f.n_slabs, fit.reliable, fit.reason, balance.relative_residual, response.solve_seconds)
+    _LinearPacking(Path(packing_h5), Path(result)).solve(spec_from_dict(WavesRun, run_params), Path(result))
+
+
+class _LinearPacking:
+    """What every linear run of one packing shares, made once: the packing, its bounds, its linear
+    system per network, the packing's statistics and quasi-static modulus (a static solve) and the
+    provenance (two ``git`` calls).  Rebuilt per run they cost about as much as the driven solve
+    itself (docs/performance.md, 'Waves run overheads')."""
+
+    def __init__(self, packing_h5: Path, first_result: Path):
+        self.packing_h5 = Path(packing_h5)
+        self.packing = load_packing(self.packing_h5)
+        self.bounds = packing_bounds(self.packing)
+        self._first_result = Path(first_result)
+        self._systems: dict[str, LinearSystem] = {}
+        self._info: dict[tuple[str, str], dict] = {}
+        self.prov = provenance()
+
+    def system(self, network: str) -> LinearSystem:
+        if network not in self._systems:
+            self._systems[network] = LinearSystem.from_packing(self.packing, network=network)
+        return self._systems[network]
+
+    def info(self, packing_id: str, network: str) -> dict:
+        """:func:`_packing_info` of the packing ``packing_id`` on ``network``."""
+        if (packing_id, network) not in self._info:
+            self._info[packing_id, network] = _packing_info(packing_id, self.packing, self.packing_h5,
+                                                            self._first_result, self.system(network))
+        return self._info[packing_id, network]
+
+    def solve(self, run: WavesRun, result: Path) -> None:
+        """One run (:func:`solve_linear_run`) into ``result``."""
+        bounds, packing = self.bounds, self.packing
+        check_against_packing(run, bounds)  # the amplitude against the mean overlap, as for LAMMPS
+        g = packing.grains
+        walls, rattler = np.asarray(g["walls"]), np.asarray(g["rattler"], bool)
+        x0 = np.asarray(g["positions"], float)[:, 0]
+        system = self.system(run.network)
+        eta = absorber_damping(run, x0, walls)
+        response = driven_response(system, run.omega_hat, run.gamma_hat, eta=eta)
+        balance = energy_balance(system, response)
+        z = run.amplitude * 1j * response.x_amplitude  # the deck's drive A sin ω̂t̂ has lock-in amplitude iA
+        finite_ok = bool(np.isfinite(z).all())
+        snr = np.abs(z) / (LINEAR_ROUNDOFF * np.abs(z).max())
+        fit = fit_field(z, x0, walls == 0, rattler, run.omega_hat, x_left=bounds.x_left, x_right=bounds.x_right,
+                        d_max=bounds.d_max, slab_width=run.slab_width, wall_skip=WALL_SKIP,
+                        absorber_length=run.absorber_length, snr=snr, average=run.slab_average)
+        energy_ok = abs(balance.relative_residual) < LINEAR_ENERGY_TOLERANCE
+        health = {"finite_ok": finite_ok, "contacts_changed": 0, "contacts_changed_backbone": 0,
+                  "contacts_closed_backbone": 0, "contacts_ok": True,  # the linear model's contact network is fixed by construction
+                  "power_in": balance.power_in, "energy_residual": balance.relative_residual, "energy_ok": energy_ok,
+                  "valid": bool(finite_ok and energy_ok),
+                  "reason": "ok" if finite_ok and energy_ok else
+                  f"solve energy residual {balance.relative_residual:.3g}" if finite_ok else "non-finite solve"}
+        packing_info = self.info(run.packing_id, run.network)
+        plan = {"dt_hat": float("nan"), "integrator_error": 0.0, "duration": float("nan"),
+                **{f"packing_{k}": v for k, v in asdict(bounds).items()}}
+        info = {"wall_seconds": response.solve_seconds, "n_steps": 0, "loop_seconds": float("nan"),
+                "atom_steps_per_second": float("nan"), "solve_residual": response.residual,
+                "n_unknowns": response.n_unknowns}
+        grains = {**fit.grains, "walls": walls, "rattler": rattler}
+        prov = {**self.prov, "created_utc": provenance_time()}
+        write_waves_run(result, parameters=run.as_dict(), plan=plan, deck_text="", packing=packing_info,
+                        time=np.zeros(0), displacement=np.zeros((0, len(x0))), grains=grains, fit=fit.scalars(),
+                        slabs=dict(fit.fit.slabs), theory={}, health=health, run_info=info, prov=prov)
+        f = fit.fit
+        log.info("linear %s: k̂=%.6g±%.2g α̂=%.6g±%.2g over x∈[%.4g, %.4g) (%d slabs), reliable=%s (%s); energy "
+                 "residual %.2e; %.3f s", run.run_id, f.k_hat, f.k_hat_err, f.alpha_hat, f.alpha_hat_err, f.fit_x_min,
+                 f.fit_x_max, f.n_slabs, fit.reliable, fit.reason, balance.relative_residual, response.solve_seconds)
 
 
 def solve_linear_batch(batch: dict, packing_h5: Path, results: list[Path]) -> None:
@@ -289,7 +318,8 @@ def solve_linear_batch(batch: dict, packing_h5: Path, results: list[Path]) -> No
 
     ``batch`` is :meth:`grainsound.waves.plan.LinearBatch.as_dict`; ``results`` holds one file per
     run, in the batch's order, each in the run's own folder (checked: a mismatch would file one
-    run's result under another's name).  Each run is :func:`solve_linear_run`.
+    run's result under another's name).  Each run is :func:`solve_linear_run`, on the packing, linear
+    system and packing statistics made once for the batch.
     """
     runs = batch["runs"]
     if len(runs) != len(results):
@@ -297,8 +327,11 @@ def solve_linear_batch(batch: dict, packing_h5: Path, results: list[Path]) -> No
     for run, result in zip(runs, results):
         if Path(result).parent.name != run["run_id"]:
             raise ValueError(f"{result}: not the folder of run {run['run_id']}")
+    if not runs:
+        return
+    shared = _LinearPacking(Path(packing_h5), Path(results[0]))
     for run, result in zip(runs, results):
-        solve_linear_run(run, Path(packing_h5), Path(result))
+        shared.solve(spec_from_dict(WavesRun, run), Path(result))
 
 
 def make_figures(summary: Path, by_pressure: Path, field_results: list[Path], name: str, *,
@@ -308,6 +341,11 @@ def make_figures(summary: Path, by_pressure: Path, field_results: list[Path], na
     by pressure (``dispersion``, Figs. 4.8/4.9), Re Z against x₀ (``displacement``, Figs. 4.6/4.7),
     |Z| against x₀ with the fit (``amplitude``, Fig. 5.2) and grain x(t) (``grain_motion``, Fig. 5.1)
     for ``field_results``."""
+    # matplotlib and pandas here, not at import: the run and solve jobs import this module too
+    import pandas as pd
+
+    from analysis.figures import save_figure_files, waves_dispersion_figure, waves_field_figure, waves_grain_motion_figure
+
     frame, table = pd.read_csv(summary), pd.read_csv(by_pressure)
     loaded = [load_waves_run(p) for p in field_results]
     prov = {key: value for key, value in (loaded[0].provenance if loaded else {}).items() if key != "created_utc"}

@@ -618,20 +618,26 @@ def cost_jobs(runs: list[WavesRun], config: dict, results_root) -> list[tuple[st
     """``(rule, job, work, disk work)`` of every job that computes ``runs`` (for
     :mod:`grainsound.common.cost`), planned on the sweep's packings: work is atom-steps (every grain
     of the packing, walls too) for LAMMPS, grain-frames for extraction; the disk work of a run is its
-    grain-frames and grains, priced by the calibration's ``waves_run`` entry; the linear engine's runs
-    are one job per packing (:func:`linear_batches`)."""
+    grain-frames and grains, priced by the calibration's ``waves_run`` entry.  The linear engine's runs
+    are one job per packing (:func:`linear_batches`) whose work is grain-solves, the packing's grains
+    × its runs (each run is a driven solve, a fit and a result file, all linear in N); its disk is
+    the calibration's ``waves_linear_run`` entry: per job, per result file and per grain of a result."""
     out, loaded = [], {}
-    for run in runs:
-        if run.engine == "linear":
-            continue
-        if run.packing_id not in loaded:
-            h5 = Path(results_root) / layout.PACKING_RUN.path(layout.PACKING_H5, packing_sweep(config), run.packing_id)
+
+    def packing_of(packing_id: str):
+        if packing_id not in loaded:
+            h5 = Path(results_root) / layout.PACKING_RUN.path(layout.PACKING_H5, packing_sweep(config), packing_id)
             if not h5.exists():
                 raise FileNotFoundError(f"{h5}: a waves estimate needs the sweep's packings (build them first: "
                                         f"snakemake --configfile ... estimate does)")
             result = load_packing(h5)
-            loaded[run.packing_id] = (packing_bounds(result), len(result.grains["diameters"]))
-        bounds, atoms = loaded[run.packing_id]
+            loaded[packing_id] = (packing_bounds(result), len(result.grains["diameters"]))
+        return loaded[packing_id]
+
+    for run in runs:
+        if run.engine == "linear":
+            continue
+        bounds, atoms = packing_of(run.packing_id)
         plan = plan_waves_run(run, bounds)
         frames = (plan.n_steps - plan.sample_start) // plan.timestep.sample_every + 1
         out += [("render_waves_deck", run.run_id, 0.0, {}),
@@ -639,7 +645,11 @@ def cost_jobs(runs: list[WavesRun], config: dict, results_root) -> list[tuple[st
                  {"waves_run": {"grain_frame": atoms * frames, "grain": atoms}}),
                 ("extract_waves", run.run_id, float(atoms * frames), {})]
     wanted = {run.run_id for run in runs}
-    out += [("solve_waves_linear", batch.packing_id, 0.0, {}) for batch in linear_batches(config)
-            if any(run.run_id in wanted for run in batch.runs)]
+    for batch in linear_batches(config):
+        solved = [run for run in batch.runs if run.run_id in wanted]
+        if solved:
+            grains = packing_of(batch.packing_id)[1]
+            out.append(("solve_waves_linear", batch.packing_id, float(grains * len(solved)),
+                        {"waves_linear_run": {"result": len(solved), "grain": grains * len(solved)}}))
     out += [("aggregate", config["name"], 0.0, {}), ("waves_figures", config["name"], 0.0, {})]
     return out

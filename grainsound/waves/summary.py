@@ -8,12 +8,11 @@ outputs and :func:`summary_inputs` as its inputs, and calls :func:`aggregate` wi
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import math
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from analysis import layout
 from analysis.atomic import atomic_write_csv
@@ -21,6 +20,9 @@ from analysis.coherent import Realisation, coherent_table
 from analysis.results import (WAVES_COLUMNS, WAVES_TIMING_COLUMNS, WavesResult, load_waves_run,
                               waves_by_pressure, waves_row, waves_timing_row)
 from grainsound.waves.plan import WALL_SKIP, run_results
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["SUMMARY_OUTPUTS", "summary_inputs", "aggregate", "realisation"]
 
@@ -43,6 +45,8 @@ def aggregate(results: list[Path], summary: Path, timings: Path, by_pressure: Pa
     ``coherent`` with its slab profiles ``coherent_profiles`` (:func:`analysis.coherent.coherent_table`)."""
     loaded = [load_waves_run(path) for path in results]
     order = ["dimension", "pressure", "seed", "omega_hat", "gamma_hat"]
+    import pandas as pd  # here, not at import: the registry imports this module into every job
+
     frame = pd.DataFrame([waves_row(r) for r in loaded], columns=WAVES_COLUMNS)
     frame = frame.sort_values(order).reset_index(drop=True)
     atomic_write_csv(frame, Path(summary))

@@ -1,6 +1,7 @@
 """Refresh the cost model's calibration, ``workflow/cost_rates.json`` (docs/performance.md, 'Cost model').
 
     PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/calibrate_cost.py [--out workflow/cost_rates.json]
+    PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/calibrate_cost.py --linear   # only solve_waves_linear, merged in
 
 Runs small calibration sweeps (not the demo sweeps the model is checked on) through Snakemake with
 ``--cores 2`` in a scratch folder, reads every job's Snakemake benchmark file (``cpu_time``) and the
@@ -13,6 +14,12 @@ is sampled and can miss a short child's CPU; the packing build's rate is Σ work
 (:func:`grainsound.common.cost.fit_rate`); rules without work cost their mean.  A free two-parameter fit
 was tried first: on sweeps whose jobs are mostly start-up it gave rates 50× off.  The raw
 (work, CPU s) samples are kept in the file.
+``--linear`` calibrates the linear engine's rule alone (``solve_waves_linear``, work = grain-solves, the
+packing's grains × its runs) on its own calibration sweep (:data:`LINEAR_CALIBRATION`) and merges it
+into the file, with its own provenance under ``provenance.linear``: the rate is the batch solved again
+in this process (``time.process_time``: solve, fit and result files of every run), the overhead the
+job's ``cpu_time`` less that (the job's Python start-up); the disk entry ``waves_linear_run`` is
+fitted to the result files' sizes (per file and per grain) and the job's logs (per job).
 The file records its provenance: the command, the date, the commit, the load average and the
 calibration sweeps.  Rates are CPU seconds: under load a job's wall time includes the time it waited
 for a core, its CPU time does not.
@@ -44,6 +51,7 @@ from grainsound.waves import jobs as waves_jobs
 from grainsound.common.config import load_schema, validate_config
 from grainsound.common.cost import RATES_FILE, fit_rate, sweep_jobs
 from grainsound.common.lammps_shim import lmp_binary
+from grainsound.waves.plan import linear_batches
 
 ROOT = Path(__file__).resolve().parents[2]
 #: Rules whose work is atom-steps (one core each: the rank count is an execution setting).
@@ -65,6 +73,16 @@ CALIBRATION = {
                     "timestep": {"tolerance": 1e-2},
                     "waves": {"absorber_length": 15.0, "absorber_strength": 1.0},
                     "sweep": {"pressure": [0.03], "seed": [2], "omega_hat": [0.7], "gamma_hat": [0.3]}},
+}
+
+#: The linear engine's calibration sweep: one 1500-disc 2D packing × 4 ω̂ × 3 γ̂ (not a checked sweep).
+LINEAR_CALIBRATION = {
+    "cal_linear": {"name": "cal_linear", "system": "waves", "engine": "linear", "dimension": 2, "n_grains": 1500,
+                   "packing": {"width_factor": 10}, "drive": {"amplitude": 1e-6, "ramp_periods": 2},
+                   "timestep": {"tolerance": 1e-2},
+                   "waves": {"absorber_length": 40.0, "absorber_strength": 1.0},
+                   "sweep": {"pressure": [0.03], "seed": [3], "omega_hat": [0.1, 0.4, 0.9, 1.6],
+                             "gamma_hat": [0.1, 0.5, 2.0]}},
 }
 
 
@@ -157,10 +175,66 @@ def run_sweep(config: dict, work: Path) -> Path:
     return work / "results" / config["name"]
 
 
+def calibrate_linear(out: Path) -> None:
+    """``--linear``: the ``solve_waves_linear`` rate, overhead and disk entry, merged into ``out``."""
+    payload = json.loads(out.read_text())
+    load = [os.getloadavg()]
+    samples, direct, result_sizes, job_sizes = [], [], [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for key, extra in LINEAR_CALIBRATION.items():
+            config = full_config(extra)
+            work = Path(tmp) / key
+            work.mkdir()
+            results = run_sweep(config, work)
+            load.append(os.getloadavg())
+            for rule, job, amount, _ in sweep_jobs(config, work):
+                if rule != "solve_waves_linear":
+                    continue
+                cpu = cpu_of(benchmark_file(results, rule, job))
+                batch = next(b for b in linear_batches(config) if b.packing_id == job)
+                h5 = work / layout.PACKING_RUN.path(layout.PACKING_H5, config["name"], job)
+                files = [work / layout.WAVES_RUN.path(layout.RESULT_H5, config["name"], r.run_id) for r in batch.runs]
+                grains = amount / len(files)
+                result_sizes += [(grains, f.stat().st_size) for f in files]
+                job_sizes.append(sum(p.stat().st_size for p in results.rglob(f"*solve_waves_linear*/{job}*")))
+                again = [Path(tmp) / f"{key}_direct" / r.run_id / layout.RESULT_H5 for r in batch.runs]
+                for f in again:
+                    f.parent.mkdir(parents=True)
+                t0 = time.process_time()
+                waves_jobs.solve_linear_batch(batch.as_dict(), h5, again)
+                direct_cpu = time.process_time() - t0
+                samples.append((amount, cpu))
+                direct.append({"rate": amount / direct_cpu, "measured_on": job, "work": amount, "cpu_s": direct_cpu,
+                               "job_cpu_s": cpu})
+    rate = sum(d["work"] for d in direct) / sum(d["cpu_s"] for d in direct)
+    overhead = float(np.mean([d["job_cpu_s"] - d["cpu_s"] for d in direct]))
+    payload["jobs"]["solve_waves_linear"] = {"overhead_s": overhead, "rate": rate, "samples": samples,
+                                             "direct": direct, "work": "grain-solves"}
+    a = np.array(result_sizes, float)
+    (per_grain, per_result), _ = nnls(np.column_stack([a[:, 0], np.ones(len(a))]), a[:, 1])
+    payload["disk"]["waves_linear_run"] = {"bytes_per_grain": per_grain, "bytes_per_result": per_result,
+                                           "bytes_per_run": float(np.mean(job_sizes))}
+    commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
+                            text=True).stdout.strip()
+    payload["provenance"]["linear"] = {
+        "command": "PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/calibrate_cost.py --linear",
+        "date": dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "commit": commit,
+        "load_average": load, "sweeps": LINEAR_CALIBRATION,
+        "note": "rate: grain-solves per CPU s of the batch re-run in-process; overhead: job cpu_time less that"}
+    out.write_text(json.dumps(payload, indent=2) + "\n")
+    print(f"  solve_waves_linear     overhead {overhead:.2f} s, rate {rate:.3g} grain-solves/CPU s "
+          f"({len(direct)} jobs); disk {json.dumps(payload['disk']['waves_linear_run'])}")
+    print(f"wrote {out}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", type=Path, default=ROOT / RATES_FILE)
+    parser.add_argument("--linear", action="store_true", help="calibrate solve_waves_linear only, merged into --out")
     args = parser.parse_args()
+    if args.linear:
+        calibrate_linear(args.out)
+        return
     load = [os.getloadavg()]
     samples: dict[str, list[tuple[float, float]]] = {}
     disk_runs = {"chain_run": [], "waves_run": []}

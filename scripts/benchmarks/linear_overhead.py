@@ -1,0 +1,164 @@
+"""Job overhead of linear waves campaigns through Snakemake (docs/performance.md, 'Waves run overheads').
+
+    PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/linear_overhead.py [--sweeps demo large] [--repeat 2]
+
+Each sweep runs through Snakemake (``--cores 2``) in a fresh scratch folder with ``engine: linear``;
+its packings are built first (not timed), then the ``solve_waves_linear`` jobs are forced ``--repeat``
+times.  For each job: its wall time (Snakemake's benchmark file, ``s``) and CPU time (``cpu_time``), the
+solve time Σ over its runs of the driven solve (``run_info.wall_seconds`` of every result file: the
+block-tridiagonal solve, :func:`analysis.linear_response.driven_response`), and the overhead
+(job wall − solve) / solve.  Where the rest goes: the Python start-up of the job (a fresh interpreter
+importing :mod:`grainsound.waves.jobs`, timed here) and the per-run work outside the solve (the fit,
+the HDF5 write; :func:`grainsound.waves.jobs.solve_linear_batch` called in this process, timed).
+
+Sweeps: ``demo`` is ``config/waves_demo.yaml`` (2 packings × 2 ω̂ × 1 γ̂); ``large`` one 2500-disc packing
+(W = 10, P̂ = 10⁻²) × the thesis's 9 ω̂ × 3 γ̂.  The load average is printed: the 2 cores are shared.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import h5py
+import yaml
+
+ROOT = Path(__file__).resolve().parents[2]
+SNAKEMAKE = [str(Path(sys.executable).with_name("snakemake"))]
+#: The sweeps measured (merged over config/config.yaml, as --configfile does).
+SWEEPS = {
+    "demo": {**yaml.safe_load((ROOT / "config" / "waves_demo.yaml").read_text()), "engine": "linear"},
+    "large": {"name": "linear_large", "system": "waves", "engine": "linear", "dimension": 2, "n_grains": 2500,
+              "packing": {"width_factor": 10},
+              "drive": {"mode": "continuous", "amplitude": 1e-6, "ramp_periods": 2, "lockin_periods": 4,
+                        "samples_per_period": 32},
+              "timestep": {"tolerance": 1e-2}, "waves": {"absorber_length": 60.0, "absorber_strength": 1.0,
+                                                          "slab_width": 1.0},
+              "sweep": {"pressure": [0.01], "seed": [1], "omega_hat": [0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.4, 2.0],
+                        "gamma_hat": [0.1, 0.3, 1.0]}},
+}
+
+
+def _snakemake(folder: Path, extra: list[str]) -> float:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    start = time.perf_counter()
+    proc = subprocess.run(SNAKEMAKE + ["--cores", "2", "--snakefile", str(ROOT / "Snakefile"), "--directory",
+                                       str(folder), "--configfile", "sweep.yaml", "--quiet", *extra],
+                          cwd=folder, env=env, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(proc.stderr[-3000:])
+    return time.perf_counter() - start
+
+
+def _solve_jobs(folder: Path, name: str) -> list[dict]:
+    """Per ``solve_waves_linear`` job: wall and CPU s (benchmark file), Σ solve s and runs (result files)."""
+    out = []
+    for tsv in sorted((folder / "results" / name / "benchmarks" / "solve_waves_linear").glob("*.tsv")):
+        with open(tsv) as fh:
+            row = list(csv.DictReader(fh, delimiter="\t"))[-1]
+        packing = tsv.stem
+        solves = []
+        for h5 in sorted((folder / "results" / name / "waves").glob(f"{packing}_w*/result.h5")):
+            with h5py.File(h5) as f:
+                solves.append(float(f["run_info"].attrs["wall_seconds"]))
+        out.append({"packing": packing, "wall_s": float(row["s"]), "cpu_s": float(row["cpu_time"]),
+                    "solve_s": sum(solves), "runs": len(solves)})
+    return out
+
+
+def _start_up() -> float:
+    """Wall seconds of a fresh interpreter importing the solve job's module (best of 3)."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    best = float("inf")
+    for _ in range(3):
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "import grainsound.waves.jobs"], env=env, check=True)
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def _in_process(folder: Path, config: dict) -> list[dict]:
+    """Each packing's batch solved again in this process: its wall time against Σ solve."""
+    from grainsound.common.config import load_schema, validate_config
+    from grainsound.waves.jobs import solve_linear_batch
+    from grainsound.waves.plan import linear_batches
+    from analysis import layout
+
+    base = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    merged = {**base, **config}
+    for key, value in config.items():
+        if isinstance(value, dict):
+            merged[key] = {**base.get(key, {}), **value}
+    cfg = validate_config(merged, load_schema(ROOT / "workflow/schemas/config.schema.yaml"))
+    rows = []
+    cwd = os.getcwd()
+    os.chdir(folder)
+    try:
+        for batch in linear_batches(cfg):
+            h5 = Path(layout.PACKING_RUN.path(layout.PACKING_H5, cfg["name"], batch.packing_id))
+            with tempfile.TemporaryDirectory() as tmp:
+                results = [Path(tmp) / "results" / cfg["name"] / "waves" / r.run_id / "result.h5" for r in batch.runs]
+                for r in results:
+                    r.parent.mkdir(parents=True)
+                start = time.perf_counter()
+                solve_linear_batch(batch.as_dict(), h5, results)
+                wall = time.perf_counter() - start
+                solve = 0.0
+                for r in results:
+                    with h5py.File(r) as f:
+                        solve += float(f["run_info"].attrs["wall_seconds"])
+            rows.append({"packing": batch.packing_id, "wall_s": wall, "solve_s": solve, "runs": len(results)})
+    finally:
+        os.chdir(cwd)
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--sweeps", nargs="+", default=["demo", "large"], choices=sorted(SWEEPS))
+    parser.add_argument("--repeat", type=int, default=2)
+    parser.add_argument("--json", type=Path)
+    args = parser.parse_args()
+    out = {"load_start": os.getloadavg(), "start_up_s": _start_up(), "sweeps": {}}
+    print(f"load average: {out['load_start']}; job start-up (python -c 'import grainsound.waves.jobs', best of 3): "
+          f"{out['start_up_s']:.2f} s")
+    for label in args.sweeps:
+        config = SWEEPS[label]
+        with tempfile.TemporaryDirectory(dir=os.environ.get("BENCH_TMP")) as tmp:
+            folder = Path(tmp)
+            (folder / "sweep.yaml").write_text(yaml.safe_dump(config))
+            first = _snakemake(folder, [])
+            repeats = []
+            for _ in range(args.repeat):
+                wall = _snakemake(folder, ["--forcerun", "solve_waves_linear"])
+                repeats.append({"snakemake_wall_s": wall, "jobs": _solve_jobs(folder, config["name"])})
+            in_process = _in_process(folder, config)
+        best = min(repeats, key=lambda r: sum(j["wall_s"] for j in r["jobs"]))
+        wall = sum(j["wall_s"] for j in best["jobs"])
+        solve = sum(j["solve_s"] for j in best["jobs"])
+        runs = sum(j["runs"] for j in best["jobs"])
+        ip_wall, ip_solve = sum(r["wall_s"] for r in in_process), sum(r["solve_s"] for r in in_process)
+        summary = {"first_snakemake_wall_s": first, "repeats": repeats, "in_process": in_process,
+                   "job_wall_s": wall, "solve_s": solve, "runs": runs, "overhead": (wall - solve) / solve,
+                   "in_process_overhead": (ip_wall - ip_solve) / ip_solve}
+        out["sweeps"][label] = summary
+        print(f"{label}: {len(best['jobs'])} solve_waves_linear job(s), {runs} runs; job wall {wall:.2f} s "
+              f"(CPU {sum(j['cpu_s'] for j in best['jobs']):.2f} s), Σ solve {solve:.2f} s: overhead "
+              f"{100 * summary['overhead']:.0f} % (target ≤ 10 %); in one process {ip_wall:.2f} s for "
+              f"{ip_solve:.2f} s of solve ({100 * summary['in_process_overhead']:.0f} %); whole sweep through "
+              f"Snakemake first time {first:.1f} s")
+    out["load_end"] = os.getloadavg()
+    print(f"load average: {out['load_end']}")
+    if args.json:
+        args.json.write_text(json.dumps(out, indent=2))
+
+
+if __name__ == "__main__":
+    main()
