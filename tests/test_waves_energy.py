@@ -11,6 +11,7 @@ run closes it to 2e-6–7e-5 (tests/test_waves_bonds.py holds it there), an open
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -89,3 +90,59 @@ def test_unsampled_wall_force_is_an_error(steady):
     time, displacement, steps, force, kw = steady
     with pytest.raises(ValueError, match="wall force not sampled"):
         waves_energy_balance(time, displacement, steps[::2], force[::2], steps, **kw)
+
+
+@pytest.fixture(scope="module")
+def flagged_runs(tmp_path_factory):
+    """One LAMMPS waves run at the corrected step as the pipeline renders it, and the same deck with its
+    dashpot 1 % too strong (the plan still says the rendered γ̂'), both extracted by the pipeline's
+    extraction.  ω̂ = γ̂ = 1 with a short absorber: most of the wall's power goes into the dashpots
+    (α̂ ≈ 0.5 per d), so a 1 % γ̂ error moves the residual by ≈ 1 % of P_in, 10× the flag's 10⁻³."""
+    from tests.conftest import TEMPLATES
+
+    from analysis import layout
+    from analysis.results import load_waves_run
+    from grainsound.waves.jobs import DECK_WRITES, execute_run, extract_run, render_run
+
+    spec = PackingRun(name="t", dimension=2, n_grains=300, pressure_target=1e-2, seed=2, width_factor=5.0)
+    root = tmp_path_factory.mktemp("flag")
+    packing = root / spec.run_id
+    run_packing_job(spec.as_dict(), packing / "packing.h5", packing / "packing.data", packing / "log.lammps",
+                    PACKING_TEMPLATES, progress=lambda message: None)
+    run = WavesRun(name="t", packing_id=spec.run_id, dimension=2, pressure=1e-2, seed=2, omega_hat=1.0,
+                   gamma_hat=1.0, amplitude=1e-6, absorber_length=10.0, absorber_strength=1.0)
+    out = {}
+    for label, factor in (("correct", 1.0), ("gamma +1 %", 1.01)):
+        folder = root / label.replace(" ", "_").replace("%", "pct")
+        folder.mkdir()
+        deck, params = folder / layout.deck_name("waves"), folder / layout.PARAMS_JSON
+        render_run(run.as_dict(), TEMPLATES / "waves.lmp", packing / "packing.h5", deck, params)
+        gamma_deck = json.loads(params.read_text())["plan"]["gamma_deck"]
+        line = f"variable gamma             index {gamma_deck!r}"
+        text = deck.read_text()
+        assert line in text
+        deck.write_text(text.replace(line, f"variable gamma             index {gamma_deck * factor!r}"))
+        execute_run(deck, params, packing / "packing.data", {n: folder / n for n in DECK_WRITES},
+                    folder / layout.RUN_JSON, folder / layout.LAMMPS_LOG)
+        extract_run(params, folder / layout.RUN_JSON, deck, initial=folder / layout.INITIAL_DUMP,
+                    signal=folder / layout.SIGNAL_DUMP, final=folder / layout.FINAL_DUMP,
+                    wall_force=folder / layout.WALL_FORCE_TXT, packing_h5=packing / "packing.h5",
+                    result=folder / layout.RESULT_H5)
+        out[label] = load_waves_run(folder / layout.RESULT_H5)
+    return out
+
+
+@pytest.mark.lammps
+def test_energy_flag_passes_a_correct_run_and_catches_a_one_percent_gamma_error(flagged_runs):
+    good, bad = flagged_runs["correct"].health, flagged_runs["gamma +1 %"].health
+    print({k: (good[k], bad[k]) for k in ("power_in", "dashpot_loss", "absorber_loss", "energy_residual")})
+    assert flagged_runs["correct"].plan["steps_per_period"] <= 64  # the corrected dashpot's coarse step
+    assert good["dashpot_loss"] > 0.5 * good["power_in"]  # the premise: the dashpots take most of the power
+    # the correct run closes far inside the flag (LAMMPS runs: 2e-6–7e-5, docs/waves.md)
+    assert good["energy_ok"] and abs(good["energy_residual"]) < 0.1 * WAVES_ENERGY_RTOL
+    # the 1 % stronger dashpot: LAMMPS dissipates 1 % more than the balance books, a residual of
+    # +0.01·D/P_in (> 5e-3 here, D being booked at the rendered γ̂'); the flag must fire
+    assert not bad["energy_ok"] and abs(bad["energy_residual"]) > 5 * WAVES_ENERGY_RTOL
+    # and the residual is that book-keeping error (within 20 %: the clean residual and the change of
+    # the field with γ̂ are both far smaller)
+    assert bad["energy_residual"] == pytest.approx(0.01 * bad["dashpot_loss"] / bad["power_in"], rel=0.2)

@@ -10,6 +10,7 @@ rule                work                                                   rate
 ==================  =====================================================  =====================
 run_chain           atom-steps N × n_steps                                 atom-steps / CPU s
 run_waves           atom-steps (every grain of the packing, walls too)     atom-steps / CPU s
+solve_waves_linear  grain-solves (the packing's grains × its runs)         grain-solves / CPU s
 extract_*           grain-frames N × n_frames                              grain-frames / CPU s
 build_packing       grains                                                 grains / CPU s
 the others          none (render, aggregate, figures: Python start-up)     –
@@ -42,7 +43,7 @@ from scipy.optimize import nnls
 
 from grainsound.common.registry import SYSTEMS, get_system, runs_to_build, systems_built
 
-__all__ = ["JobCost", "load_rates", "sweep_jobs", "estimate", "format_estimate", "measured", "fit_linear",
+__all__ = ["JobCost", "load_rates", "job_cpu_seconds", "sweep_jobs", "estimate", "format_estimate", "measured", "fit_linear",
            "estimate_inputs", "sweep_identity", "by_rule", "fit_rate", "disk_bytes", "RATES_FILE"]
 
 #: The calibration file, relative to the repository root.
@@ -69,7 +70,8 @@ def load_rates(path: str | Path) -> dict:
     return data
 
 
-def _cost(rates: dict, rule: str, work: float) -> float:
+def job_cpu_seconds(rates: dict, rule: str, work: float) -> float:
+    """CPU seconds of one job of ``rule`` doing ``work``: the calibration's ``overhead + work / rate``."""
     entry = rates["jobs"].get(rule)
     if entry is None:
         raise ValueError(f"the cost calibration has no rule {rule!r}; rerun scripts/benchmarks/calibrate_cost.py")
@@ -102,7 +104,7 @@ def estimate(config: dict, rates: dict, results_root: str | Path = ".", reads: l
         raise FileNotFoundError(f"the estimate needs {', '.join(missing)} (build them first: "
                                 "snakemake --configfile ... estimate does)")
     disk = rates["disk"]
-    jobs = [JobCost(rule=rule, job=job, work=work, cpu_s=_cost(rates, rule, work),
+    jobs = [JobCost(rule=rule, job=job, work=work, cpu_s=job_cpu_seconds(rates, rule, work),
                     disk_bytes=disk_bytes(disk, disk_work))
             for rule, job, work, disk_work in sweep_jobs(config, results_root)]
     jobs.append(JobCost(rule="(sweep files)", job=config["name"], work=0.0, cpu_s=0.0,

@@ -22,6 +22,7 @@ from analysis import layout
 from analysis.elastic import longitudinal_modulus
 from analysis.health import WAVES_ENERGY_RTOL, read_wall_force, waves_energy_balance
 from analysis.linear_response import LinearSystem, driven_response, energy_balance
+from analysis.figures import save_figure_files, waves_dispersion_figure, waves_field_figure, waves_grain_motion_figure
 from analysis.atomic import atomic_write_csv, atomic_write_text
 from analysis.results import load_packing, load_waves_run, provenance, provenance_time, write_waves_run
 from analysis.signals import read_dump_positions
@@ -341,10 +342,7 @@ def make_figures(summary: Path, by_pressure: Path, field_results: list[Path], na
     by pressure (``dispersion``, Figs. 4.8/4.9), Re Z against x₀ (``displacement``, Figs. 4.6/4.7),
     |Z| against x₀ with the fit (``amplitude``, Fig. 5.2) and grain x(t) (``grain_motion``, Fig. 5.1)
     for ``field_results``."""
-    # matplotlib and pandas here, not at import: the run and solve jobs import this module too
-    import pandas as pd
-
-    from analysis.figures import save_figure_files, waves_dispersion_figure, waves_field_figure, waves_grain_motion_figure
+    import pandas as pd  # here, not at import: the run and solve jobs import this module too
 
     frame, table = pd.read_csv(summary), pd.read_csv(by_pressure)
     loaded = [load_waves_run(p) for p in field_results]

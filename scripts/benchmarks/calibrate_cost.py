@@ -193,11 +193,11 @@ def calibrate_linear(out: Path) -> None:
                 cpu = cpu_of(benchmark_file(results, rule, job))
                 batch = next(b for b in linear_batches(config) if b.packing_id == job)
                 h5 = work / layout.PACKING_RUN.path(layout.PACKING_H5, config["name"], job)
-                files = [work / layout.WAVES_RUN.path(layout.RESULT_H5, config["name"], r.run_id) for r in batch.runs]
+                files = [work / layout.WAVES_RUN.path(layout.LINEAR_H5, config["name"], r.run_id) for r in batch.runs]
                 grains = amount / len(files)
                 result_sizes += [(grains, f.stat().st_size) for f in files]
                 job_sizes.append(sum(p.stat().st_size for p in results.rglob(f"*solve_waves_linear*/{job}*")))
-                again = [Path(tmp) / f"{key}_direct" / r.run_id / layout.RESULT_H5 for r in batch.runs]
+                again = [Path(tmp) / f"{key}_direct" / r.run_id / layout.LINEAR_H5 for r in batch.runs]
                 for f in again:
                     f.parent.mkdir(parents=True)
                 t0 = time.process_time()

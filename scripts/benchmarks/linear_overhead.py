@@ -30,6 +30,8 @@ from pathlib import Path
 import h5py
 import yaml
 
+from analysis import layout
+
 ROOT = Path(__file__).resolve().parents[2]
 SNAKEMAKE = [str(Path(sys.executable).with_name("snakemake"))]
 #: The sweeps measured (merged over config/config.yaml, as --configfile does).
@@ -65,7 +67,7 @@ def _solve_jobs(folder: Path, name: str) -> list[dict]:
             row = list(csv.DictReader(fh, delimiter="\t"))[-1]
         packing = tsv.stem
         solves = []
-        for h5 in sorted((folder / "results" / name / "waves").glob(f"{packing}_w*/result.h5")):
+        for h5 in sorted((folder / "results" / name / "waves").glob(f"{packing}_w*/{layout.LINEAR_H5}")):
             with h5py.File(h5) as f:
                 solves.append(float(f["run_info"].attrs["wall_seconds"]))
         out.append({"packing": packing, "wall_s": float(row["s"]), "cpu_s": float(row["cpu_time"]),
@@ -89,7 +91,6 @@ def _in_process(folder: Path, config: dict) -> list[dict]:
     from grainsound.common.config import load_schema, validate_config
     from grainsound.waves.jobs import solve_linear_batch
     from grainsound.waves.plan import linear_batches
-    from analysis import layout
 
     base = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     merged = {**base, **config}
@@ -104,7 +105,7 @@ def _in_process(folder: Path, config: dict) -> list[dict]:
         for batch in linear_batches(cfg):
             h5 = Path(layout.PACKING_RUN.path(layout.PACKING_H5, cfg["name"], batch.packing_id))
             with tempfile.TemporaryDirectory() as tmp:
-                results = [Path(tmp) / "results" / cfg["name"] / "waves" / r.run_id / "result.h5" for r in batch.runs]
+                results = [Path(tmp) / "results" / cfg["name"] / "waves" / r.run_id / layout.LINEAR_H5 for r in batch.runs]
                 for r in results:
                     r.parent.mkdir(parents=True)
                 start = time.perf_counter()
