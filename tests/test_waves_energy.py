@@ -94,7 +94,7 @@ def test_unsampled_wall_force_is_an_error(steady):
 
 @pytest.fixture(scope="module")
 def flagged_runs(tmp_path_factory):
-    """One LAMMPS waves run at the corrected step as the pipeline renders it, and the same deck with its
+    """One LAMMPS waves run with the corrected dashpot (its coarse step) as the pipeline renders it, and the same deck with its
     dashpot 1 % too strong (the plan still says the rendered γ̂'), both extracted by the pipeline's
     extraction.  ω̂ = γ̂ = 1 with a short absorber: most of the wall's power goes into the dashpots
     (α̂ ≈ 0.5 per d), so a 1 % γ̂ error moves the residual by ≈ 1 % of P_in, 10× the flag's 10⁻³."""
@@ -136,7 +136,7 @@ def flagged_runs(tmp_path_factory):
 def test_energy_flag_passes_a_correct_run_and_catches_a_one_percent_gamma_error(flagged_runs):
     good, bad = flagged_runs["correct"].health, flagged_runs["gamma +1 %"].health
     print({k: (good[k], bad[k]) for k in ("power_in", "dashpot_loss", "absorber_loss", "energy_residual")})
-    assert flagged_runs["correct"].plan["steps_per_period"] <= 64  # the corrected dashpot's coarse step
+    assert flagged_runs["correct"].plan["dashpot_correction"]  # the corrected dashpot's coarse step
     assert good["dashpot_loss"] > 0.5 * good["power_in"]  # the premise: the dashpots take most of the power
     # the correct run closes far inside the flag (LAMMPS runs: 2e-6–7e-5, docs/waves.md)
     assert good["energy_ok"] and abs(good["energy_residual"]) < 0.1 * WAVES_ENERGY_RTOL

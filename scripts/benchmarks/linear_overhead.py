@@ -5,7 +5,7 @@
 Each sweep runs through Snakemake (``--cores 2``) in a fresh scratch folder with ``engine: linear``;
 its packings are built first (not timed), then the ``solve_waves_linear`` jobs are forced ``--repeat``
 times.  For each job: its wall time (Snakemake's benchmark file, ``s``) and CPU time (``cpu_time``), the
-solve time Σ over its runs of the driven solve (``run_info.wall_seconds`` of every result file: the
+solve time Σ over its runs of the driven solve (``run.wall_seconds`` of every result file: the
 block-tridiagonal solve, :func:`analysis.linear_response.driven_response`), and the overhead
 (job wall − solve) / solve.  Where the rest goes: the Python start-up of the job (a fresh interpreter
 importing :mod:`grainsound.waves.jobs`, timed here) and the per-run work outside the solve (the fit,
@@ -69,7 +69,7 @@ def _solve_jobs(folder: Path, name: str) -> list[dict]:
         solves = []
         for h5 in sorted((folder / "results" / name / "waves").glob(f"{packing}_w*/{layout.LINEAR_H5}")):
             with h5py.File(h5) as f:
-                solves.append(float(f["run_info"].attrs["wall_seconds"]))
+                solves.append(float(f["run"].attrs["wall_seconds"]))
         out.append({"packing": packing, "wall_s": float(row["s"]), "cpu_s": float(row["cpu_time"]),
                     "solve_s": sum(solves), "runs": len(solves)})
     return out
@@ -114,7 +114,7 @@ def _in_process(folder: Path, config: dict) -> list[dict]:
                 solve = 0.0
                 for r in results:
                     with h5py.File(r) as f:
-                        solve += float(f["run_info"].attrs["wall_seconds"])
+                        solve += float(f["run"].attrs["wall_seconds"])
             rows.append({"packing": batch.packing_id, "wall_s": wall, "solve_s": solve, "runs": len(results)})
     finally:
         os.chdir(cwd)
