@@ -164,7 +164,8 @@ def format_estimate(jobs: list[JobCost], rates: dict, name: str) -> str:
     total_b = sum(r["disk_bytes"] for r in rules.values())
     lines.append(f"{'total':22s} {sum(r['jobs'] for r in rules.values() if r['cpu_s'] > 0):>5d} {'':>12s} "
                  f"{total_s / 3600:>9.4f} {total_s:>9.1f} {total_b / 1e6:>9.2f}")
-    lines.append("work: atom-steps (run_*), grain-frames (extract_*), grains (build_packing)")
+    lines.append("work: atom-steps (run_*), grain-frames (extract_*), grains (build_packing), "
+                 "grain-solves (solve_waves_linear: grains × runs)")
     return "\n".join(lines) + "\n"
 
 
