@@ -7,7 +7,9 @@ its packings are built first (not timed), then the ``solve_waves_linear`` jobs a
 times.  For each job: its wall time (Snakemake's benchmark file, ``s``) and CPU time (``cpu_time``), the
 solve time Σ over its runs of the driven solve (``run.wall_seconds`` of every result file: the
 block-tridiagonal solve, :func:`analysis.linear_response.driven_response`), and the overhead
-(job wall − solve) / solve.  Where the rest goes: the Python start-up of the job (a fresh interpreter
+(job wall − solve) / solve, and the same in CPU seconds (the job's ``cpu_time`` against the solves'
+``time.process_time``, solved again here: on a loaded machine the wall times mostly measure the wait for
+a core).  Where the rest goes: the Python start-up of the job (a fresh interpreter
 importing :mod:`grainsound.waves.jobs`, timed here) and the per-run work outside the solve (the fit,
 the HDF5 write; :func:`grainsound.waves.jobs.solve_linear_batch` called in this process, timed).
 
@@ -21,6 +23,7 @@ import argparse
 import csv
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -48,10 +51,10 @@ SWEEPS = {
 }
 
 
-def _snakemake(folder: Path, extra: list[str]) -> float:
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+def _snakemake(folder: Path, extra: list[str], checkout: Path = ROOT) -> float:
+    env = {**os.environ, "PYTHONPATH": str(checkout)}
     start = time.perf_counter()
-    proc = subprocess.run(SNAKEMAKE + ["--cores", "2", "--snakefile", str(ROOT / "Snakefile"), "--directory",
+    proc = subprocess.run(SNAKEMAKE + ["--cores", "2", "--snakefile", str(checkout / "Snakefile"), "--directory",
                                        str(folder), "--configfile", "sweep.yaml", "--quiet", *extra],
                           cwd=folder, env=env, capture_output=True, text=True)
     if proc.returncode != 0:
@@ -86,6 +89,28 @@ def _start_up() -> float:
     return best
 
 
+def _solve_cpu(packing_h5: Path, runs) -> float:
+    """CPU seconds (``time.process_time``) of the driven solves alone of ``runs`` on their packing: the
+    load-independent counterpart of the solve time (under load a wall time includes waiting for a core)."""
+    import numpy as np
+
+    from analysis.linear_response import LinearSystem, driven_response
+    from analysis.results import load_packing
+    from grainsound.waves.plan import absorber_damping
+
+    packing = load_packing(packing_h5)
+    walls, x0 = np.asarray(packing.grains["walls"]), np.asarray(packing.grains["positions"], float)[:, 0]
+    systems: dict[str, LinearSystem] = {}
+    total = 0.0
+    for run in runs:
+        system = systems.setdefault(run.network, LinearSystem.from_packing(packing, network=run.network))
+        eta = absorber_damping(run, x0, walls)
+        start = time.process_time()
+        driven_response(system, run.omega_hat, run.gamma_hat, eta=eta)
+        total += time.process_time() - start
+    return total
+
+
 def _in_process(folder: Path, config: dict) -> list[dict]:
     """Each packing's batch solved again in this process: its wall time against Σ solve."""
     from grainsound.common.config import load_schema, validate_config
@@ -115,7 +140,8 @@ def _in_process(folder: Path, config: dict) -> list[dict]:
                 for r in results:
                     with h5py.File(r) as f:
                         solve += float(f["run"].attrs["wall_seconds"])
-            rows.append({"packing": batch.packing_id, "wall_s": wall, "solve_s": solve, "runs": len(results)})
+            rows.append({"packing": batch.packing_id, "wall_s": wall, "solve_s": solve, "runs": len(results),
+                         "solve_cpu_s": _solve_cpu(h5, batch.runs)})
     finally:
         os.chdir(cwd)
     return rows
@@ -126,6 +152,10 @@ def main() -> None:
     parser.add_argument("--sweeps", nargs="+", default=["demo", "large"], choices=sorted(SWEEPS))
     parser.add_argument("--repeat", type=int, default=2)
     parser.add_argument("--json", type=Path)
+    parser.add_argument("--checkout", type=Path, default=ROOT, help="run the sweeps with another checkout's "
+                        "workflow and code (e.g. the code before this change; the solves are timed with this one's)")
+    parser.add_argument("--packings", type=Path, help="a packings folder (results/<sweep>/packings) holding the "
+                        "sweep's packings already: copied in, not built")
     args = parser.parse_args()
     out = {"load_start": os.getloadavg(), "start_up_s": _start_up(), "sweeps": {}}
     print(f"load average: {out['load_start']}; job start-up (python -c 'import grainsound.waves.jobs', best of 3): "
@@ -135,10 +165,13 @@ def main() -> None:
         with tempfile.TemporaryDirectory(dir=os.environ.get("BENCH_TMP")) as tmp:
             folder = Path(tmp)
             (folder / "sweep.yaml").write_text(yaml.safe_dump(config))
-            first = _snakemake(folder, [])
+            if args.packings:
+                for packing in args.packings.iterdir():
+                    shutil.copytree(packing, folder / "results" / config["name"] / "packings" / packing.name)
+            first = _snakemake(folder, [], args.checkout)
             repeats = []
             for _ in range(args.repeat):
-                wall = _snakemake(folder, ["--forcerun", "solve_waves_linear"])
+                wall = _snakemake(folder, ["--forcerun", "solve_waves_linear"], args.checkout)
                 repeats.append({"snakemake_wall_s": wall, "jobs": _solve_jobs(folder, config["name"])})
             in_process = _in_process(folder, config)
         best = min(repeats, key=lambda r: sum(j["wall_s"] for j in r["jobs"]))
@@ -146,15 +179,19 @@ def main() -> None:
         solve = sum(j["solve_s"] for j in best["jobs"])
         runs = sum(j["runs"] for j in best["jobs"])
         ip_wall, ip_solve = sum(r["wall_s"] for r in in_process), sum(r["solve_s"] for r in in_process)
+        job_cpu = sum(j["cpu_s"] for j in best["jobs"])
+        solve_cpu = sum(r["solve_cpu_s"] for r in in_process)
         summary = {"first_snakemake_wall_s": first, "repeats": repeats, "in_process": in_process,
                    "job_wall_s": wall, "solve_s": solve, "runs": runs, "overhead": (wall - solve) / solve,
-                   "in_process_overhead": (ip_wall - ip_solve) / ip_solve}
+                   "in_process_overhead": (ip_wall - ip_solve) / ip_solve, "job_cpu_s": job_cpu,
+                   "solve_cpu_s": solve_cpu, "cpu_overhead": (job_cpu - solve_cpu) / solve_cpu}
         out["sweeps"][label] = summary
         print(f"{label}: {len(best['jobs'])} solve_waves_linear job(s), {runs} runs; job wall {wall:.2f} s "
               f"(CPU {sum(j['cpu_s'] for j in best['jobs']):.2f} s), Σ solve {solve:.2f} s: overhead "
               f"{100 * summary['overhead']:.0f} % (target ≤ 10 %); in one process {ip_wall:.2f} s for "
               f"{ip_solve:.2f} s of solve ({100 * summary['in_process_overhead']:.0f} %); whole sweep through "
-              f"Snakemake first time {first:.1f} s")
+              f"Snakemake first time {first:.1f} s; CPU: job {job_cpu:.2f} s against {solve_cpu:.2f} s of solve "
+              f"({100 * summary['cpu_overhead']:.0f} %)")
     out["load_end"] = os.getloadavg()
     print(f"load average: {out['load_end']}")
     if args.json:
