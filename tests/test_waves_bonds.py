@@ -203,3 +203,35 @@ def test_linear_engine_solves_the_bonded_network(packing, tmp_path):
     (fb, zb, used), (fc, zc, _) = fits["bonds"], fits["contacts"]
     assert np.linalg.norm(zb[used] - zc[used]) / np.linalg.norm(zc[used]) > 1e-2
     assert abs(fb["k_hat"] / fc["k_hat"] - 1) > 1e-3
+
+
+def test_linear_batch_shares_the_packing_but_not_the_network(packing, tmp_path):
+    """One solve_waves_linear job makes the packing, its linear system per network and its statistics
+    once for all its runs (grainsound.waves.jobs.solve_linear_batch): each run's result must be exactly
+    the one its own solve_linear_run gives (same arithmetic, so equal to the last bit), and a bonds run
+    in the same batch must get the bonded system, not the contact system made first."""
+    from grainsound.waves.jobs import solve_linear_batch, solve_linear_run
+    from grainsound.waves.plan import LinearBatch
+
+    spec, folder = packing
+    runs = [WavesRun(name="t", packing_id=spec.run_id, dimension=2, pressure=spec.pressure_target, seed=spec.seed,
+                     omega_hat=omega_hat, gamma_hat=gamma_hat, amplitude=1e-5, absorber_length=20.0,
+                     absorber_strength=1.0, engine="linear", network=network)
+            for omega_hat, gamma_hat, network in ((0.5, 1.0, "contacts"), (0.5, 1.0, "bonds"), (1.0, 0.3, "contacts"))]
+    batch_files = [tmp_path / "batch" / "results" / "t" / "waves" / run.run_id / "linear.h5" for run in runs]
+    for path in batch_files:
+        path.parent.mkdir(parents=True)
+    solve_linear_batch(LinearBatch(spec.run_id, tuple(runs)).as_dict(), folder / "packing.h5", batch_files)
+    for run, path in zip(runs, batch_files):
+        single = tmp_path / "single" / "results" / "t" / "waves" / run.run_id / "linear.h5"
+        single.parent.mkdir(parents=True)
+        solve_linear_run(run.as_dict(), folder / "packing.h5", single)
+        a, b = load_waves_run(path), load_waves_run(single)
+        assert a.parameters == b.parameters and a.parameters["network"] == run.network
+        for key in ("k_hat", "alpha_hat", "k_hat_err", "alpha_hat_err"):
+            assert a.fit[key] == b.fit[key], key
+        assert a.packing["c_L_hat"] == b.packing["c_L_hat"] and a.packing["packing_id"] == spec.run_id
+        ga, gb = a.grains(), b.grains()
+        assert np.array_equal(ga["amplitude_real"], gb["amplitude_real"])
+    contacts, bonds = (load_waves_run(p).fit["k_hat"] for p in batch_files[:2])
+    assert abs(bonds / contacts - 1) > 1e-3  # the pre-stress term: the bonds run did not reuse the contact system
