@@ -97,6 +97,14 @@ class SlabFit:
         return out
 
 
+def _slab_medians(values: np.ndarray, slab: np.ndarray, starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """The median of ``values`` in each slab (``slab`` its sorted slab number per value, ``starts`` and
+    ``counts`` each slab's run): one sort for all slabs, and the mean of the two middle values as
+    ``np.median`` takes it (the same number to the last bit)."""
+    ordered = values[np.lexsort((values, slab))]
+    return (ordered[starts + (counts - 1) // 2] + ordered[starts + counts // 2]) / 2
+
+
 def slab_medians(x: np.ndarray, amplitude_complex: np.ndarray, mask: np.ndarray, slab_width: float,
                  x_min: float, x_max: float, average: str = "median") -> dict:
     """Per slab [x_min + n w, x_min + (n+1) w) with at least one masked grain: its ln|Z| and phase.
@@ -114,28 +122,35 @@ def slab_medians(x: np.ndarray, amplitude_complex: np.ndarray, mask: np.ndarray,
     ok = np.asarray(mask, bool) & np.isfinite(z) & (np.abs(z) > 0) & (x >= x_min) & (x < x_max)
     n_bins = max(int(math.ceil((x_max - x_min) / slab_width - 1e-9)), 0)
     index = np.floor((x - x_min) / slab_width).astype(int)
+    # the slabs' members, grouped once (ascending grain index within a slab, as a boolean mask selects
+    # them), instead of one mask over every grain per slab
+    chosen = np.flatnonzero(ok & (index >= 0) & (index < n_bins))
+    grouped = chosen[np.argsort(index[chosen], kind="stable")]
+    bins, starts, counts = np.unique(index[grouped], return_index=True, return_counts=True)
     xs, la, ph, cnt, lo = [], [], [], [], []
-    for b in range(n_bins):
-        members = ok & (index == b)
-        if not members.any():
-            continue
-        zb = z[members]
-        if average == "coherent":
-            mean = zb.mean()
+    if average == "coherent":
+        for b, start, count in zip(bins, starts, counts):
+            members = grouped[start:start + count]
+            mean = z[members].mean()
             if mean == 0:
                 continue
             xs.append(float(np.mean(x[members])))
             la.append(math.log(abs(mean)))
             ph.append(float(np.angle(mean)))
-        else:
-            ref = np.angle(np.sum(zb / np.abs(zb)))
-            dev = np.angle(zb * np.exp(-1j * ref))
-            xs.append(np.median(x[members]))
-            la.append(np.median(np.log(np.abs(zb))))
-            ph.append(ref + np.median(dev))
-        cnt.append(int(members.sum()))
-        lo.append(x_min + b * slab_width)
-    phase = np.unwrap(np.asarray(ph, float)) if ph else np.zeros(0)
+            cnt.append(int(count))
+            lo.append(x_min + b * slab_width)
+    elif len(bins):
+        zg = z[grouped]
+        unit = zg / np.abs(zg)
+        ref = np.array([np.angle(np.sum(unit[start:start + count])) for start, count in zip(starts, counts)])
+        slab = np.repeat(np.arange(len(bins)), counts)
+        dev = np.angle(zg * np.exp(-1j * ref[slab]))
+        xs = _slab_medians(x[grouped], slab, starts, counts)
+        la = _slab_medians(np.log(np.abs(zg)), slab, starts, counts)
+        ph = ref + _slab_medians(dev, slab, starts, counts)
+        cnt = counts.astype(int)
+        lo = x_min + bins * slab_width
+    phase = np.unwrap(np.asarray(ph, float)) if len(ph) else np.zeros(0)
     log_amplitude = np.asarray(la, float)
     return {"x": np.asarray(xs, float), "log_amplitude": log_amplitude, "phase": phase,
             "count": np.asarray(cnt, int), "x_lo": np.asarray(lo, float),

@@ -9,7 +9,9 @@ solve time Σ over its runs of the driven solve (``run.wall_seconds`` of every r
 block-tridiagonal solve, :func:`analysis.linear_response.driven_response`), and the overhead
 (job wall − solve) / solve, and the same in CPU seconds (the job's ``cpu_time`` against the solves'
 ``time.process_time``, solved again here: on a loaded machine the wall times mostly measure the wait for
-a core).  Where the rest goes: the Python start-up of the job (a fresh interpreter
+a core); and the batch's own CPU in a fresh process (``time.process_time`` around
+:func:`~grainsound.waves.jobs.solve_linear_batch`, imports not counted), by this checkout and by
+``--checkout``.  Where the rest goes: the Python start-up of the job (a fresh interpreter
 importing :mod:`grainsound.waves.jobs`, timed here) and the per-run work outside the solve (the fit,
 the HDF5 write; :func:`grainsound.waves.jobs.solve_linear_batch` called in this process, timed).
 
@@ -111,7 +113,32 @@ def _solve_cpu(packing_h5: Path, runs) -> float:
     return total
 
 
-def _in_process(folder: Path, config: dict) -> list[dict]:
+_BATCH_CPU = """
+import json, sys, tempfile, time
+from pathlib import Path
+from grainsound.waves.jobs import solve_linear_batch
+batch = json.loads(Path(sys.argv[1]).read_text())
+with tempfile.TemporaryDirectory() as tmp:
+    results = [Path(tmp) / "results" / "s" / "waves" / r["run_id"] / sys.argv[3] for r in batch["runs"]]
+    for r in results:
+        r.parent.mkdir(parents=True)
+    start = time.process_time()
+    solve_linear_batch(batch, Path(sys.argv[2]), results)
+    print(time.process_time() - start)
+"""
+
+
+def _batch_cpu(checkout: Path, batch: dict, packing_h5: Path, scratch: Path) -> float:
+    """CPU seconds (``time.process_time``) of one batch solved by ``checkout``'s code in a fresh process
+    (the imports not counted): the load-independent cost of the job's work."""
+    (scratch / "batch.json").write_text(json.dumps(batch))
+    out = subprocess.run([sys.executable, "-c", _BATCH_CPU, str(scratch / "batch.json"), str(packing_h5.resolve()),
+                          layout.LINEAR_H5], env={**os.environ, "PYTHONPATH": str(checkout)}, check=True,
+                         capture_output=True, text=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def _in_process(folder: Path, config: dict, checkout: Path) -> list[dict]:
     """Each packing's batch solved again in this process: its wall time against Σ solve."""
     from grainsound.common.config import load_schema, validate_config
     from grainsound.waves.jobs import solve_linear_batch
@@ -140,8 +167,12 @@ def _in_process(folder: Path, config: dict) -> list[dict]:
                 for r in results:
                     with h5py.File(r) as f:
                         solve += float(f["run"].attrs["wall_seconds"])
+            with tempfile.TemporaryDirectory() as tmp:
+                cpu = {"this": _batch_cpu(ROOT, batch.as_dict(), h5, Path(tmp))}
+                if checkout != ROOT:
+                    cpu["checkout"] = _batch_cpu(checkout, batch.as_dict(), h5, Path(tmp))
             rows.append({"packing": batch.packing_id, "wall_s": wall, "solve_s": solve, "runs": len(results),
-                         "solve_cpu_s": _solve_cpu(h5, batch.runs)})
+                         "solve_cpu_s": _solve_cpu(h5, batch.runs), "batch_cpu_s": cpu})
     finally:
         os.chdir(cwd)
     return rows
@@ -154,6 +185,8 @@ def main() -> None:
     parser.add_argument("--json", type=Path)
     parser.add_argument("--checkout", type=Path, default=ROOT, help="run the sweeps with another checkout's "
                         "workflow and code (e.g. the code before this change; the solves are timed with this one's)")
+    parser.add_argument("--in-process-only", action="store_true", help="no Snakemake: the batches' own CPU only "
+                        "(needs --packings)")
     parser.add_argument("--packings", type=Path, help="a packings folder (results/<sweep>/packings) holding the "
                         "sweep's packings already: copied in, not built")
     args = parser.parse_args()
@@ -168,12 +201,19 @@ def main() -> None:
             if args.packings:
                 for packing in args.packings.iterdir():
                     shutil.copytree(packing, folder / "results" / config["name"] / "packings" / packing.name)
+            if args.in_process_only:
+                in_process = _in_process(folder, config, args.checkout)
+                out["sweeps"][label] = {"in_process": in_process}
+                print(f"{label}: in one process: " + "; ".join(
+                    f"{r['packing']}: {r['runs']} runs, solves {r['solve_cpu_s']:.2f} s CPU, batch CPU "
+                    + ", ".join(f"{k} {v:.2f} s" for k, v in r["batch_cpu_s"].items()) for r in in_process))
+                continue
             first = _snakemake(folder, [], args.checkout)
             repeats = []
             for _ in range(args.repeat):
                 wall = _snakemake(folder, ["--forcerun", "solve_waves_linear"], args.checkout)
                 repeats.append({"snakemake_wall_s": wall, "jobs": _solve_jobs(folder, config["name"])})
-            in_process = _in_process(folder, config)
+            in_process = _in_process(folder, config, args.checkout)
         best = min(repeats, key=lambda r: sum(j["wall_s"] for j in r["jobs"]))
         wall = sum(j["wall_s"] for j in best["jobs"])
         solve = sum(j["solve_s"] for j in best["jobs"])
@@ -191,7 +231,8 @@ def main() -> None:
               f"{100 * summary['overhead']:.0f} % (target ≤ 10 %); in one process {ip_wall:.2f} s for "
               f"{ip_solve:.2f} s of solve ({100 * summary['in_process_overhead']:.0f} %); whole sweep through "
               f"Snakemake first time {first:.1f} s; CPU: job {job_cpu:.2f} s against {solve_cpu:.2f} s of solve "
-              f"({100 * summary['cpu_overhead']:.0f} %)")
+              f"({100 * summary['cpu_overhead']:.0f} %); the batch's own CPU (fresh process, imports not counted): "
+              + ", ".join(f"{k} {sum(r['batch_cpu_s'][k] for r in in_process):.2f} s" for k in in_process[0]["batch_cpu_s"]))
     out["load_end"] = os.getloadavg()
     print(f"load average: {out['load_end']}")
     if args.json:
