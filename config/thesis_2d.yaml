@@ -3,8 +3,8 @@
 # at three dashpots.  Both engines from the same packings:
 #   snakemake --cores 2 --configfile config/thesis_2d.yaml                          # LAMMPS
 #   snakemake --cores 2 --configfile config/thesis_2d.yaml --config engine=linear   # exact steady state
-# Projected cost (docs/waves.md, "Campaign"; scripts/benchmarks/waves_campaign_cost.py): 15 packings ~1 core-hour;
-# 405 LAMMPS runs ~30 core-hours; the linear engine ~2 core-minutes (+ Snakemake overhead).
+# Projected cost (docs/performance.md, "Waves run overheads"; scripts/benchmarks/waves_campaign_cost.py): 15 packings ~1 core-hour;
+# 405 LAMMPS runs ~7 core-hours (the cost model's calibration, corrected dashpot); the linear engine ~3 core-minutes.
 # The documented on-machine subset is config/thesis_2d_subset.yaml.
 name: thesis_2d
 system: waves

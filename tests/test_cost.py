@@ -34,9 +34,44 @@ def _snakemake(work: Path, *args: str) -> subprocess.CompletedProcess:
 def test_the_calibration_file_has_its_provenance():
     rates = load_rates(PROJECT / RATES_FILE)
     assert "calibrate_cost.py" in rates["provenance"]["command"] and rates["provenance"]["commit"]
-    for rule in ("run_chain", "extract_chain", "run_waves", "extract_waves", "build_packing"):
+    for rule in ("run_chain", "extract_chain", "run_waves", "extract_waves", "build_packing", "solve_waves_linear"):
         assert rates["jobs"][rule]["rate"] > 0, rule
     assert rates["jobs"]["run_chain"]["rate"] > 1e6  # atom-steps per CPU second: LAMMPS, not a typo
+    # the linear engine's rule is calibrated on its own (calibrate_cost.py --linear), with its provenance
+    linear = rates["provenance"]["linear"]
+    assert "calibrate_cost.py --linear" in linear["command"] and linear["commit"] and linear["load_average"]
+    assert rates["jobs"]["solve_waves_linear"]["work"] == "grain-solves" and "waves_linear_run" in rates["disk"]
+
+
+@pytest.mark.lammps
+def test_linear_waves_estimate_prices_grain_solves(tmp_path):
+    """engine: linear has one solve_waves_linear job per packing whose work is the packing's grains × its
+    runs (a driven solve, a fit and a result file each, all linear in N): the estimate no longer raises."""
+    from analysis import layout
+    from analysis.results import load_packing
+    from grainsound.packing.jobs import run_packing_job
+    from grainsound.packing.plan import packings_of
+    from grainsound.waves.plan import linear_batches
+    from tests.conftest import PACKING_TEMPLATES
+
+    config = _config("name: lin\nsystem: waves\nengine: linear\ndimension: 2\nn_grains: 300\n"
+                     "packing: {width_factor: 5}\nwaves: {absorber_length: 10.0, absorber_strength: 1.0}\n"
+                     "sweep: {pressure: [0.01], seed: [2], omega_hat: [0.5, 1.0], gamma_hat: [0.3, 1.0, 3.0]}\n")
+    (packing,) = packings_of(config)
+    folder = tmp_path / layout.PACKING_RUN.path("", "lin", packing.run_id)
+    run_packing_job(packing.as_dict(), folder / layout.PACKING_H5, folder / layout.PACKING_DATA, folder / "log.lammps",
+                    PACKING_TEMPLATES, progress=lambda message: None)
+    rates = load_rates(PROJECT / RATES_FILE)
+    jobs = [j for j in estimate(config, rates, results_root=tmp_path) if j.rule == "solve_waves_linear"]
+    grains = len(load_packing(folder / layout.PACKING_H5).grains["diameters"])
+    (batch,) = linear_batches(config)
+    assert len(jobs) == 1 and len(batch.runs) == 6
+    assert jobs[0].work == grains * 6
+    r = rates["jobs"]["solve_waves_linear"]
+    assert jobs[0].cpu_s == pytest.approx(r["overhead_s"] + grains * 6 / r["rate"])
+    d = rates["disk"]["waves_linear_run"]
+    assert jobs[0].disk_bytes == pytest.approx(d["bytes_per_run"] + 6 * d["bytes_per_result"]
+                                               + grains * 6 * d["bytes_per_grain"])
 
 
 def test_fit_linear_recovers_overhead_and_rate():
