@@ -178,3 +178,32 @@ def test_contact_model_is_a_whitelisted_word():
     from grainsound.common.decks import DeckError
     with pytest.raises(DeckError, match="contact_model"):
         _chain_deck(contact_model="gran/hooke\nshell rm -rf /")
+
+
+def test_waves_no_output_deck_writes_nothing_and_keeps_the_physics():
+    """The waves benchmark's variants (scripts/benchmarks/waves_overhead.py): the bare deck has no dump,
+    no contact check, no wall force and no final files, and the same physics lines as the template;
+    removing one item leaves the others.  (Each variant ran through LAMMPS in the benchmark.)"""
+    from grainsound.common.deck_variants import WAVES_OUTPUT_ITEMS, strip_waves_output, waves_no_output_deck
+
+    def live(deck: str) -> str:  # the commands without comments
+        return "".join(line.split("#")[0] + "\n" for line in deck.splitlines())
+
+    text = (TEMPLATE.parent / "waves.lmp").read_text()
+    bare = live(waves_no_output_deck(text))
+    heads = [c.split()[:2] for c in commands(bare) if c.strip() and not c.lstrip().startswith("#")]
+    assert not [h for h in heads if h[0] in ("dump", "dump_modify", "write_dump")]
+    assert "contact/atom" not in bare and "wall_force.txt" not in bare and "contacts.txt" not in bare
+    assert "thermo          0\n" in bare and "c_nchanged" not in bare
+    for line in ("pair_coeff      * * hooke ${kappa} ${gamma}", "fix             integrate bulk nve",
+                 "fix             absorb_${islab} slab_${islab} viscous ${slab_gamma}", "run             ${n_steps}",
+                 "timestep        ${dt}", '"fix            drive left move variable v_ux v_zero NULL v_vx v_zero NULL"'):
+        assert line in bare and line in live(text)
+    quiet = live(strip_waves_output(text, ["signal dump"]))
+    assert "signal.dump" not in quiet and "contact/atom" in quiet and "wall_force.txt" in quiet
+    assert "final.dump" in quiet and "f_ncmax" in quiet
+    no_check = live(strip_waves_output(text, ["contact check"]))
+    assert "contact/atom" not in no_check and "f_ncmax" not in no_check and "signal.dump" in no_check
+    with pytest.raises(ValueError, match="unknown output items"):
+        strip_waves_output(text, ["signal"])
+    assert set(WAVES_OUTPUT_ITEMS) == {"signal dump", "contact check", "wall force", "thermo", "final files"}
