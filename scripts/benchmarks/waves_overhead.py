@@ -33,6 +33,7 @@ import tempfile
 from pathlib import Path
 
 from analysis import layout
+from analysis.results import load_packing
 from grainsound.common.deck_variants import WAVES_OUTPUT_ITEMS, strip_waves_output, waves_no_output_deck
 from grainsound.common.lammps_shim import lmp_binary
 from grainsound.waves.jobs import render_run
@@ -99,8 +100,6 @@ def main() -> None:
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     h5 = args.packing / layout.PACKING_H5
-    from analysis.results import load_packing
-
     packing = load_packing(h5)
     run = WavesRun(name="bench", packing_id=args.packing.name, dimension=packing.dimension,
                    pressure=float(packing.stats["pressure"]), seed=1, omega_hat=args.omega, gamma_hat=args.gamma,
