@@ -65,7 +65,7 @@ MAX_ITERATIONS = 400000
 #: Timestep t̂ of the static check (stable: ω_max ≈ 2√(Zκ/m) ≈ 6, so ω_max Δt ≈ 0.3 ≪ 2).
 CHECK_DT = 0.05
 #: The deck's own compression (packing.lmp) stops within this multiple of pressure_tolerance: 5 × 0.2 %
-#: = 1 %, where the refiner switches to the tight force tolerance (``close`` in build_packing).
+#: = 1 %; the refiner takes it to the tolerance at the loose force tolerance, then tightens (``close``).
 DECK_TOLERANCE_FACTOR = 5.0
 #: packing.lmp's compression settings (lammps_inputs/README.md): first bulk modulus and shear modulus
 #: of its Newton step, largest Δ ln V per cycle, MD steps per `fix deform` box change, fix viscous γ
@@ -263,7 +263,11 @@ def _protocol(lmp, run: PackingRun, ftol: float, loose_ftol: float, say) -> tupl
     say(f"[{run.run_id}] deck: P/P_target - 1 = {deck_pressure / pt - 1.0:+.2e}")
     controller = PressureController(pt, dim)
     converged = False
-    close = False  # within 5x the tolerance: from then on, the tight force tolerance
+    # The box search runs at the loose force tolerance: a loose minimum's stress is within
+    # ~loose_ftol/P̂ = 1e-5 of the tight one's, far inside the 0.2 % tolerance, and a tight FIRE run
+    # costs ~3e4 iterations at N = 1e4 (docs/performance.md, "Packing builds").  Only a box whose
+    # loose stress is on target is tightened and judged again; from then on every cycle is tight.
+    close = False
     for cycle in range(run.max_cycles):
         cycle_ftol = ftol if close else loose_ftol
         lmp.command(f"minimize 0.0 {cycle_ftol!r} {MAX_ITERATIONS} {10 * MAX_ITERATIONS}")
@@ -279,7 +283,7 @@ def _protocol(lmp, run: PackingRun, ftol: float, loose_ftol: float, say) -> tupl
         if np.abs(residual).max() < run.pressure_tolerance and fmax <= 10 * ftol:
             converged = True
             break
-        if not close and np.abs(residual).max() < 5 * run.pressure_tolerance:
+        if not close and np.abs(residual).max() < run.pressure_tolerance:
             close = True
             continue  # same box, tighter forces, then judge again
         if close and fmax > 10 * ftol:
