@@ -23,6 +23,7 @@ import argparse
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -34,6 +35,7 @@ import numpy as np
 import pandas as pd
 
 import grainsound
+from analysis.packing import rattler_mask
 from analysis.results import load_packing
 from grainsound.packing.jobs import run_packing_job
 from grainsound.packing.protocol import templates
@@ -47,9 +49,9 @@ ROOT = Path(__file__).resolve().parents[2]
 WIDTH = {2: 10.0, 3: 4.0}
 
 
-def build_one(dim: int, n_grains: int, pressure: float, ranks: int, seed: int) -> dict:
+def build_one(dim: int, n_grains: int, pressure: float, ranks: int, seed: int, keep: Path | None = None) -> dict:
     """One packing job in a scratch folder, timed, by the grainsound this process imports (its checkout's
-    decks too)."""
+    decks too); ``keep``: where to copy its packing.h5 (the realisation, for :func:`compare_realisations`)."""
     checkout = Path(grainsound.__file__).resolve().parents[1]
     run = PackingRun(name="benchmark_packing", dimension=dim, n_grains=n_grains, pressure_target=pressure,
                      seed=seed, width_factor=WIDTH[dim])
@@ -60,6 +62,9 @@ def build_one(dim: int, n_grains: int, pressure: float, ranks: int, seed: int) -
                         templates(checkout / "lammps_inputs"), progress=lambda line: None, mpi_ranks=ranks)
         wall = time.perf_counter() - start
         packing = load_packing(folder / "packing.h5")
+        if keep is not None:
+            keep.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(folder / "packing.h5", keep)
         log = (folder / "log.lammps").read_text(errors="replace")
     iterations = [int(m) for m in re.findall(r"Iterations, force evaluations\s*=\s*(\d+)", log)]
     stress = np.diag(packing.stress)
@@ -67,21 +72,60 @@ def build_one(dim: int, n_grains: int, pressure: float, ranks: int, seed: int) -
             "cycles": int(packing.protocol["n_cycles"]), "fire_iterations": int(sum(iterations)),
             "minimisations": len(iterations), "phi": float(packing.stats["phi"]),
             "z_no_rattlers": float(packing.stats["z_no_rattlers"]),
+            "rattler_fraction": float(packing.stats["rattler_fraction"]),
             "pressure_error": float(np.abs(stress / pressure - 1.0).max()),
             "max_force_residual": float(packing.stats["max_force_residual"])}
 
 
-def timed_in_subprocess(checkout: Path, dim: int, n_grains: int, pressure: float, ranks: int, seed: int) -> dict:
+def timed_in_subprocess(checkout: Path, dim: int, n_grains: int, pressure: float, ranks: int, seed: int,
+                        keep: Path | None = None) -> dict:
     """:func:`build_one` in a fresh Python that imports ``checkout``'s grainsound and analysis."""
     env = dict(os.environ, PYTHONPATH=str(checkout))
     load_before = os.getloadavg()[0]
     out = subprocess.run([sys.executable, __file__, "--one", str(dim), str(n_grains), str(pressure), str(ranks),
-                          str(seed)], env=env, capture_output=True, text=True, check=False)
+                          str(seed), str(keep or "")], env=env, capture_output=True, text=True, check=False)
     if out.returncode != 0:
         raise RuntimeError(f"build D={dim} N={n_grains} with {checkout} failed: {out.stderr[-2000:]}")
     row = json.loads(out.stdout.strip().splitlines()[-1])
     row.update(load_before=load_before, load_after=os.getloadavg()[0])
     return row
+
+
+def compare_realisations(new: Path, old: Path) -> dict:
+    """How far two builds of the same spec (same seed) are from being the same packing.
+
+    Positions are compared grain by grain (same LAMMPS ids, same initial state) with the minimum image
+    of the new build's box; the box lengths, the contact lists and the rattler sets too.  A build that
+    only converges the same basin's minimum differently moves grains by about the force tolerance over
+    the contact stiffness; a different realisation (a rearrangement on the way) moves some by ~d.
+
+    Returns
+    -------
+    dict
+        ``box_change`` (largest |ΔL_a/L_a|), ``rms_shift`` and ``max_shift`` (d_small, after removing
+        the mean shift), ``grains_moved`` (fraction moved by more than 1e-3 d), ``contacts_only_new``,
+        ``contacts_only_old`` (counts of pairs in one network only), ``rattlers_differ`` (grains that
+        are a rattler in one build only).
+    """
+    a, b = load_packing(new), load_packing(old)
+    lengths = np.asarray(a.box_lengths, dtype=float)
+    shift = np.asarray(a.grains["positions"], float) - np.asarray(b.grains["positions"], float)
+    shift -= lengths * np.round(shift / lengths)
+    shift -= shift.mean(axis=0)
+    distance = np.linalg.norm(shift, axis=1)
+
+    def pairs(result) -> set:
+        return {tuple(sorted(map(int, pair))) for pair in np.asarray(result.contacts["pairs"])}
+
+    def rattlers(result) -> np.ndarray:
+        n = len(result.grains["positions"])
+        return rattler_mask(n, np.asarray(result.contacts["pairs"]), a.dimension)
+
+    pa, pb = pairs(a), pairs(b)
+    return {"box_change": float(np.abs(lengths / np.asarray(b.box_lengths, float) - 1.0).max()),
+            "rms_shift": float(np.sqrt(np.mean(distance**2))), "max_shift": float(distance.max()),
+            "grains_moved": float(np.mean(distance > 1e-3)), "contacts_only_new": len(pa - pb),
+            "contacts_only_old": len(pb - pa), "rattlers_differ": int(np.count_nonzero(rattlers(a) != rattlers(b)))}
 
 
 def plot(table: pd.DataFrame, png: Path, pdf: Path) -> None:
@@ -143,8 +187,9 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) == 7 and sys.argv[1] == "--one":
-        dim, n_grains, pressure, ranks, seed = sys.argv[2:]
-        print(json.dumps(build_one(int(dim), int(n_grains), float(pressure), int(ranks), int(seed))))
+    if len(sys.argv) == 8 and sys.argv[1] == "--one":
+        dim, n_grains, pressure, ranks, seed, keep = sys.argv[2:]
+        print(json.dumps(build_one(int(dim), int(n_grains), float(pressure), int(ranks), int(seed),
+                                   Path(keep) if keep else None)))
     else:
         main()
