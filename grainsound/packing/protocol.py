@@ -67,6 +67,13 @@ CHECK_DT = 0.05
 #: The deck's own compression (packing.lmp) stops within this multiple of pressure_tolerance: 5 × 0.2 %
 #: = 1 %; the refiner takes it to the tolerance at the loose force tolerance, then tightens (``close``).
 DECK_TOLERANCE_FACTOR = 5.0
+#: FIRE's largest step in the refiner, in units of its initial step (LAMMPS's ``min_modify tmax``, its
+#: default).  The deck compresses with tmax 5 (its path to the packing, kept as it is); the refiner only
+#: relaxes within the basin the deck reached, where tmax 10 takes 0.57 × the iterations to the tight
+#: tolerance (docs/performance.md, "Packing builds").  Stable: the step grows to 10 × 0.05 = 0.5 t̂,
+#: inside the velocity-Verlet bound 2/ω_max ≥ 0.58, since ω_max² ≤ 2 Z_max κ/m_small with Z_max = 6 for
+#: the small grain (Gershgorin on the mass-weighted stiffness), and FIRE halves the step on any uphill move.
+REFINER_FIRE_TMAX = 10.0
 #: packing.lmp's compression settings (lammps_inputs/README.md): first bulk modulus and shear modulus
 #: of its Newton step, largest Δ ln V per cycle, MD steps per `fix deform` box change, fix viscous γ
 #: and the MD timestep (well below the stability limit, as CHECK_DT).
@@ -261,6 +268,7 @@ def _protocol(lmp, run: PackingRun, ftol: float, loose_ftol: float, say) -> tupl
     lmp.file("packing.lmp")  # compresses to near the target and writes compressed.data
     deck_pressure = float(_stress(lmp, dim).mean())
     say(f"[{run.run_id}] deck: P/P_target - 1 = {deck_pressure / pt - 1.0:+.2e}")
+    lmp.command(f"min_modify tmax {REFINER_FIRE_TMAX!r}")
     controller = PressureController(pt, dim)
     converged = False
     # The box search runs at the loose force tolerance: a loose minimum's stress is within

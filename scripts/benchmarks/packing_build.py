@@ -35,7 +35,7 @@ import numpy as np
 import pandas as pd
 
 import grainsound
-from analysis.packing import rattler_mask
+from analysis.packing import jamming_scaling, rattler_mask
 from analysis.results import load_packing
 from grainsound.packing.jobs import run_packing_job
 from grainsound.packing.protocol import templates
@@ -102,17 +102,14 @@ def compare_realisations(new: Path, old: Path) -> dict:
     Returns
     -------
     dict
-        ``box_change`` (largest |ΔL_a/L_a|), ``rms_shift`` and ``max_shift`` (d_small, after removing
-        the mean shift), ``grains_moved`` (fraction moved by more than 1e-3 d), ``contacts_only_new``,
+        ``box_change`` (largest |ΔL_a/L_a|), ``rms_shift`` and ``max_shift`` (d_small, grains that are
+        no rattler in either build, after removing their mean shift), ``grains_moved`` (fraction of those
+        moved by more than 1e-3 d), ``contacts_only_new``,
         ``contacts_only_old`` (counts of pairs in one network only), ``rattlers_differ`` (grains that
         are a rattler in one build only).
     """
     a, b = load_packing(new), load_packing(old)
     lengths = np.asarray(a.box_lengths, dtype=float)
-    shift = np.asarray(a.grains["positions"], float) - np.asarray(b.grains["positions"], float)
-    shift -= lengths * np.round(shift / lengths)
-    shift -= shift.mean(axis=0)
-    distance = np.linalg.norm(shift, axis=1)
 
     def pairs(result) -> set:
         return {tuple(sorted(map(int, pair))) for pair in np.asarray(result.contacts["pairs"])}
@@ -121,11 +118,104 @@ def compare_realisations(new: Path, old: Path) -> dict:
         n = len(result.grains["positions"])
         return rattler_mask(n, np.asarray(result.contacts["pairs"]), a.dimension)
 
+    # a rattler carries no force, so any place in its cage is a minimum: only the grains that bear load
+    # in both builds say whether the packing is the same
+    rattler_a, rattler_b = rattlers(a), rattlers(b)
+    backbone = ~(rattler_a | rattler_b)
+    shift = np.asarray(a.grains["positions"], float) - np.asarray(b.grains["positions"], float)
+    shift -= lengths * np.round(shift / lengths)
+    shift -= shift[backbone].mean(axis=0)
+    distance = np.linalg.norm(shift, axis=1)[backbone]
     pa, pb = pairs(a), pairs(b)
     return {"box_change": float(np.abs(lengths / np.asarray(b.box_lengths, float) - 1.0).max()),
             "rms_shift": float(np.sqrt(np.mean(distance**2))), "max_shift": float(distance.max()),
             "grains_moved": float(np.mean(distance > 1e-3)), "contacts_only_new": len(pa - pb),
-            "contacts_only_old": len(pb - pa), "rattlers_differ": int(np.count_nonzero(rattlers(a) != rattlers(b)))}
+            "contacts_only_old": len(pb - pa), "rattlers_differ": int(np.count_nonzero(rattler_a != rattler_b))}
+
+
+def ensemble(baseline: Path, pressures: list[float], seeds: list[int], n_grains: int, ranks: int,
+             out: Path, resamples: int = 2000) -> pd.DataFrame:
+    """Old against new protocol over seeds and pressures (2D, W = 10): the jamming statistics.
+
+    Each (P̂, seed) is built by this checkout and by ``baseline``, interleaved; the packings are kept under
+    ``out``'s folder and compared grain by grain (:func:`compare_realisations`).  Printed and written
+    (``<out>_summary.csv``): per code and P̂ the mean φ, Z_nr and rattler fraction with their standard
+    errors over seeds (sample standard deviation / √n), the mean paired difference new − old with its
+    standard error, and the exponent β of Z_nr − 2D ∝ P̂^β (:func:`analysis.packing.jamming_scaling`,
+    φ_J fitted over all pressures) with a bootstrap over seeds (``resamples``, pairs resampled together).
+    """
+    keep = out.parent / "packing_ensemble"
+    codes = {"new": ROOT, "old": baseline.resolve()}
+    rows = []
+    for pressure in pressures:
+        for seed in seeds:
+            built = {}
+            for code, checkout in codes.items():
+                built[code] = keep / f"{code}_n{n_grains}_p{pressure:g}_s{seed}.h5"
+                row = {"code": code, "dimension": 2, "n_grains": n_grains, "pressure_target": pressure,
+                       "seed": seed, "ranks": ranks,
+                       **timed_in_subprocess(checkout, 2, n_grains, pressure, ranks, seed, built[code])}
+                rows.append(row)
+            same = compare_realisations(built["new"], built["old"])
+            rows[-2].update(same)
+            new, old = rows[-2], rows[-1]
+            print(f"P̂ {pressure:g} seed {seed:2d}: φ {new['phi']:.6f} / {old['phi']:.6f}, Z_nr "
+                  f"{new['z_no_rattlers']:.4f} / {old['z_no_rattlers']:.4f}, rattlers {new['rattler_fraction']:.3f} / "
+                  f"{old['rattler_fraction']:.3f}; wall {new['wall_s']:.1f} / {old['wall_s']:.1f} s; largest shift "
+                  f"{same['max_shift']:.1e} d, contacts only new/old {same['contacts_only_new']}/"
+                  f"{same['contacts_only_old']}", flush=True)
+            pd.DataFrame(rows).to_csv(out, index=False)
+    table = pd.DataFrame(rows)
+    summary = summarise_ensemble(table, n_grains, resamples)
+    summary.to_csv(out.with_name(out.stem + "_summary.csv"), index=False)
+    with pd.option_context("display.width", 250, "display.max_columns", 40):
+        print(summary.to_string(index=False))
+    return table
+
+
+def summarise_ensemble(table: pd.DataFrame, n_grains: int, resamples: int) -> pd.DataFrame:
+    """Means and standard errors over seeds per (code, P̂), paired differences and β (see :func:`ensemble`)."""
+    quantities = ["phi", "z_no_rattlers", "rattler_fraction"]
+    wide = table.pivot_table(index=["pressure_target", "seed"], columns="code", values=quantities + ["wall_s"])
+    lines = []
+    for pressure, block in wide.groupby(level="pressure_target"):
+        line = {"pressure_target": pressure, "n_seeds": len(block)}
+        for q in quantities + ["wall_s"]:
+            for code in ("old", "new"):
+                values = block[(q, code)].to_numpy()
+                line[f"{q}_{code}"] = values.mean()
+                line[f"{q}_{code}_se"] = values.std(ddof=1) / np.sqrt(len(values))
+            difference = (block[(q, "new")] - block[(q, "old")]).to_numpy()
+            line[f"{q}_diff"] = difference.mean()
+            line[f"{q}_diff_se"] = difference.std(ddof=1) / np.sqrt(len(difference))
+            line[f"{q}_diff_max"] = np.abs(difference).max()
+        lines.append(line)
+    summary = pd.DataFrame(lines)
+    # β per code on all seeds, and its spread over seed resamples (the same resample for both codes, so
+    # the difference's spread is the paired one)
+    rng = np.random.default_rng(0)
+    seeds = np.array(sorted(table["seed"].unique()))
+    draws = {"old": [], "new": []}
+    exponent = {}
+    for code in ("old", "new"):
+        exponent[code] = jamming_scaling(table[table["code"] == code], 2, n_grains,
+                                         phi_fit_max_pressure=max(table["pressure_target"]))["z_exponent"]
+    for _ in range(resamples):
+        pick = rng.choice(seeds, size=len(seeds), replace=True)
+        for code in ("old", "new"):
+            sub = table[table["code"] == code].set_index("seed").loc[pick].reset_index()
+            try:
+                draws[code].append(jamming_scaling(sub, 2, n_grains,
+                                                   phi_fit_max_pressure=max(table["pressure_target"]))["z_exponent"])
+            except (RuntimeError, ValueError, np.linalg.LinAlgError):
+                draws[code].append(np.nan)
+    old, new = np.array(draws["old"]), np.array(draws["new"])
+    for code, values in (("old", old), ("new", new)):
+        summary[f"z_exponent_{code}"] = exponent[code]
+        summary[f"z_exponent_{code}_se"] = np.nanstd(values, ddof=1)
+    summary["z_exponent_diff"] = exponent["new"] - exponent["old"]
+    summary["z_exponent_diff_se"] = np.nanstd(new - old, ddof=1)
+    return summary
 
 
 def plot(table: pd.DataFrame, png: Path, pdf: Path) -> None:
@@ -161,7 +251,19 @@ def main() -> None:
     parser.add_argument("--baseline", type=Path, default=None,
                         help="another checkout's root to time interleaved with this one (before/after)")
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "benchmarks" / "packing_build.csv")
+    parser.add_argument("--ensemble", action="store_true",
+                        help="old (--baseline) against new jamming statistics instead of timings: 2D, "
+                             "--ensemble-n grains, --ensemble-pressures × --ensemble-seeds")
+    parser.add_argument("--ensemble-n", type=int, default=1000)
+    parser.add_argument("--ensemble-pressures", type=float, nargs="*", default=[1e-1, 1e-2, 1e-3])
+    parser.add_argument("--ensemble-seeds", type=int, default=12, help="seeds 1 … this")
     args = parser.parse_args()
+    if args.ensemble:
+        if args.baseline is None:
+            parser.error("--ensemble needs --baseline")
+        ensemble(args.baseline, args.ensemble_pressures, list(range(1, args.ensemble_seeds + 1)), args.ensemble_n,
+                 args.ranks, args.out.with_name("packing_ensemble.csv"))
+        return
     codes = {"this checkout": ROOT}
     if args.baseline is not None:
         codes["baseline"] = args.baseline.resolve()
