@@ -11,7 +11,11 @@ Protocol (docs/packings.md)
    (``pair harmonic/cut``, the Hooke law with an energy).  After each minimisation
    grainsound reads the diagonal virial stress and rescales the box affinely (one log
    strain per axis) with a Broyden quasi-Newton step, until every diagonal component
-   is within ``pressure_tolerance`` of the target.  All diagonal components are then
+   is within ``pressure_tolerance`` of the target.  The boxes are searched at the loose force
+   tolerance (10⁻⁵ P̂); only the box on target is minimised to the tight one and judged again.
+   The deck (``packing.lmp``) compresses to within 1 % with FIRE's ``tmax`` 5; the refiner,
+   which only relaxes inside the basin the deck reached, lets FIRE's step grow to ``tmax`` 10.
+   All diagonal components are then
    equal, so the directions that stay periodic in a wave run (y, and z in 3D) carry the
    target pressure and the x direction does too.  The shear components are not
    controlled (that would need a tilted box, at odds with walls at the x faces); they
