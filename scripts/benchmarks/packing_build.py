@@ -134,18 +134,18 @@ def compare_realisations(new: Path, old: Path) -> dict:
 
 
 def ensemble(baseline: Path, pressures: list[float], seeds: list[int], n_grains: int, ranks: int,
-             out: Path, resamples: int = 2000) -> pd.DataFrame:
+             out: Path, resamples: int = 2000, candidate: Path = ROOT) -> pd.DataFrame:
     """Old against new protocol over seeds and pressures (2D, W = 10): the jamming statistics.
 
-    Each (P̂, seed) is built by this checkout and by ``baseline``, interleaved; the packings are kept under
+    Each (P̂, seed) is built by ``candidate`` (default this checkout) and by ``baseline``, interleaved; the packings are kept under
     ``out``'s folder and compared grain by grain (:func:`compare_realisations`).  Printed and written
     (``<out>_summary.csv``): per code and P̂ the mean φ, Z_nr and rattler fraction with their standard
     errors over seeds (sample standard deviation / √n), the mean paired difference new − old with its
     standard error, and the exponent β of Z_nr − 2D ∝ P̂^β (:func:`analysis.packing.jamming_scaling`,
     φ_J fitted over all pressures) with a bootstrap over seeds (``resamples``, pairs resampled together).
     """
-    keep = out.parent / "packing_ensemble"
-    codes = {"new": ROOT, "old": baseline.resolve()}
+    keep = out.parent / out.stem
+    codes = {"new": candidate.resolve(), "old": baseline.resolve()}
     rows = []
     for pressure in pressures:
         for seed in seeds:
@@ -257,12 +257,16 @@ def main() -> None:
     parser.add_argument("--ensemble-n", type=int, default=1000)
     parser.add_argument("--ensemble-pressures", type=float, nargs="*", default=[1e-1, 1e-2, 1e-3])
     parser.add_argument("--ensemble-seeds", type=int, default=12, help="seeds 1 … this")
+    parser.add_argument("--candidate", type=Path, default=ROOT,
+                        help="the checkout whose protocol --ensemble tests against --baseline (default: this one)")
     args = parser.parse_args()
     if args.ensemble:
         if args.baseline is None:
             parser.error("--ensemble needs --baseline")
         ensemble(args.baseline, args.ensemble_pressures, list(range(1, args.ensemble_seeds + 1)), args.ensemble_n,
-                 args.ranks, args.out.with_name("packing_ensemble.csv"))
+                 args.ranks, args.out.with_name("packing_ensemble.csv") if args.candidate == ROOT
+                 else args.out.with_name(f"packing_ensemble_{args.candidate.resolve().name}.csv"),
+                 candidate=args.candidate)
         return
     codes = {"this checkout": ROOT}
     if args.baseline is not None:
