@@ -35,7 +35,7 @@ import numpy as np
 import pandas as pd
 
 import grainsound
-from analysis.packing import jamming_scaling, rattler_mask
+from analysis.packing import rattler_mask
 from analysis.results import load_packing
 from grainsound.packing.jobs import run_packing_job
 from grainsound.packing.protocol import templates
@@ -141,8 +141,8 @@ def ensemble(baseline: Path, pressures: list[float], seeds: list[int], n_grains:
     ``out``'s folder and compared grain by grain (:func:`compare_realisations`).  Printed and written
     (``<out>_summary.csv``): per code and P̂ the mean φ, Z_nr and rattler fraction with their standard
     errors over seeds (sample standard deviation / √n), the mean paired difference new − old with its
-    standard error, and the exponent β of Z_nr − 2D ∝ P̂^β (:func:`analysis.packing.jamming_scaling`,
-    φ_J fitted over all pressures) with a bootstrap over seeds (``resamples``, pairs resampled together).
+    standard error, and the exponent β of Z_nr − 2D ∝ P̂^β between the two lowest pressures with its
+    bootstrap spread over seeds (``resamples``, old and new resampled together).
     """
     keep = out.parent / out.stem
     codes = {"new": candidate.resolve(), "old": baseline.resolve()}
@@ -191,30 +191,30 @@ def summarise_ensemble(table: pd.DataFrame, n_grains: int, resamples: int) -> pd
             line[f"{q}_diff_max"] = np.abs(difference).max()
         lines.append(line)
     summary = pd.DataFrame(lines)
-    # β per code on all seeds, and its spread over seed resamples (the same resample for both codes, so
-    # the difference's spread is the paired one)
+    # β of Z_nr − 2D ∝ P̂^β between the lowest two pressures (the scaling window φ − φ_J < 0.1 of
+    # analysis.packing.jamming_scaling holds there and not at P̂ = 0.1, where φ ≈ 1.00), per code on all
+    # seeds, and its spread over seed resamples (the same resample for both codes: the paired spread)
     rng = np.random.default_rng(0)
-    seeds = np.array(sorted(table["seed"].unique()))
-    draws = {"old": [], "new": []}
-    exponent = {}
-    for code in ("old", "new"):
-        exponent[code] = jamming_scaling(table[table["code"] == code], 2, n_grains,
-                                         phi_fit_max_pressure=max(table["pressure_target"]))["z_exponent"]
+    low, high = sorted(table["pressure_target"].unique())[:2]
+    dimension = int(table["dimension"].iloc[0])
+    excess = {code: {p: table[(table["code"] == code) & (table["pressure_target"] == p)].set_index("seed")
+                     ["z_no_rattlers"].sort_index().to_numpy() - 2.0 * dimension for p in (low, high)} for code in ("old", "new")}
+
+    def slope(dz_low: np.ndarray, dz_high: np.ndarray) -> float:
+        return float(np.log(dz_high.mean() / dz_low.mean()) / np.log(high / low))
+
+    n_seeds = len(excess["old"][low])
+    draws = {code: [] for code in excess}
     for _ in range(resamples):
-        pick = rng.choice(seeds, size=len(seeds), replace=True)
-        for code in ("old", "new"):
-            sub = table[table["code"] == code].set_index("seed").loc[pick].reset_index()
-            try:
-                draws[code].append(jamming_scaling(sub, 2, n_grains,
-                                                   phi_fit_max_pressure=max(table["pressure_target"]))["z_exponent"])
-            except (RuntimeError, ValueError, np.linalg.LinAlgError):
-                draws[code].append(np.nan)
-    old, new = np.array(draws["old"]), np.array(draws["new"])
-    for code, values in (("old", old), ("new", new)):
-        summary[f"z_exponent_{code}"] = exponent[code]
-        summary[f"z_exponent_{code}_se"] = np.nanstd(values, ddof=1)
-    summary["z_exponent_diff"] = exponent["new"] - exponent["old"]
-    summary["z_exponent_diff_se"] = np.nanstd(new - old, ddof=1)
+        pick = rng.integers(0, n_seeds, n_seeds)
+        for code, dz in excess.items():
+            draws[code].append(slope(dz[low][pick], dz[high][pick]))
+    for code, dz in excess.items():
+        summary[f"z_exponent_{code}"] = slope(dz[low], dz[high])
+        summary[f"z_exponent_{code}_se"] = np.std(draws[code], ddof=1)
+    summary["z_exponent_diff"] = summary["z_exponent_new"] - summary["z_exponent_old"]
+    summary["z_exponent_diff_se"] = np.std(np.array(draws["new"]) - np.array(draws["old"]), ddof=1)
+    summary["z_exponent_pressures"] = f"{low:g}, {high:g}"
     return summary
 
 
@@ -257,9 +257,18 @@ def main() -> None:
     parser.add_argument("--ensemble-n", type=int, default=1000)
     parser.add_argument("--ensemble-pressures", type=float, nargs="*", default=[1e-1, 1e-2, 1e-3])
     parser.add_argument("--ensemble-seeds", type=int, default=12, help="seeds 1 … this")
+    parser.add_argument("--ensemble-summary", type=Path, default=None,
+                        help="only summarise an --ensemble table already written (its csv)")
     parser.add_argument("--candidate", type=Path, default=ROOT,
                         help="the checkout whose protocol --ensemble tests against --baseline (default: this one)")
     args = parser.parse_args()
+    if args.ensemble_summary is not None:
+        table = pd.read_csv(args.ensemble_summary)
+        summary = summarise_ensemble(table, args.ensemble_n, 2000)
+        summary.to_csv(args.ensemble_summary.with_name(args.ensemble_summary.stem + "_summary.csv"), index=False)
+        with pd.option_context("display.width", 250, "display.max_columns", 80):
+            print(summary.T.to_string())
+        return
     if args.ensemble:
         if args.baseline is None:
             parser.error("--ensemble needs --baseline")
