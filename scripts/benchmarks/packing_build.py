@@ -3,6 +3,8 @@
     PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/packing_build.py                  # the curve
     PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/packing_build.py --sizes-2d 10000 --sizes-3d \\
         --baseline ../old-checkout --repeat 2                                             # before/after
+    PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/packing_build.py --ensemble --baseline ../old-checkout \
+        --ranks 1 --ensemble-seeds 10                         # jamming statistics, old against new (same seeds)
 
 Each point is one production packing job (``grainsound.packing.jobs.run_packing_job``: the deck's
 compression, the refiner, the static check and every check of the job), P̂ = 1e-2 by default, on
@@ -15,6 +17,9 @@ Writes ``results/benchmarks/packing_build.csv`` (one row per build: code, D, N, 
 protocol's own seconds, FIRE iterations, cycles, load, and the packing's φ, Z_nr, P̂/P̂_t − 1 and
 largest residual force, so a faster build is seen to give the same kind of packing) and
 ``packing_build.png`` / ``.pdf`` (log-log wall time against N with the fitted power law per D).
+``--ensemble`` writes ``results/benchmarks/packing_ensemble.csv`` (one row per build, the new rows with their
+grain-by-grain comparison against the old build of the same seed), ``packing_ensemble_summary.csv`` and the
+kept packings under ``results/benchmarks/packing_ensemble/`` (:func:`ensemble`).
 """
 
 from __future__ import annotations
