@@ -3,7 +3,7 @@
     PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/packing_build.py                  # the curve
     PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/packing_build.py --sizes-2d 10000 --sizes-3d \\
         --baseline ../old-checkout --repeat 2                                             # before/after
-    PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/packing_build.py --ensemble --baseline ../old-checkout \
+    PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/packing_build.py --ensemble --baseline ../old-checkout \\
         --ranks 1 --ensemble-seeds 10                         # jamming statistics, old against new (same seeds)
 
 Each point is one production packing job (``grainsound.packing.jobs.run_packing_job``: the deck's
