@@ -218,17 +218,21 @@ def fit_slabs(x, amplitude_complex, mask, slab_width: float = 1.0, x_min: float 
 
 @dataclass
 class WavesFit:
-    """A :class:`SlabFit` with the window chosen from the signal, per-grain profiles and reliability."""
+    """A :class:`SlabFit` with the window chosen from the signal, per-grain profiles and reliability;
+    ``absorber`` holds the absorber's measured reflection when there is one
+    (:func:`analysis.absorber.with_measured_reflection`)."""
 
     fit: SlabFit
     reliable: bool
     reason: str
     window_limits: dict
     grains: dict
+    absorber: dict = field(default_factory=dict)
 
     def scalars(self) -> dict:
         out = self.fit.scalars()
         out.update({"reliable": self.reliable, "reliability": self.reason})
+        out.update(self.absorber)
         out.update({f"limit_{k}": v for k, v in self.window_limits.items()})
         return out
 

@@ -7,7 +7,7 @@ n_grains: 400              # upper bound on the chain length; each run takes wha
 overlap: 0.1               # spacing a = (1 - overlap) d = 0.9 d as in the thesis
 drive:
   mode: continuous         # continuous (smooth sin² ramp) or pulse (Gaussian, eq. 3.13)
-  amplitude: 1.0e-4        # in diameters; 1000x smaller than the overlap
+  amplitude: auto          # in diameters; auto: 1.0e-4 for the chain (1000x smaller than the overlap), from the packing's overlap for waves
   ramp_periods: 3          # start-up ramp, periods
   lockin_periods: 4        # whole periods at the end used for the lock-in
   pulse_cycles: 5          # pulse only: half-power width τ in periods

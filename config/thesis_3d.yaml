@@ -13,15 +13,14 @@ packing:
   width_factor: 4
 drive:
   mode: continuous
-  amplitude: 1.0e-6
+  amplitude: auto      # 2A = 1e-3 of each packing's mean overlap (docs/waves.md, 'Drive amplitude')
   ramp_periods: 2
   lockin_periods: 4
   samples_per_period: 32
 timestep:
   tolerance: 1.0e-2
 waves:
-  absorber_length: 40.0
-  absorber_strength: 1.0
+  absorber_length: auto   # two wavelengths at each run's ω̂, strength and slabs designed (docs/waves.md, 'The absorber')
   slab_width: 1.0
 sweep:
   pressure: [0.1, 0.01, 0.001]

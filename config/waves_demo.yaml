@@ -11,15 +11,14 @@ packing:
   width_factor: 5       # channel ~80 d long, ~7 d wide
 drive:
   mode: continuous
-  amplitude: 1.0e-6     # well below 5 % of the mean overlap at P̂ = 0.01
+  amplitude: auto      # 2A = 1e-3 of each packing's mean overlap (docs/waves.md, 'Drive amplitude')
   ramp_periods: 2
   lockin_periods: 4
   samples_per_period: 32
 timestep:
   tolerance: 1.0e-2     # integrator error on q̂ at ω̂ (docs/timestep.md)
 waves:
-  absorber_length: 15.0 # graded viscous layer in front of the right wall (no wait for its reflection)
-  absorber_strength: 1.0
+  absorber_length: auto   # two wavelengths at each run's ω̂, strength and slabs designed (docs/waves.md, 'The absorber')
   slab_width: 1.0
 sweep:
   pressure: [0.1, 0.01]

@@ -62,6 +62,9 @@ MIN_PULSE_GRAINS = 20
 #: Largest relative compression of the driven contact, as a fraction of the overlap δ0, that
 #: keeps every contact closed and the Hookean response linear.
 AMPLITUDE_OVERLAP_FRACTION = 0.1
+#: ``drive.amplitude: auto`` for a chain: 10⁻⁴ d, 1000× below the default overlap 0.1 (the value the
+#: chain's validation and demo have always used).
+CHAIN_AMPLITUDE = 1.0e-4
 #: Sizing: rms round-off of a recorded float64 position, relative to |x| (half an ulp is 1.1e-16;
 #: taken smaller, so the sized chain reaches past the floor the extraction actually sees).
 POSITION_ROUNDOFF = 5.0e-17
@@ -92,7 +95,8 @@ def _sweep_points(config: dict):
         yield f"ω̂={omega_hat}, γ̂={gamma_hat}", ChainRun(
             name=config["name"], n_grains=int(config["n_grains"]), overlap=float(config["overlap"]),
             omega_hat=float(omega_hat), gamma_hat=float(gamma_hat), mode=drive["mode"],
-            amplitude=float(drive["amplitude"]), ramp_periods=int(drive["ramp_periods"]),
+            amplitude=CHAIN_AMPLITUDE if drive["amplitude"] == "auto" else float(drive["amplitude"]),
+            ramp_periods=int(drive["ramp_periods"]),
             lockin_periods=int(drive["lockin_periods"]), pulse_cycles=float(drive["pulse_cycles"]),
             pulse_peak_factor=float(drive["pulse_peak_factor"]),
             samples_per_period=int(drive["samples_per_period"]),

@@ -24,6 +24,7 @@ from analysis.elastic import longitudinal_modulus
 from analysis.health import WAVES_ENERGY_RTOL, read_wall_force, waves_energy_balance
 from analysis.linear_response import LinearSystem, driven_response, energy_balance
 from analysis.figures import save_figure_files, waves_dispersion_figure, waves_field_figure, waves_grain_motion_figure
+from analysis.absorber import absorber_reflection, with_reflection
 from analysis.atomic import atomic_write_csv, atomic_write_text
 from analysis.results import load_packing, load_waves_run, provenance, write_waves_run
 from analysis.signals import read_dump_positions
@@ -35,8 +36,9 @@ from grainsound.packing.data import write_bonded_data
 from grainsound.common.runner import run_and_record
 from grainsound.waves.spec import WavesRun
 from grainsound.common.specs import spec_from_dict
-from grainsound.waves.plan import (WALL_SKIP, absorber_damping, check_against_packing, deck_variables,
-                             packing_bounds, plan_waves_run)
+from grainsound.waves.plan import (WALL_SKIP, absorber_damping, absorber_design, absorber_record,
+                                   check_against_packing, deck_variables, packing_bounds, plan_waves_run,
+                                   resolve_run)
 
 __all__ = ["DECK_WRITES", "render_run", "execute_run", "extract_run", "solve_linear_run", "solve_linear_batch", "make_figures",
            "run_point", "LINEAR_ROUNDOFF", "LINEAR_ENERGY_TOLERANCE"]
@@ -55,21 +57,36 @@ LINEAR_ENERGY_TOLERANCE = 1.0e-9
 def render_run(run_params: dict, template: Path, packing_h5: Path, deck_out: Path, params_out: Path) -> None:
     """Check the run against its packing (before any LAMMPS time), plan it, render deck and params.
 
+    ``auto`` values (``drive.amplitude``, ``waves.absorber_*``) are resolved on the packing
+    (:func:`grainsound.waves.plan.resolve_run`): ``params_out`` holds the resolved run as ``run`` (what
+    the deck ran and the extraction reads) and the config's values as ``requested``.
+
     Raises :class:`~grainsound.common.specs.ConfigError` if the amplitude is too large for the packing's
     mean overlap or the channel too short for the schedule.
     """
-    run = spec_from_dict(WavesRun, run_params)
+    requested = spec_from_dict(WavesRun, run_params)
     packing = load_packing(packing_h5)
     bounds = packing_bounds(packing)
-    plan = plan_waves_run(run, bounds)  # runs check_against_packing first
+    plan = plan_waves_run(requested, bounds)  # resolves the auto values, runs check_against_packing first
+    run = plan.run
     text = render_deck(Path(template).read_text(encoding="utf-8"), deck_variables(run, plan),
                        source=f"lammps_inputs/{Path(template).name}")
-    payload = {"run": run.as_dict(), "plan": plan.as_dict(), "template": Path(template).name}
+    payload = {"run": run.as_dict(), "requested": requested.as_dict(), "plan": plan.as_dict(),
+               "template": Path(template).name}
     atomic_write_text(Path(params_out), json.dumps(payload, indent=2, sort_keys=True))
     atomic_write_text(Path(deck_out), text)
-    log.info("render %s: Δt̂=%.4g (%s), %d steps, duration %.4g, fit target %.4g d, reflection-free %.4g d",
-             run.run_id, plan.timestep.dt_hat, plan.timestep.limited_by, plan.n_steps, plan.duration,
-             plan.fit_length_target, plan.reflection_free_length)
+    log.info("render %s: Δt̂=%.4g (%s), %d steps, duration %.4g, fit target %.4g d, reflection-free %.4g d, "
+             "A = %.3g, absorber %.4g d (%s)", run.run_id, plan.timestep.dt_hat, plan.timestep.limited_by,
+             plan.n_steps, plan.duration, plan.fit_length_target, plan.reflection_free_length, run.amplitude,
+             run.absorber_length, _absorber_note(plan.absorber))
+
+
+def _absorber_note(design) -> str:
+    """One line on a run's absorber design for the log."""
+    if design is None:
+        return "none"
+    return (f"{design.slabs} slabs, strength {design.strength:.3g}, {design.length / design.wavelength:.2g} "
+            f"wavelengths, set by {design.limited_by}, designed |R| {design.reflection_band:.2g}")
 
 
 def execute_run(deck: Path, params: Path, packing_data: Path, outputs: dict[str, Path], run_json: Path,
@@ -163,6 +180,7 @@ def extract_run(params: Path, run_json: Path, deck: Path, initial: Path, signal:
                         x_left=plan["packing_x_left"], x_right=plan["packing_x_right"], d_max=plan["packing_d_max"],
                         slab_width=run["slab_width"], wall_skip=WALL_SKIP, absorber_length=run["absorber_length"],
                         reflection_free_length=plan["reflection_free_length"], average=run.get("slab_average", "median"))
+        fit = _with_absorber_reflection(fit, run, plan, packing, absorber_damping(spec_from_dict(WavesRun, run), x0, walls))
     final_rows = _read_final(final)
     changed = final_rows[:, 7] > 0
     changed_backbone = int((changed & ~rattler).sum())
@@ -206,6 +224,26 @@ def extract_run(params: Path, run_json: Path, deck: Path, initial: Path, signal:
              changed_backbone)
 
 
+def _with_absorber_reflection(fit, run: dict, plan: dict, packing, eta: np.ndarray, z: np.ndarray | None = None):
+    """A continuous run's fit with its layer's reflection (:func:`analysis.absorber.absorber_reflection`,
+    the same two exact solves for both engines; ``z`` the run's own solve when it has one) and the
+    flag above 1 %; unchanged without a layer.  The wave's q is the run's fitted k̂ + iα̂ when its
+    fit succeeded, else the design's plane-wave estimate."""
+    if not float(run["absorber_length"]) > 0:
+        return fit
+    f = fit.fit
+    q = (complex(f.k_hat, max(f.alpha_hat, 0.0)) if f.status == "ok" and f.k_hat > 0 else
+         complex(plan["absorber_design_q_estimate_real"], plan["absorber_design_q_estimate_imag"]))
+    estimate = absorber_reflection(packing, run["omega_hat"], run["gamma_hat"], eta,
+                                   x_entrance=plan["packing_x_right"] - float(run["absorber_length"]), q=q,
+                                   c_hat=plan["packing_c_longitudinal"], mean_mass=plan["packing_mean_mass"],
+                                   x_min=plan["packing_x_left"] + WALL_SKIP * plan["packing_d_max"],
+                                   slab_width=float(run["slab_width"]), z=z, network=run.get("network", "contacts"))
+    log.info("run %s: absorber reflection %.3g (%s; reference floor %.2g)", run["run_id"], estimate.reflection,
+             estimate.status, estimate.reference_reflection)
+    return with_reflection(fit, estimate)
+
+
 def _energy_balance(initial: Path, signal: Path, wall_force: Path, run: dict, plan: dict, packing, steps, time,
                     x0) -> dict:
     """The run's power budget over the recorded window (:func:`analysis.health.waves_energy_balance`)
@@ -244,9 +282,11 @@ def solve_linear_run(run_params: dict, packing_h5: Path, result: Path) -> None:
     steady state) and an SNR against round-off.  The result file has the waves schema with an
     empty time signal, so ``summary.csv`` has the same columns.
     """
-    run = spec_from_dict(WavesRun, run_params)
+    requested = spec_from_dict(WavesRun, run_params)
     packing = load_packing(packing_h5)
     bounds = packing_bounds(packing)
+    design = absorber_design(requested, bounds)
+    run = resolve_run(requested, bounds)  # the auto values on this packing, as the render job does
     check_against_packing(run, bounds)  # the amplitude against the mean overlap, as for LAMMPS
     g = packing.grains
     walls, rattler = np.asarray(g["walls"]), np.asarray(g["rattler"], bool)
@@ -261,6 +301,9 @@ def solve_linear_run(run_params: dict, packing_h5: Path, result: Path) -> None:
     fit = fit_field(z, x0, walls == 0, rattler, run.omega_hat, x_left=bounds.x_left, x_right=bounds.x_right,
                     d_max=bounds.d_max, slab_width=run.slab_width, wall_skip=WALL_SKIP,
                     absorber_length=run.absorber_length, snr=snr, average=run.slab_average)
+    plan = {"dt_hat": float("nan"), "integrator_error": 0.0, "duration": float("nan"),
+            **{f"packing_{k}": v for k, v in asdict(bounds).items()}, **absorber_record(design)}
+    fit = _with_absorber_reflection(fit, run.as_dict(), plan, packing, eta, z=response.x_amplitude)
     energy_ok = abs(balance.relative_residual) < LINEAR_ENERGY_TOLERANCE
     health = {"finite_ok": finite_ok, "contacts_changed": 0, "contacts_changed_backbone": 0,
               "contacts_closed_backbone": 0, "contacts_ok": True,  # the linear model's contact network is fixed by construction
@@ -269,8 +312,6 @@ def solve_linear_run(run_params: dict, packing_h5: Path, result: Path) -> None:
               "reason": "ok" if finite_ok and energy_ok else
               f"solve energy residual {balance.relative_residual:.3g}" if finite_ok else "non-finite solve"}
     packing_info = _packing_info(run.packing_id, packing, packing_h5, result, system)
-    plan = {"dt_hat": float("nan"), "integrator_error": 0.0, "duration": float("nan"),
-            **{f"packing_{k}": v for k, v in asdict(bounds).items()}}
     info = {"wall_seconds": response.solve_seconds, "n_steps": 0, "loop_seconds": float("nan"),
             "atom_steps_per_second": float("nan"), "solve_residual": response.residual,
             "n_unknowns": response.n_unknowns}

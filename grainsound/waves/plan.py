@@ -27,6 +27,9 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.absorber import AbsorberDesign, design_absorber, slab_damping
+from analysis.elastic import longitudinal_modulus
+from analysis.linear_response import LinearSystem
 from analysis.results import IncompleteResult, PackingResult, load_packing, read_packing_parameters
 from analysis import layout
 from grainsound.packing.plan import check as check_packing
@@ -41,8 +44,10 @@ __all__ = ["SYSTEM", "CONSUMES", "consumed_runs", "cost_jobs", "estimate_inputs"
            "packing_sweep", "check_against_packing", "targets", "result_files",
            "run_results", "figure_runs", "figure_files", "absorber_damping", "LinearBatch", "linear_batches",
            "linear_batch_outputs",
-           "PackingBounds", "packing_bounds", "WavesPlan", "plan_waves_run", "deck_variables",
-           "prestress_residual", "AMPLITUDE_OVERLAP_FRACTION", "MIN_FIT_LENGTH", "WALL_SKIP"]
+           "PackingBounds", "packing_bounds", "AUTO", "is_resolved", "resolve_run", "absorber_design",
+           "absorber_record", "WavesPlan",
+           "plan_waves_run", "deck_variables", "prestress_residual", "AMPLITUDE_OVERLAP_FRACTION",
+           "AUTO_AMPLITUDE_FRACTION", "ABSORBER_MAX_FRACTION", "MIN_FIT_LENGTH", "WALL_SKIP"]
 
 SYSTEM = "waves"
 #: Systems this one consumes: its runs drive packings, which ``packing.smk`` builds once for all
@@ -61,6 +66,16 @@ PULSE_PEAK_RANGE = (2.0, 6.0)
 #: Largest relative displacement of neighbouring grains (bounded by 2A) as a fraction of the
 #: packing's mean contact overlap (as for the chain: contacts stay closed and linear).
 AMPLITUDE_OVERLAP_FRACTION = 0.1
+#: ``drive.amplitude: auto``: 2A = this fraction of the packing's mean contact overlap, a hundredth of
+#: the limit above.  The contact law's geometric nonlinearity is O(A/δ̄) (LAMMPS against the linear
+#: solve: 1–3·10⁻⁴ A rms at A/δ̄ = 10⁻⁴, docs/waves.md), and LAMMPS flagged 2–4 weak backbone contacts
+#: at 2A/δ̄ = 2·10⁻³ (P̂ = 10⁻³, A = 10⁻⁶); the round-off of positions (~10⁻¹⁴ d) stays 10⁷ below A.
+AUTO_AMPLITUDE_FRACTION = 1.0e-3
+#: The value that lets the system choose (``drive.amplitude``, ``waves.absorber_*``).
+AUTO = "auto"
+#: A designed absorber takes at most this fraction of the channel (the rest is the fit's; the same
+#: bound as an explicit ``waves.absorber_length`` in :func:`check_config`).
+ABSORBER_MAX_FRACTION = 0.5
 #: The planned fit window must be at least this long (d_small).
 MIN_FIT_LENGTH = 5.0
 #: Skip this many large diameters next to the driven wall (its layering) in the fit.
@@ -92,16 +107,22 @@ def _sweep_points(config: dict):
         yield f"ω̂={omega_hat}, γ̂={gamma_hat} for packing {packing.run_id}", WavesRun(
             name=config["name"], packing_id=packing.run_id, dimension=packing.dimension,
             pressure=packing.pressure_target, seed=packing.seed, omega_hat=float(omega_hat),
-            gamma_hat=float(gamma_hat), mode=drive["mode"], amplitude=float(drive["amplitude"]),
+            gamma_hat=float(gamma_hat), mode=drive["mode"], amplitude=_number_or_auto(drive["amplitude"], float),
             ramp_periods=int(drive["ramp_periods"]), lockin_periods=int(drive["lockin_periods"]),
             samples_per_period=int(drive["samples_per_period"]), tolerance=float(config["timestep"]["tolerance"]),
             dashpot_correction=bool(config["timestep"].get("dashpot_correction", True)),
             pulse_cycles=float(drive["pulse_cycles"]), pulse_peak_factor=float(drive["pulse_peak_factor"]),
-            absorber_length=float(block["absorber_length"]), absorber_strength=float(block["absorber_strength"]),
-            absorber_slabs=int(block["absorber_slabs"]), slab_width=float(block["slab_width"]),
+            absorber_length=_number_or_auto(block["absorber_length"], float),
+            absorber_strength=_number_or_auto(block["absorber_strength"], float),
+            absorber_slabs=_number_or_auto(block["absorber_slabs"], int), slab_width=float(block["slab_width"]),
             slab_average=str(block["slab_average"]), record=str(block["record"]),
             engine=config["engine"], network=str(block["network"]),
         )
+
+
+def _number_or_auto(value, kind):
+    """A config value that may be ``auto`` (kept as the string: resolved when the packing exists)."""
+    return AUTO if value == AUTO else kind(value)
 
 
 def check_config(config: dict) -> None:
@@ -125,25 +146,27 @@ def check_config(config: dict) -> None:
         raise ConfigError(f"engine = {config['engine']!r} is not available for system waves. "
                           f"Allowed: {', '.join(ENGINES)}")
     block = config["waves"]
-    if config["engine"] == "linear" and not (block["absorber_length"] > 0 and block["absorber_strength"] > 0):
+    length, strength = block["absorber_length"], block["absorber_strength"]
+    has_layer = length == AUTO or length > 0
+    if config["engine"] == "linear" and not has_layer:
         # Without a layer the steady state is that of a closed cavity: the right wall's reflection
         # is in the whole field, whereas a LAMMPS run fits only the outgoing wave before it returns.
         raise ConfigError(
             f"engine = 'linear' with waves.absorber_length = {block['absorber_length']} and "
             f"waves.absorber_strength = {block['absorber_strength']}: the steady state of a channel with a "
             "reflecting far wall is a standing wave, not the outgoing wave the fit measures. Allowed: "
-            "waves.absorber_length > 0 and waves.absorber_strength > 0 with engine linear")
+            "waves.absorber_length auto (the default) or > 0 with engine linear")
+    if has_layer and strength != AUTO and not strength > 0:
+        raise ConfigError(f"waves.absorber_strength = {strength}: must be > 0 (or auto) when waves.absorber_length "
+                          f"= {length} (or set absorber_length: 0 to disable the absorber)")
     for packing in packings_of(config):
         check_packing(packing)
-        length = float(initial_configuration(packing)["box"][0])  # the final box is within a few %
-        if block["absorber_length"] > 0 and block["absorber_length"] > 0.5 * length:
+        channel = float(initial_configuration(packing)["box"][0])  # the final box is within a few %
+        if length != AUTO and length > ABSORBER_MAX_FRACTION * channel:
             raise ConfigError(
-                f"waves.absorber_length = {block['absorber_length']} d is more than half the channel "
-                f"(about {length:.3g} d long for packing {packing.run_id}). Allowed: absorber_length <= "
-                f"{0.5 * length:.3g} (or more grains)")
-        if block["absorber_length"] > 0 and block["absorber_strength"] <= 0:
-            raise ConfigError("waves.absorber_strength must be > 0 when waves.absorber_length > 0 "
-                              "(or set absorber_length: 0 to disable the absorber)")
+                f"waves.absorber_length = {length} d is more than half the channel "
+                f"(about {channel:.3g} d long for packing {packing.run_id}). Allowed: absorber_length <= "
+                f"{ABSORBER_MAX_FRACTION * channel:.3g}, or auto (or more grains)")
     check_reused_packings(config)
     for omega_hat in config["sweep"]["omega_hat"]:
         period = 2 * math.pi / float(omega_hat)
@@ -329,6 +352,12 @@ class PackingBounds:
         Largest diameter.
     n_species : int
         S, the number of bulk types (walls are S+1..2S and 2S+1..3S).
+    c_longitudinal : float
+        The packing's quasi-static longitudinal speed c_L between its walls
+        (:func:`analysis.elastic.longitudinal_modulus`, the ``c_L_hat`` of the results): the speed of
+        the plane-wave estimate that sizes an ``auto`` absorber.
+    mean_mass : float
+        Mean mass m̄ of the bulk grains (m_small): the absorber's ``fix viscous`` η is a damping rate η/m̄.
     """
 
     mu_max: float
@@ -342,6 +371,8 @@ class PackingBounds:
     x_right: float
     d_max: float
     n_species: int
+    c_longitudinal: float
+    mean_mass: float
 
     @property
     def length(self) -> float:
@@ -376,14 +407,71 @@ def packing_bounds(packing: PackingResult) -> PackingBounds:
     density = float(mass.sum()) / volume
     c_aff = math.sqrt(modulus / density)
     n_species = PackingRun(**{k: v for k, v in packing.parameters.items() if k != "run_id"}).n_species_types
+    # one static sparse solve (0.02 s for 3000 discs), as the result's c_L_hat
+    c_l = longitudinal_modulus(LinearSystem.from_packing(packing), wall_skip=WALL_SKIP).c_longitudinal
     return PackingBounds(mu_max=mu_max, stiffness_scale=scale, branch_max=float(branch.max()),
                          c_max=scale * float(branch.max()), c_affine=c_aff, c_low=C_LOW_FRACTION * c_aff,
                          mean_overlap=float(overlap.mean()), x_left=float(x[walls == -1].max()),
-                         x_right=float(x[walls == 1].min()), d_max=float(diam.max()), n_species=n_species)
+                         x_right=float(x[walls == 1].min()), d_max=float(diam.max()), n_species=n_species,
+                         c_longitudinal=float(c_l), mean_mass=float(mass[walls == 0].mean()))
+
+
+def is_resolved(run: WavesRun) -> bool:
+    """True when no drive or absorber value of ``run`` is still ``auto``."""
+    return AUTO not in (run.amplitude, run.absorber_length, run.absorber_strength, run.absorber_slabs)
+
+
+def absorber_design(run: WavesRun, bounds: PackingBounds) -> AbsorberDesign | None:
+    """The graded layer of ``run`` on its packing (:func:`analysis.absorber.design_absorber`); None
+    without a layer (``absorber_length: 0``).
+
+    ``auto`` values are designed at the run's ω̂, γ̂ from the packing's c_L and mean mass; numbers
+    are kept (a fixed length with an ``auto`` strength gets the strength best for that length).
+    An ``auto`` length is at most ``ABSORBER_MAX_FRACTION`` of the channel and leaves
+    ``MIN_FIT_LENGTH`` beyond the wall layer; where two wavelengths do not fit it is that long
+    (``limited_by: channel``), its designed reflection is then larger, and the run's measured
+    reflection (``absorber_reflection``) says whether the fit can be trusted.
+    """
+    if run.absorber_length != AUTO and run.absorber_length <= 0:
+        return None
+    room = min(ABSORBER_MAX_FRACTION * bounds.length,
+               bounds.length - MIN_FIT_LENGTH - WALL_SKIP * bounds.d_max - 2.0 * bounds.d_max)
+    if room <= 0:
+        raise ConfigError(f"waves.absorber_length = {run.absorber_length}: packing {run.packing_id} "
+                          f"({bounds.length:.4g} d between the walls) leaves no room for an absorber and a "
+                          f"{MIN_FIT_LENGTH:g} d fit. Allowed: more grains, or absorber_length: 0 (engine lammps)")
+    return design_absorber(run.omega_hat, run.gamma_hat, bounds.c_longitudinal, bounds.mean_mass, room,
+                           length=None if run.absorber_length == AUTO else float(run.absorber_length),
+                           strength=None if run.absorber_strength == AUTO else float(run.absorber_strength),
+                           slabs=None if run.absorber_slabs == AUTO else int(run.absorber_slabs))
+
+
+def resolve_run(run: WavesRun, bounds: PackingBounds) -> WavesRun:
+    """``run`` with every ``auto`` value replaced by its value on this packing (numbers unchanged).
+
+    ``drive.amplitude: auto``: 2A = ``AUTO_AMPLITUDE_FRACTION`` × the mean contact overlap.
+    ``waves.absorber_*: auto``: :func:`absorber_design`.  The result is checked by
+    :func:`check_against_packing` (before any LAMMPS time) as an explicit run is.
+    """
+    if is_resolved(run):
+        return run
+    amplitude = (0.5 * AUTO_AMPLITUDE_FRACTION * bounds.mean_overlap if run.amplitude == AUTO
+                 else float(run.amplitude))
+    design = absorber_design(run, bounds)
+    if design is None:
+        layer = {"absorber_length": 0.0,
+                 "absorber_strength": 0.0 if run.absorber_strength == AUTO else float(run.absorber_strength),
+                 "absorber_slabs": 8 if run.absorber_slabs == AUTO else int(run.absorber_slabs)}
+    else:
+        layer = {"absorber_length": design.length, "absorber_strength": design.strength,
+                 "absorber_slabs": design.slabs}
+    return replace(run, amplitude=amplitude, **layer)
 
 
 def check_against_packing(run: WavesRun, bounds: PackingBounds) -> None:
-    """The checks that need the packing, run before LAMMPS starts (:class:`ConfigError`)."""
+    """The checks that need the packing, run before LAMMPS starts (:class:`ConfigError`); ``auto``
+    values are resolved first (:func:`resolve_run`)."""
+    run = resolve_run(run, bounds)
     strain = 2.0 * run.amplitude  # |u_i − u_j| ≤ 2A for any phase difference
     limit = AMPLITUDE_OVERLAP_FRACTION * bounds.mean_overlap
     if strain >= limit:
@@ -404,7 +492,11 @@ def check_against_packing(run: WavesRun, bounds: PackingBounds) -> None:
 # ----------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class WavesPlan:
-    """Derived schedule of one waves run (steps are LAMMPS timesteps; x from the driven face)."""
+    """Derived schedule of one waves run (steps are LAMMPS timesteps; x from the driven face).
+
+    ``run`` is the run with its ``auto`` values resolved on the packing (:func:`resolve_run`),
+    ``absorber`` the layer's design record (None without a layer).
+    """
 
     timestep: TimestepPlan
     n_periods: int
@@ -416,6 +508,8 @@ class WavesPlan:
     fit_length_target: float
     reflection_free_length: float
     bounds: PackingBounds
+    run: WavesRun
+    absorber: AbsorberDesign | None
 
     @property
     def duration(self) -> float:
@@ -433,7 +527,13 @@ class WavesPlan:
                "fit_length_target": self.fit_length_target,
                "reflection_free_length": self.reflection_free_length}
         out.update({f"packing_{k}": v for k, v in asdict(self.bounds).items()})
+        out.update(absorber_record(self.absorber))
         return out
+
+
+def absorber_record(design: AbsorberDesign | None) -> dict:
+    """The design of a run's layer as ``absorber_design_*`` plan entries (empty without a layer)."""
+    return {} if design is None else {f"absorber_design_{k}": v for k, v in design.as_dict().items()}
 
 
 def prestress_residual(omega_hat: float, gamma_hat: float, dt_hat: float, prestress_ratio: float) -> float:
@@ -505,6 +605,8 @@ def plan_waves_run(run: WavesRun, bounds: PackingBounds) -> WavesPlan:
     ramp, settling and lock-in, and is recorded from step 0 (:mod:`analysis.spectral` needs the
     record from rest).
     """
+    design = absorber_design(run, bounds)
+    run = resolve_run(run, bounds)
     check_against_packing(run, bounds)
     tplan = _packing_timestep(run, bounds)
     period = 2.0 * math.pi / run.omega_hat
@@ -554,11 +656,13 @@ def plan_waves_run(run: WavesRun, bounds: PackingBounds) -> WavesPlan:
     thermo_every = max(tplan.sample_every, (n_steps // 20) // tplan.sample_every * tplan.sample_every)
     return WavesPlan(timestep=tplan, n_periods=n_periods, n_steps=n_steps, sample_start=sample_start,
                      thermo_every=thermo_every, lockin_start=lockin_start, settle_time=settle, fit_length_target=fit_target,
-                     reflection_free_length=reflection_free, bounds=bounds)
+                     reflection_free_length=reflection_free, bounds=bounds, run=run, absorber=design)
 
 
 def deck_variables(run: WavesRun, plan: WavesPlan) -> dict:
-    """The value of every ``index`` variable of ``lammps_inputs/waves.lmp`` for this run."""
+    """The value of every ``index`` variable of ``lammps_inputs/waves.lmp`` for this run (its
+    ``auto`` values as resolved in ``plan``)."""
+    run = plan.run
     return {
         "dimension": run.dimension,
         "n_species": plan.bounds.n_species,
@@ -590,6 +694,9 @@ def absorber_damping(run: WavesRun, x0: np.ndarray, walls: np.ndarray) -> np.nda
     γ_s = ``absorber_strength`` ((s − ½)/n)²; every other grain 0.  The linear engine applies it as
     the per-grain ``eta`` of :func:`analysis.linear_response.driven_response`.
     """
+    if not is_resolved(run):
+        raise ValueError(f"run {run.run_id}: absorber values still 'auto'; resolve them on the packing first "
+                         "(grainsound.waves.plan.resolve_run)")
     x0 = np.asarray(x0, dtype=float)
     walls = np.asarray(walls)
     eta = np.zeros(len(x0))
@@ -599,7 +706,7 @@ def absorber_damping(run: WavesRun, x0: np.ndarray, walls: np.ndarray) -> np.nda
     start, width = x_right - run.absorber_length, run.absorber_length / run.absorber_slabs
     slab = np.floor((x0 - start) / width).astype(int)  # 0-based slab index
     inside = (walls == 0) & (x0 >= start) & (slab < run.absorber_slabs)
-    eta[inside] = run.absorber_strength * ((slab[inside] + 0.5) / run.absorber_slabs) ** 2
+    eta[inside] = slab_damping(run.absorber_strength, run.absorber_slabs)[slab[inside]]
     return eta
 
 

@@ -81,13 +81,17 @@ properties:
         description: continuous sine with a smooth ramp (eq. 3.12) or Gaussian pulse (eq. 3.13).
         default: continuous
       amplitude:
-        type: number
+        type: [number, string]
         description: >
-          Drive amplitude A in grain diameters. Must stay well below the overlap so no contact opens
-          (checked against the strain amplitude |q̂|A/a at the driven contact).
+          Drive amplitude A in grain diameters, or `auto`. Must stay well below the overlap so no contact
+          opens (chain: checked against the strain amplitude |q̂|A/a at the driven contact; waves: 2A below
+          10 % of the packing's mean overlap, checked when the packing exists, before LAMMPS). `auto`:
+          chain 1.0e-4; waves 2A = 1e-3 of the packing's mean contact overlap (a hundredth of the limit),
+          resolved per packing when it exists (grainsound/waves/plan.py resolve_run), for both engines.
         exclusiveMinimum: 0
         maximum: 0.01
-        default: 1.0e-4
+        pattern: "^auto$"
+        default: auto
       ramp_periods:
         type: integer
         description: Continuous drive, length of the sin² start-up ramp in drive periods (0 = abrupt start).
@@ -255,27 +259,37 @@ properties:
     default: {}
     properties:
       absorber_length:
-        type: number
+        type: [number, string]
         description: >
           Length (d_small) of the graded viscous absorbing layer of bulk grains in front of the right
-          wall; 0 disables it (then the run is cut short so the wall's reflection cannot reach the fit window).
+          wall, or `auto` (the default): designed per run from its frequency (analysis/absorber.py,
+          docs/waves.md "The absorber"): two wavelengths of the plane-wave estimate with the packing's
+          c_L, or shorter where the wave has decayed (its round trip alone reaches 1e-3), at most half
+          the channel. 0 disables it (LAMMPS only: the run is then cut short so the wall's reflection
+          cannot reach the fit window; the linear engine refuses 0).
         minimum: 0.0
         maximum: 10000.0
-        default: 0.0
+        pattern: "^auto$"
+        default: auto
       absorber_strength:
-        type: number
+        type: [number, string]
         description: >
           Largest fix viscous coefficient γ_abs of the layer (units √(κ m_small)), reached at the wall;
-          slab i of n has γ_abs ((i - 1/2)/n)².
-        minimum: 0.0
+          slab i of n has γ_abs ((i - 1/2)/n)². `auto` (the default): the value that minimises the
+          layer's exact reflection over a ±25 % band of wave speeds (analysis/absorber.py).
+        exclusiveMinimum: 0.0
         maximum: 100.0
-        default: 1.0
+        pattern: "^auto$"
+        default: auto
       absorber_slabs:
-        type: integer
-        description: Slabs of the absorber's quadratic ramp.
+        type: [integer, string]
+        description: >
+          Slabs of the absorber's quadratic ramp, or `auto` (the default): 8 per wavelength, half a
+          grain wide where that would be comparable to a grain, 8 to 200.
         minimum: 1
         maximum: 200
-        default: 8
+        pattern: "^auto$"
+        default: auto
       slab_width:
         type: number
         description: >
