@@ -63,7 +63,7 @@ from analysis.waves import WavesFit
 
 __all__ = ["ABSORBER_WAVELENGTHS", "DESIGN_REFLECTION", "MAX_REFLECTION", "SLABS_PER_WAVELENGTH", "MIN_SLABS",
            "MAX_SLABS", "FINE_SLAB_BELOW", "FINE_SLAB_WIDTH", "SPEED_BAND", "slab_damping", "staircase_reflection", "AbsorberDesign", "design_absorber",
-           "REFERENCE_COPIES", "ReflectionEstimate", "reflection_against_reference", "smooth_layer_damping",
+           "REFERENCE_COPIES", "REFERENCE_SLABS", "ReflectionEstimate", "reflection_against_reference", "smooth_layer_damping",
            "absorber_reflection", "with_reflection"]
 
 #: The designed layer is at least this many wavelengths long (unless the wave has decayed before).
@@ -77,9 +77,10 @@ DESIGN_REFLECTION = 1.0e-3
 MAX_REFLECTION = 1.0e-2
 #: Slabs of the staircase per wavelength (its first step reflects ∝ 1/n²).
 SLABS_PER_WAVELENGTH = 8.0
-#: Fewest and most slabs of a designed layer (8: the deck's former fixed count; 200: the schema's limit).
+#: Fewest and most slabs of a designed layer (8: the deck's former fixed count; 24: each slab is a
+#: LAMMPS group, and a deck may hold 32 groups, 5 of them taken by all, the walls and the bulk).
 MIN_SLABS = 8
-MAX_SLABS = 200
+MAX_SLABS = 24
 #: Slabs narrower than this (d_small) become ``FINE_SLAB_WIDTH`` wide (see :func:`design_absorber`).
 FINE_SLAB_BELOW = 2.0
 FINE_SLAB_WIDTH = 0.5
@@ -240,6 +241,8 @@ def design_absorber(omega_hat: float, gamma_hat: float, c_hat: float, mean_mass:
 
 #: Length of the reference channel in copies of the packing (:func:`absorber_reflection`).
 REFERENCE_COPIES = 3
+#: Staircase the reference layer's strength is designed for (per grain it is smooth: finer still).
+REFERENCE_SLABS = 200
 #: Fewest slabs in the window of :func:`reflection_against_reference`.
 MIN_REFLECTION_SLABS = 4
 
@@ -259,7 +262,10 @@ class ReflectionEstimate:
     n_slabs : int
         Slabs compared.
     reference_reflection : float
-        The reference layer's own |R| by :func:`staircase_reflection` (the estimate's floor).
+        The reference layer's own |R| by :func:`staircase_reflection`.
+    layer_reflection : float
+        The run's layer's exact |R| in the effective medium (:func:`staircase_reflection` at the
+        wave's q): its coherent reflection, without the disorder (see :func:`absorber_reflection`).
     """
 
     reflection: float
@@ -268,13 +274,15 @@ class ReflectionEstimate:
     window_max: float
     n_slabs: int
     reference_reflection: float = math.nan
+    layer_reflection: float = math.nan
 
     def as_record(self) -> dict:
         """The ``absorber_reflection*`` entries of a run's fit."""
         return {"absorber_reflection": self.reflection, "absorber_reflection_status": self.status,
                 "absorber_reflection_x_min": self.window_min, "absorber_reflection_x_max": self.window_max,
                 "absorber_reflection_slabs": self.n_slabs,
-                "absorber_reflection_floor": self.reference_reflection}
+                "absorber_reflection_reference": self.reference_reflection,
+                "absorber_reflection_layer": self.layer_reflection}
 
 
 def reflection_against_reference(z: np.ndarray, z_reference: np.ndarray, x0: np.ndarray, usable: np.ndarray,
@@ -284,9 +292,10 @@ def reflection_against_reference(z: np.ndarray, z_reference: np.ndarray, x0: np.
 
     The grains in front of the layer are the same in both solves, so the disorder's own
     back-scattering cancels in δZ = Z − Z_ref, which is the wave the layer sends back (less the
-    reference's, first order): per slab of the last wavelength 2π/Re q before the entrance, the
-    cross-section means δZ̄ and Z̄_ref; least squares δZ̄ = B e^{−iq(x − x_e)} and
-    Z̄_ref = A e^{iq(x − x_e)} (q given), R = |B/A|.
+    reference's, first order) plus its re-reflection off the driven wall (a forward wave): per slab
+    of the last wavelength 2π/Re q before the entrance, the cross-section means δZ̄ and Z̄_ref; least
+    squares δZ̄ = C e^{iq(x − x_e)} + B e^{−iq(x − x_e)} and Z̄_ref = A_ref e^{iq(x − x_e)} (q given),
+    R = |B/(A_ref + C)|, the run's backward over its forward wave at the entrance.
 
     Parameters
     ----------
@@ -325,8 +334,10 @@ def reflection_against_reference(z: np.ndarray, z_reference: np.ndarray, x0: np.
                                   lo, x_entrance, len(xs))
     xr = np.asarray(xs) - x_entrance
     forward, backward = np.exp(1j * q * xr), np.exp(-1j * q * xr)
-    a = np.vdot(forward, np.asarray(zr)) / np.vdot(forward, forward)
-    b = np.vdot(backward, np.asarray(dz)) / np.vdot(backward, backward)
+    a_ref = np.vdot(forward, np.asarray(zr)) / np.vdot(forward, forward)
+    # δZ also has a forward part: the driven wall sends what the layer reflects back again
+    (c, b), *_ = np.linalg.lstsq(np.column_stack([forward, backward]), np.asarray(dz), rcond=None)
+    a = a_ref + c
     if a == 0:
         return ReflectionEstimate(math.nan, "no wave reaches the layer", lo, x_entrance, len(xs))
     return ReflectionEstimate(float(abs(b / a)), "ok", lo, x_entrance, len(xs))
@@ -385,7 +396,8 @@ def absorber_reflection(packing, omega_hat: float, gamma_hat: float, eta: np.nda
     x_long = long.positions[:, 0]
     far_wall = float(x_long[long.walls == 1].min())
     length = far_wall - x_entrance
-    design = design_absorber(omega_hat, gamma_hat, c_hat, mean_mass, length, length=length, slabs=MAX_SLABS)
+    # the reference layer is smooth grain by grain; its strength is the one best for a fine staircase
+    design = design_absorber(omega_hat, gamma_hat, c_hat, mean_mass, length, length=length, slabs=REFERENCE_SLABS)
     eta_ref = smooth_layer_damping(x_long, long.walls == 0, x_entrance, length, design.strength)
     z_ref = driven_response(long, omega_hat, gamma_hat, eta=eta_ref).x_amplitude[:system.n_grains]
     x0 = system.positions[:, 0]
@@ -395,11 +407,19 @@ def absorber_reflection(packing, omega_hat: float, gamma_hat: float, eta: np.nda
 
 
 def with_reflection(fit: WavesFit, estimate: ReflectionEstimate) -> WavesFit:
-    """``fit`` with the layer's reflection recorded and, above :data:`MAX_REFLECTION`, not reliable
-    (the reason says so)."""
+    """``fit`` with the layer's reflection recorded and, when the layer's own (coherent) reflection
+    ``layer_reflection`` exceeds :data:`MAX_REFLECTION`, not reliable (the reason says so).
+
+    The flag is on the layer's exact effective-medium reflection, not on ``reflection``: in a
+    disordered channel the latter also holds the back-scattering of the disorder beyond the
+    entrance that a longer channel would add (random in phase from packing to packing; 3–9 % at
+    ω̂ ≤ 0.2 on a 430 d, 7 d wide channel, docs/waves.md 'The absorber'), which no layer can remove
+    and the window's own disorder produces alike.
+    """
     reliable, reason = fit.reliable, fit.reason
-    if estimate.reflection > MAX_REFLECTION:
-        note = (f"absorber reflection R = {estimate.reflection:.2g} > {MAX_REFLECTION:g} (a backward wave in the "
-                "window: lengthen waves.absorber_length or leave it auto)")
+    if estimate.layer_reflection > MAX_REFLECTION:
+        note = (f"absorber reflection R = {estimate.layer_reflection:.2g} > {MAX_REFLECTION:g} (the layer's own, "
+                f"effective medium; measured {estimate.reflection:.2g}): lengthen waves.absorber_length or leave "
+                "it auto")
         reliable, reason = False, note if fit.reliable else f"{fit.reason}; {note}"
     return WavesFit(fit.fit, reliable, reason, fit.window_limits, fit.grains, estimate.as_record())

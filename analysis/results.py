@@ -606,7 +606,7 @@ WAVES_SCHEMA = "grainsound.waves/1"
 WAVES_COLUMNS = [
     "run_id", "system", "dimension", "engine", "network", "mode", "omega_hat", "gamma_hat", "omega_gamma", "pressure",
     "pressure_measured", "seed", "packing_id", "packing_h5", "n_grains", "amplitude", "absorber_length",
-    "absorber_reflection", "k_hat", "k_hat_err", "alpha_hat", "alpha_hat_err", "c_hat", "c_hat_err", "c_L_hat", "fit_x_min", "fit_x_max",
+    "absorber_reflection", "absorber_reflection_layer", "k_hat", "k_hat_err", "alpha_hat", "alpha_hat_err", "c_hat", "c_hat_err", "c_L_hat", "fit_x_min", "fit_x_max",
     "n_fit", "n_slabs", "k_residual", "alpha_residual", "reliable", "reliability", "dt_hat", "integrator_error",
     "duration", "finite_ok", "contacts_changed", "contacts_changed_backbone", "contacts_closed_backbone",
     "contacts_ok", "power_in", "energy_residual", "energy_ok", "valid", "grainsound_version", "git_commit", "lammps_version",
@@ -618,7 +618,7 @@ WAVES_TIMING_COLUMNS = ["run_id", "omega_hat", "gamma_hat", "pressure", "seed", 
 
 #: Fitted values that are NaN for a run that is not finite.
 WAVES_FITTED = ["k_hat", "k_hat_err", "alpha_hat", "alpha_hat_err", "c_hat", "c_hat_err", "k_residual",
-                "alpha_residual", "absorber_reflection"]
+                "alpha_residual", "absorber_reflection", "absorber_reflection_layer"]
 
 
 #: A waves run file (its groups: above).
@@ -696,8 +696,10 @@ def waves_row(result: WavesResult) -> dict:
         "pressure_measured": pk.get("pressure", math.nan), "seed": p["seed"], "packing_id": p["packing_id"],
         "packing_h5": pk.get("packing_h5", ""), "n_grains": pk.get("n_grains", -1), "amplitude": p["amplitude"],
         "absorber_length": p["absorber_length"], "c_L_hat": pk.get("c_L_hat", math.nan),
-        # measured in front of the layer (analysis.absorber); NaN without a layer and in older files
+        # measured against a reference solve, and the layer's own (analysis.absorber); NaN without a
+        # layer and in older files
         "absorber_reflection": f.get("absorber_reflection", math.nan),
+        "absorber_reflection_layer": f.get("absorber_reflection_layer", math.nan),
         **{key: f.get(key, math.nan) for key in ("k_hat", "k_hat_err", "alpha_hat", "alpha_hat_err", "c_hat",
                                                   "c_hat_err", "fit_x_min", "fit_x_max", "k_residual",
                                                   "alpha_residual")},

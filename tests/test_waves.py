@@ -94,8 +94,22 @@ def test_config_checks_name_the_key():
         validate_config({**base, "waves": {"absorber_length": 5.0, "absorber_strength": 0.0}})
     with pytest.raises(ConfigError, match="engine"):
         validate_config({**base, "engine": "spectral"})  # lammps or linear only
+    # the defaults work for both engines: an auto absorber and an auto amplitude, resolved on the packing
+    for engine in ("linear", "lammps"):
+        defaults = validate_config({**base, "engine": engine})
+        assert defaults["waves"]["absorber_length"] == "auto" and defaults["drive"]["amplitude"] == "auto"
+    # an explicit closed cavity is still refused for the linear engine, naming the key
     with pytest.raises(ConfigError, match="engine = 'linear' with waves.absorber_length = 0"):
-        validate_config({**base, "engine": "linear"})  # a closed cavity is not the outgoing wave
+        validate_config({**base, "engine": "linear", "waves": {"absorber_length": 0.0}})
+    for bad, key in (({"waves": {"absorber_length": "automatic"}}, "waves.absorber_length"),
+                     ({"waves": {"absorber_length": -1.0}}, "waves.absorber_length"),
+                     ({"waves": {"absorber_strength": -1.0}}, "waves.absorber_strength"),
+                     ({"waves": {"absorber_slabs": 0}}, "waves.absorber_slabs"),
+                     ({"drive": {"amplitude": 0.5}}, "drive.amplitude"),
+                     ({"drive": {"amplitude": "big"}}, "drive.amplitude"),
+                     ({"waves": {"absorber_length": 1e4}}, "waves.absorber_length = 10000.0 d is more than half")):
+        with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+            validate_config({**base, **bad})
     with_layer = {**base, "engine": "linear", "waves": {"absorber_length": 5.0, "absorber_strength": 1.0}}
     assert validate_config(with_layer)["engine"] == "linear"
 

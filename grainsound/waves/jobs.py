@@ -10,7 +10,7 @@ folder, under :mod:`analysis.layout`'s file names).
 from __future__ import annotations
 
 import json
-from dataclasses import asdict
+from dataclasses import asdict, replace
 import logging
 import os
 import tempfile
@@ -239,8 +239,10 @@ def _with_absorber_reflection(fit, run: dict, plan: dict, packing, eta: np.ndarr
                                    c_hat=plan["packing_c_longitudinal"], mean_mass=plan["packing_mean_mass"],
                                    x_min=plan["packing_x_left"] + WALL_SKIP * plan["packing_d_max"],
                                    slab_width=float(run["slab_width"]), z=z, network=run.get("network", "contacts"))
-    log.info("run %s: absorber reflection %.3g (%s; reference floor %.2g)", run["run_id"], estimate.reflection,
-             estimate.status, estimate.reference_reflection)
+    estimate = replace(estimate, layer_reflection=float(plan["absorber_design_reflection"]))
+    log.info("run %s: absorber reflection %.3g measured (%s), %.3g the layer's own; reference layer %.2g",
+             run["run_id"], estimate.reflection, estimate.status, estimate.layer_reflection,
+             estimate.reference_reflection)
     return with_reflection(fit, estimate)
 
 

@@ -285,9 +285,10 @@ properties:
         type: [integer, string]
         description: >
           Slabs of the absorber's quadratic ramp, or `auto` (the default): 8 per wavelength, half a
-          grain wide where that would be comparable to a grain, 8 to 200.
+          grain wide where that would be comparable to a grain, 8 to 24 (each slab is one LAMMPS group;
+          a deck holds at most 32).
         minimum: 1
-        maximum: 200
+        maximum: 24
         pattern: "^auto$"
         default: auto
       slab_width:
