@@ -25,7 +25,7 @@ from analysis.linear_response import LinearSystem, driven_response
 from analysis.results import load_packing, load_waves_run
 from analysis.waves import fit_field, fit_slabs
 from grainsound.common.config import validate_config
-from grainsound.waves.plan import WALL_SKIP, absorber_damping, expand, packing_bounds
+from grainsound.waves.plan import WALL_SKIP, absorber_damping, expand, packing_bounds, resolve_run
 from grainsound.waves.jobs import run_point
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -73,6 +73,7 @@ def main() -> None:
                                               folder / "packing.data"))
         wall = float(result.run.get("wall_seconds", time.perf_counter() - start))
         packing = load_packing(folder / "packing.h5")
+        run = resolve_run(run, packing_bounds(packing))  # the auto values as the run resolved them
         lin = _linear_fit(run, packing).fit
         disc_field = _linear_fit(run, packing, dt_hat=result.plan["dt_hat"])
         disc = disc_field.fit
