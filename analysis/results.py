@@ -738,7 +738,8 @@ def waves_timing_row(result: WavesResult) -> dict:
 WAVES_BY_PRESSURE_COLUMNS = [
     "dimension", "engine", "pressure", "omega_hat", "gamma_hat", "omega_gamma", "n_seeds", "n_reliable", "reliable",
     "k_hat", "k_hat_std", "alpha_hat", "alpha_hat_std", "c_hat", "c_hat_std", "c_L_hat", "c_L_hat_std",
-    "c_over_cL", "c_over_cL_std", "k_hat_err_mean", "alpha_hat_err_mean", "seeds_unreliable",
+    "c_over_cL", "c_over_cL_std", "k_hat_err_mean", "alpha_hat_err_mean", "absorber_reflection_max",
+    "absorber_reflection_layer_max", "seeds_unreliable",
 ]
 
 
@@ -751,7 +752,9 @@ def waves_by_pressure(summary) -> "pd.DataFrame":
     ``reliable`` only if every seed is: a mean over the seeds that happened to fit would be biased
     towards the easy packings, so a partly reliable point is flagged as a whole (and drawn
     as flagged).  ``c_over_cL`` is the mean of the per-seed ĉ/c_L (each seed's own packing's c_L);
-    ``k_hat_err_mean``, ``alpha_hat_err_mean`` the mean per-seed fit errors, to compare with the std.
+    ``k_hat_err_mean``, ``alpha_hat_err_mean`` the mean per-seed fit errors, to compare with the std;
+    ``absorber_reflection_max``, ``absorber_reflection_layer_max`` the largest over every seed (NaN
+    for summaries written before the columns existed).
     """
     import pandas as pd
 
@@ -771,6 +774,9 @@ def waves_by_pressure(summary) -> "pd.DataFrame":
             row[f"{col}_std"] = float(values.std(ddof=1)) if len(values) > 1 else math.nan
         row["k_hat_err_mean"] = float(good["k_hat_err"].mean()) if len(good) else math.nan
         row["alpha_hat_err_mean"] = float(good["alpha_hat_err"].mean()) if len(good) else math.nan
+        for col in ("absorber_reflection", "absorber_reflection_layer"):
+            values = group[col].to_numpy(float) if col in group else np.full(1, math.nan)
+            row[f"{col}_max"] = float(np.nanmax(values)) if np.isfinite(values).any() else math.nan
         rows.append(row)
     out = pd.DataFrame(rows, columns=WAVES_BY_PRESSURE_COLUMNS)
     return out.sort_values(["dimension", "engine", "pressure", "gamma_hat", "omega_hat"],
