@@ -5,6 +5,7 @@ small packing through both engines (docs/waves.md, 'The absorber')."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -21,8 +22,7 @@ from grainsound.common.specs import ConfigError
 from grainsound.packing.jobs import run_packing_job
 from grainsound.packing.spec import PackingRun
 from grainsound.waves.jobs import render_run, run_point, solve_linear_run
-from grainsound.waves.plan import (AUTO_AMPLITUDE_FRACTION, absorber_damping, expand, packing_bounds, plan_waves_run,
-                                   resolve_run)
+from grainsound.waves.plan import AUTO_AMPLITUDE_FRACTION, absorber_damping, expand, packing_bounds, resolve_run
 
 SPACING = 0.9  # the chain's a = 1 − δ0 with δ0 = 0.1 (chain_system's default)
 
@@ -207,7 +207,6 @@ def test_explicit_bad_values_are_refused_before_any_solve(demo_packing, tmp_path
     window are refused when the packing exists, naming the key, before LAMMPS or the solve."""
     spec, folder = demo_packing
     run = _default_runs(spec, "lammps")
-    from dataclasses import replace
     with pytest.raises(ConfigError, match="drive.amplitude"):
         render_run(replace(run, amplitude=5e-3).as_dict(), TEMPLATES / "waves.lmp", folder / "packing.h5",
                    tmp_path / "in.lmp", tmp_path / "params.json")
@@ -218,7 +217,6 @@ def test_explicit_bad_values_are_refused_before_any_solve(demo_packing, tmp_path
 
 
 def _staircase_eta(run, x0, walls, length, strength, slabs):
-    from dataclasses import replace
     return absorber_damping(replace(run, amplitude=1e-6, absorber_length=length, absorber_strength=strength,
                                     absorber_slabs=slabs), x0, walls)
 
