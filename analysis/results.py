@@ -612,7 +612,7 @@ WAVES_SCHEMA = "grainsound.waves/1"
 WAVES_COLUMNS = [
     "run_id", "system", "dimension", "engine", "network", "mode", "omega_hat", "gamma_hat", "omega_gamma", "pressure",
     "pressure_measured", "seed", "packing_id", "packing_h5", "n_grains", "amplitude", "absorber_length",
-    "k_hat", "k_hat_err", "alpha_hat", "alpha_hat_err", "c_hat", "c_hat_err", "c_L_hat", "fit_x_min", "fit_x_max",
+    "absorber_reflection", "absorber_reflection_layer", "k_hat", "k_hat_err", "alpha_hat", "alpha_hat_err", "c_hat", "c_hat_err", "c_L_hat", "fit_x_min", "fit_x_max",
     "n_fit", "n_slabs", "k_residual", "alpha_residual", "reliable", "reliability", "dt_hat", "integrator_error",
     "duration", "finite_ok", "contacts_changed", "contacts_changed_backbone", "contacts_closed_backbone",
     "contacts_ok", "power_in", "energy_residual", "energy_ok", "valid", "grainsound_version", "git_commit", "lammps_version",
@@ -624,7 +624,7 @@ WAVES_TIMING_COLUMNS = ["run_id", "omega_hat", "gamma_hat", "pressure", "seed", 
 
 #: Fitted values that are NaN for a run that is not finite.
 WAVES_FITTED = ["k_hat", "k_hat_err", "alpha_hat", "alpha_hat_err", "c_hat", "c_hat_err", "k_residual",
-                "alpha_residual"]
+                "alpha_residual", "absorber_reflection", "absorber_reflection_layer"]
 
 
 #: A waves run file (its groups: above).
@@ -702,6 +702,10 @@ def waves_row(result: WavesResult) -> dict:
         "pressure_measured": pk.get("pressure", math.nan), "seed": p["seed"], "packing_id": p["packing_id"],
         "packing_h5": pk.get("packing_h5", ""), "n_grains": pk.get("n_grains", -1), "amplitude": p["amplitude"],
         "absorber_length": p["absorber_length"], "c_L_hat": pk.get("c_L_hat", math.nan),
+        # measured against a reference solve, and the layer's own (analysis.absorber); NaN without a
+        # layer and in older files
+        "absorber_reflection": f.get("absorber_reflection", math.nan),
+        "absorber_reflection_layer": f.get("absorber_reflection_layer", math.nan),
         **{key: f.get(key, math.nan) for key in ("k_hat", "k_hat_err", "alpha_hat", "alpha_hat_err", "c_hat",
                                                   "c_hat_err", "fit_x_min", "fit_x_max", "k_residual",
                                                   "alpha_residual")},
@@ -740,7 +744,8 @@ def waves_timing_row(result: WavesResult) -> dict:
 WAVES_BY_PRESSURE_COLUMNS = [
     "dimension", "engine", "pressure", "omega_hat", "gamma_hat", "omega_gamma", "n_seeds", "n_reliable", "reliable",
     "k_hat", "k_hat_std", "alpha_hat", "alpha_hat_std", "c_hat", "c_hat_std", "c_L_hat", "c_L_hat_std",
-    "c_over_cL", "c_over_cL_std", "k_hat_err_mean", "alpha_hat_err_mean", "seeds_unreliable",
+    "c_over_cL", "c_over_cL_std", "k_hat_err_mean", "alpha_hat_err_mean", "absorber_reflection_max",
+    "absorber_reflection_layer_max", "seeds_unreliable",
 ]
 
 
@@ -753,7 +758,9 @@ def waves_by_pressure(summary) -> "pd.DataFrame":
     ``reliable`` only if every seed is: a mean over the seeds that happened to fit would be biased
     towards the easy packings, so a partly reliable point is flagged as a whole (and drawn
     as flagged).  ``c_over_cL`` is the mean of the per-seed ĉ/c_L (each seed's own packing's c_L);
-    ``k_hat_err_mean``, ``alpha_hat_err_mean`` the mean per-seed fit errors, to compare with the std.
+    ``k_hat_err_mean``, ``alpha_hat_err_mean`` the mean per-seed fit errors, to compare with the std;
+    ``absorber_reflection_max``, ``absorber_reflection_layer_max`` the largest over every seed (NaN
+    for summaries written before the columns existed).
     """
     import pandas as pd
 
@@ -773,6 +780,9 @@ def waves_by_pressure(summary) -> "pd.DataFrame":
             row[f"{col}_std"] = float(values.std(ddof=1)) if len(values) > 1 else math.nan
         row["k_hat_err_mean"] = float(good["k_hat_err"].mean()) if len(good) else math.nan
         row["alpha_hat_err_mean"] = float(good["alpha_hat_err"].mean()) if len(good) else math.nan
+        for col in ("absorber_reflection", "absorber_reflection_layer"):
+            values = group[col].to_numpy(float) if col in group else np.full(1, math.nan)
+            row[f"{col}_max"] = float(np.nanmax(values)) if np.isfinite(values).any() else math.nan
         rows.append(row)
     out = pd.DataFrame(rows, columns=WAVES_BY_PRESSURE_COLUMNS)
     return out.sort_values(["dimension", "engine", "pressure", "gamma_hat", "omega_hat"],
