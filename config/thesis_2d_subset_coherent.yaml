@@ -1,7 +1,9 @@
-# config/thesis_2d_subset.yaml with coherent slabs (waves.slab_average), on the same packings
-# 3000 discs (channel ~300 d), W = 10, three pressures x three seeds, 8 frequencies x 3 dashpots,
-# engine: linear (the exact steady state; LAMMPS and its time-discrete form agree to 1e-4).
-#   snakemake --cores 2 --configfile config/thesis_2d_subset.yaml
+# The ensemble-coherent 2D campaign at 3000 discs (channel ~300 d), W = 10: the thesis's pressures as
+# mapped from its rms overlaps (docs/packings.md: "P = 0.1" -> P̂ ≈ 0.066, "P = 0.01" -> P̂ ≈ 0.0058) plus
+# P̂ = 1e-3, twenty seeds each, 9 frequencies x 3 dashpots, coherent slabs, the linear engine (the exact
+# steady state; LAMMPS and its time-discrete form agree to 1e-4).  The ensemble average over seeds,
+# its jackknife errors and the reliability are in waves_coherent.csv (analysis.coherent, docs/waves.md).
+#   snakemake --cores 2 --configfile config/thesis_2d_subset_coherent.yaml
 name: thesis_2d_subset_coherent
 system: waves
 engine: linear
@@ -18,12 +20,12 @@ drive:
 timestep:
   tolerance: 1.0e-2
 waves:
-  absorber_length: 40.0
+  absorber_length: 100.0  # one wavelength at ω̂ = 0.05 (λ ≈ 80–105 d)
   absorber_strength: 1.0
   slab_width: 1.0
   slab_average: coherent  # the cross-section mean per slab (docs/waves.md)
 sweep:
-  pressure: [0.1, 0.01, 0.001]
-  seed: [1, 2, 3]
-  omega_hat: [0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.4, 2.0]
+  pressure: [0.066, 0.0058, 0.001]
+  seed: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20]
+  omega_hat: [0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.4, 2.0]
   gamma_hat: [0.1, 0.3, 1.0]
