@@ -13,8 +13,8 @@ not the typical decay of one realisation (docs/waves.md, "The ensemble-coherent 
   incoherent remainder of the n-seed mean and the typical log-amplitude ⟨ln|Z|⟩;
 * :func:`coherent_extent`: how far from the driven side the coherent intensity dominates that
   remainder (the fit window's end);
-* :func:`ensemble_fit`, :func:`jackknife_ensemble_fit`: the line fit of ⟨Z⟩
-  (:func:`analysis.waves.fit_slabs`, one point per slab) and its leave-one-seed-out errors;
+* :func:`ensemble_fit`, :func:`jackknife_ensemble_fit`, :func:`leave_one_out_fits`: the line fit of ⟨Z⟩
+  (:func:`analysis.waves.fit_slabs`, one point per slab), its leave-one-seed-out errors and replicates;
 * :func:`coherent_wave`: all of it for one (P̂, ω̂, γ̂): window, α̂, k̂, ĉ with jackknife errors (no
   floor), the typical decay rate and ξ̂, and the reliability of :func:`analysis.waves.reliability`;
 * :func:`extinction`: the γ̂ → 0 limit of the coherent α̂ per (P̂, ω̂), the extinction length ℓ̂;
@@ -36,9 +36,9 @@ from analysis.chain_fit import line_fit
 from analysis.waves import SlabFit, fit_slabs, reliability
 
 __all__ = ["SlabProfile", "slab_profile", "ensemble_profile", "coherent_extent", "ensemble_fit",
-           "jackknife_ensemble_fit", "jackknife", "CoherentWave", "coherent_wave", "extinction", "Realisation",
-           "coherent_table", "COHERENT_DOMINANCE", "COHERENT_POOL_SLABS", "MIN_JACKKNIFE_SEEDS", "WAVES_COHERENT_COLUMNS",
-           "WAVES_COHERENT_PROFILE_COLUMNS"]
+           "jackknife_ensemble_fit", "leave_one_out_fits", "jackknife", "CoherentWave", "coherent_wave",
+           "extinction", "Realisation", "coherent_table", "common_edges", "POINT_KEYS", "COHERENT_DOMINANCE",
+           "COHERENT_POOL_SLABS", "MIN_JACKKNIFE_SEEDS", "WAVES_COHERENT_COLUMNS", "WAVES_COHERENT_PROFILE_COLUMNS"]
 
 #: The window ends before the first slab from which the coherent intensity |⟨Z⟩|² of the next
 #: ``COHERENT_POOL_SLABS`` slabs falls below this multiple of their incoherent remainder of the
@@ -205,11 +205,22 @@ def jackknife_ensemble_fit(profiles: list[SlabProfile], omega_hat: float, slab_w
     fewer than :data:`MIN_JACKKNIFE_SEEDS` packings.
     """
     full = ensemble_fit(profiles, omega_hat, slab_width, n_slabs)
-    n = len(profiles)
-    if n < MIN_JACKKNIFE_SEEDS:
+    if len(profiles) < MIN_JACKKNIFE_SEEDS:
         return full, math.nan, math.nan
-    subs = [ensemble_fit(profiles[:i] + profiles[i + 1:], omega_hat, slab_width, n_slabs) for i in range(n)]
+    subs = leave_one_out_fits(profiles, omega_hat, slab_width, n_slabs)
     return full, jackknife([s.alpha_hat for s in subs]), jackknife([s.k_hat for s in subs])
+
+
+def leave_one_out_fits(profiles: list[SlabProfile], omega_hat: float, slab_width: float,
+                       n_slabs: int | None = None) -> list[SlabFit]:
+    """The :func:`ensemble_fit` of the packings without packing i, for each i, over the same first ``n_slabs``.
+
+    The jackknife's replicates: :func:`jackknife_ensemble_fit` takes the errors of α̂ and k̂ from them,
+    and a statistic of several points (``analysis.coherent_campaign``: the crossover of α̂(ω̂)) is
+    recomputed on replicate i of every point to get its own jackknife error.
+    """
+    return [ensemble_fit(profiles[:i] + profiles[i + 1:], omega_hat, slab_width, n_slabs)
+            for i in range(len(profiles))]
 
 
 def _typical_rate(profile: dict) -> float:
@@ -415,6 +426,17 @@ class Realisation:
     slab_width: float
 
 
+def common_edges(runs: list[Realisation]) -> np.ndarray:
+    """Slab edges of the runs' slab width from the largest ``x_start`` to the smallest ``x_end``.
+
+    The window every seed of a point shares (d_small from the driven face); fewer than two edges
+    when there is none.
+    """
+    width = runs[0].slab_width
+    start, end = max(r.x_start for r in runs), min(r.x_end for r in runs)
+    return start + width * np.arange(max(int(math.floor((end - start) / width + 1e-9)), 0) + 1)
+
+
 def coherent_table(realisations: list[Realisation]):
     """The ensemble-coherent wave of every point of a sweep: (waves_coherent table, profiles table).
 
@@ -432,11 +454,10 @@ def coherent_table(realisations: list[Realisation]):
     rows, profile_rows = [], []
     for point in sorted(groups):
         runs = sorted(groups[point], key=lambda r: r.seed)
-        width = runs[0].slab_width
-        start, end = max(r.x_start for r in runs), min(r.x_end for r in runs)
-        edges = start + width * np.arange(max(int(math.floor((end - start) / width + 1e-9)), 0) + 1)
+        edges = common_edges(runs)
         key = dict(zip(POINT_KEYS, point))
         if len(edges) < 2:
+            start, end = max(r.x_start for r in runs), min(r.x_end for r in runs)
             wave = CoherentWave(n_seeds=len(runs), reason=f"no common window ([{start:.4g}, {end:.4g}))")
         else:
             profiles = [slab_profile(r.x, r.amplitude, r.mask, edges) for r in runs]

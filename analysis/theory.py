@@ -29,6 +29,11 @@ __all__ = [
     "phase_speed_hat",
     "group_speed_hat_lattice",
     "crossover_omega_hat",
+    "CROSSOVER_SLOPE",
+    "attenuation_slope_continuum",
+    "attenuation_slope_lattice",
+    "slope_crossover_continuum",
+    "slope_crossover_lattice",
     "q_hat_lattice_verlet",
     "corrected_contact",
     "LATTICE_CUTOFF_OMEGA_HAT",
@@ -128,6 +133,90 @@ def crossover_omega_hat(gamma_hat):
     if np.any(g <= 0):
         raise ValueError("gamma_hat must be positive for a crossover to exist")
     return 1.0 / g
+
+
+#: The attenuation slope d ln α̂/d ln ω̂ that defines the crossover: halfway from the Kelvin–Voigt
+#: low-frequency law α̂ ∝ ω̂² (slope 2) to its high-frequency law α̂ ∝ ω̂^½ (slope ½).
+CROSSOVER_SLOPE = 1.25
+
+
+def attenuation_slope_continuum(omega_gamma):
+    """Local slope d ln α̂/d ln ω̂ at fixed γ̂ of the Kelvin–Voigt continuum q̂ = ω̂/√(1 − iω̂γ̂).
+
+    From eq. 2.4, α̂ = (ω̂²γ̂/√2) [(1 + x²)(1 + s)]^{−½} with x = ω̂γ̂ and s = √(1 + x²), so
+    α̂γ̂ is a function of x alone and
+
+        d ln α̂/d ln ω̂ = 2 − x²/(1 + x²) − ½ x²/(s(1 + s)) = ½ + 1/(2s) + 1/s²,
+
+    which falls monotonically from 2 (x → 0) to ½ (x → ∞): a pure function of ω̂γ̂ (and of ωτ for
+    any wave speed, since c only scales α̂).
+
+    Parameters
+    ----------
+    omega_gamma : array_like
+        x = ω̂γ̂ = ωγ/κ ≥ 0.
+    """
+    x = np.asarray(omega_gamma, dtype=float)
+    s = np.sqrt(1.0 + x * x)
+    return 0.5 + 0.5 / s + 1.0 / s ** 2
+
+
+def slope_crossover_continuum(target: float = CROSSOVER_SLOPE) -> float:
+    """The ω̂γ̂ at which the Kelvin–Voigt continuum's attenuation slope equals ``target``.
+
+    With u = 1/s, :func:`attenuation_slope_continuum` = ``target`` is u² + u/2 + ½ − target = 0, whose
+    positive root is u = (√(4·target − 7/4) − ½)/2, and ω̂γ̂ = √(1/u² − 1).  For the halfway slope
+    :data:`CROSSOVER_SLOPE` = 5/4: s = (1 + √13)/3 and ω̂γ̂* = √(5 + 2√13)/3 = 1.16481..., above the
+    ω̂γ̂ = 1 of :func:`crossover_omega_hat` (where the slope is 0.5 + 1/(2√2) + ½ = 1.354).
+
+    Parameters
+    ----------
+    target : float
+        A slope strictly between ½ and 2.
+    """
+    if not 0.5 < target < 2.0:
+        raise ValueError(f"the continuum's slope runs from 2 down to 1/2; no crossing at {target}")
+    u = (np.sqrt(4.0 * target - 1.75) - 0.5) / 2.0
+    return float(np.sqrt(1.0 / u ** 2 - 1.0))
+
+
+def attenuation_slope_lattice(omega_hat, gamma_hat):
+    """Local slope d ln α̂/d ln ω̂ at fixed γ̂ of the exact lattice (:func:`q_hat_lattice`).
+
+    With z = ω̂/(2√(1 − iω̂γ̂)) and q̂ = 2 arcsin z, d ln z/d ln ω̂ = 1 + iω̂γ̂/(2(1 − iω̂γ̂)), so
+    dq̂/d ln ω̂ = 2z/√(1 − z²) · d ln z/d ln ω̂ and the slope is Im(dq̂/d ln ω̂)/Im q̂ (γ̂ > 0: the
+    principal branches, as :func:`q_hat_lattice` takes them).
+    """
+    w, g = _as_arrays(omega_hat, gamma_hat)
+    if np.any(g <= 0):
+        raise ValueError("the lattice's attenuation slope needs γ̂ > 0")
+    damped = 1.0 - 1j * w * g
+    z = w / (2.0 * np.sqrt(damped))
+    dq = 2.0 * z / np.sqrt(1.0 - z * z) * (1.0 + 0.5j * w * g / damped)
+    return np.imag(dq) / np.imag(q_hat_lattice(w, g))
+
+
+def slope_crossover_lattice(gamma_hat: float, target: float = CROSSOVER_SLOPE,
+                            omega_range: tuple[float, float] = (1.0e-3, 1.0e3)) -> float:
+    """The first ω̂ (from below) at which the exact lattice's attenuation slope falls through ``target``.
+
+    At fixed γ̂ the slope (:func:`attenuation_slope_lattice`) starts at 2; for ω̂γ̂ ≳ 1 it falls as in
+    the continuum, but at weak damping it first rises (the band edge ω̂ = 2 steepens α̂) and falls
+    through ``target`` only above the band edge, where the decay is the lattice's evanescence, not
+    the dashpot's crossover.  Returned as ω̂ (multiply by γ̂ for ω̂γ̂*); NaN if the slope does not
+    cross in ``omega_range``.  A scan on a log grid (400 points per decade) brackets the first
+    downward crossing, Brent's method refines it to 1e-12 relative.
+    """
+    from scipy.optimize import brentq
+
+    grid = np.geomspace(omega_range[0], omega_range[1], int(400 * np.log10(omega_range[1] / omega_range[0])) + 1)
+    excess = attenuation_slope_lattice(grid, gamma_hat) - target
+    down = np.flatnonzero((excess[:-1] >= 0) & (excess[1:] < 0))
+    if not len(down):
+        return float("nan")
+    i = int(down[0])
+    return float(brentq(lambda w: float(attenuation_slope_lattice(w, gamma_hat)) - target, grid[i], grid[i + 1],
+                        xtol=1e-14, rtol=1e-12))
 
 
 def q_hat_lattice_verlet(omega_hat, gamma_hat, dt_hat, kappa_hat=1.0):
