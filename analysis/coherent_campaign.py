@@ -22,7 +22,7 @@ Units: κ = m_small = d_small = 1; x, ξ̂, ℓ̂ in d_small, α̂ and k̂ per d
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -59,6 +59,7 @@ class PointEnsemble:
     seeds: tuple
     edges: np.ndarray
     profiles: list[SlabProfile]
+    _full: object = field(default=None, repr=False, compare=False)
 
     @property
     def key(self) -> dict:
@@ -69,9 +70,12 @@ class PointEnsemble:
         return float(self.point[3])
 
     def wave(self, members: list[int] | None = None):
-        """:func:`analysis.coherent.coherent_wave` of all seeds, or of the seeds at indices ``members``."""
-        chosen = self.profiles if members is None else [self.profiles[i] for i in members]
-        return coherent_wave(chosen, self.edges, self.omega_hat)
+        """:func:`analysis.coherent.coherent_wave` of all seeds (computed once), or of the seeds at indices ``members``."""
+        if members is None:
+            if self._full is None:
+                self._full = coherent_wave(self.profiles, self.edges, self.omega_hat)
+            return self._full
+        return coherent_wave([self.profiles[i] for i in members], self.edges, self.omega_hat)
 
 
 def point_ensembles(realisations: list[Realisation]) -> list[PointEnsemble]:
@@ -151,7 +155,9 @@ def halves_agreement(ensembles: list[PointEnsemble], sigmas: float = AGREEMENT_S
         row.update({"window_a": wa.fit_x_max, "window_b": wb.fit_x_max, "reliable_a": wa.reliable,
                     "reliable_b": wb.reliable})
         rows.append(row)
-    return pd.DataFrame(rows)
+    columns = list(POINT_KEYS) + ["n_a", "n_b"] + [f"{q}_{part}" for q in ("alpha", "k") for part in (
+        "a", "a_err", "b", "b_err", "z", "compared", "agree")] + ["window_a", "window_b", "reliable_a", "reliable_b"]
+    return pd.DataFrame(rows, columns=columns)
 
 
 def agreement_fraction(halves, quantity: str = "alpha", subset=None) -> tuple[int, int, float]:
@@ -300,6 +306,10 @@ def reason_category(reason: str) -> str:
     reason = str(reason)
     if reason == "ok":
         return "reliable"
+    if "jackknife error needs" in reason:
+        return f"fewer than {MIN_JACKKNIFE_SEEDS} seeds"
+    if reason.startswith("no common window"):
+        return "no common window"
     if reason.startswith("coherent window"):
         return "coherent window under 3 slabs"
     if reason.startswith("only"):
@@ -410,7 +420,7 @@ def must_show(table, halves, crossover, target_reliable: int = 75) -> str:
                      f"{target_reliable} reliable points cannot be reached by seeds alone; the errors say "
                      f"{int(finite[-1]) if len(finite) else 0} seeds would make all {len(finite)} reliable "
                      f"(now {n_seeds}).\n")
-    expected = expected_agreement(int(halves["n_a"].min())) if len(halves) else math.nan
+    expected = expected_agreement(int(min(halves["n_a"].min(), halves["n_b"].min()))) if len(halves) else math.nan
     lines.append("## Honest errors: two disjoint halves of the seeds\n")
     lines.append("| quantity | points compared | agree within 2σ | fraction | expected (t, 2(n/2 − 1) dof) |")
     lines.append("|---|---|---|---|---|")

@@ -20,7 +20,8 @@ from analysis.theory import q_hat_continuum, q_hat_lattice  # noqa: E402
 
 __all__ = ["plot_dispersion", "plot_snapshots", "plot_profiles", "save_figure", "save_figure_files", "figure_provenance",
            "plot_waves_dispersion", "waves_dispersion_figure", "plot_waves_displacement", "plot_waves_amplitude",
-           "waves_field_figure", "plot_grain_motion", "waves_grain_motion_figure"]
+           "waves_field_figure", "plot_grain_motion", "waves_grain_motion_figure", "plot_coherent_attenuation",
+           "plot_coherent_speed", "plot_coherent_fraction", "coherent_campaign_figure"]
 
 
 def figure_provenance(png: str | Path) -> dict:
@@ -380,6 +381,149 @@ def waves_dispersion_figure(by_pressure, summary=None, title: str = "", axes=Non
     norm, cmap = _pressure_colours(by_pressure["pressure"])
     fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=list(axes), label=r"$\hat P$")
     fig.suptitle(title or "mean ± std over seeds; hollow grey: unreliable fits (flags, not data)", fontsize=10)
+    return fig
+
+
+# ---- the ensemble-coherent campaign (analysis.coherent, analysis.coherent_campaign) ----------
+
+def _gamma_palette(gammas):
+    """One colour per γ̂ (viridis, low γ̂ dark)."""
+    gammas = sorted(set(float(g) for g in gammas))
+    cmap = plt.get_cmap("viridis")
+    return {g: cmap(0.1 + 0.75 * i / max(len(gammas) - 1, 1)) for i, g in enumerate(gammas)}
+
+
+def _coherent_points(ax, sub, column, err_column, colour, label):
+    """Reliable points filled with error bars, the rest hollow (flags) at their fitted values."""
+    sub = sub.sort_values("omega_hat")
+    good = sub[sub["reliable"].astype(bool)]
+    bad = sub[~sub["reliable"].astype(bool) & np.isfinite(sub[column]) & (sub[column] > 0)]
+    ax.errorbar(good["omega_hat"], good[column], yerr=good[err_column].fillna(0.0).to_numpy(float), fmt="o-",
+                color=colour, ms=4.5, lw=0.9, capsize=2, label=label, zorder=3)
+    ax.scatter(bad["omega_hat"], bad[column], marker="o", facecolors="none", edgecolors=colour, s=22, lw=0.8, zorder=2)
+
+
+def plot_coherent_attenuation(coherent, pressure: float, crossover=None, ax=None):
+    """Thesis Fig. 4.8 from the ensemble-coherent wave: α̂(ω̂) at one P̂ for every γ̂, with guide lines.
+
+    Reliable points of ``waves_coherent.csv`` (``coherent``) are filled with their jackknife errors,
+    the others hollow (flags, not data).  Guide lines: α̂ ∝ ω̂² through the lowest reliable point of
+    the largest γ̂ and α̂ ∝ ω̂^½ through its highest.  The crossover ω̂* of each γ̂ that has one
+    (``crossover``: :func:`analysis.coherent_campaign.crossover_table`) is a vertical line with its
+    ± error band.
+
+    Parameters
+    ----------
+    coherent : pandas.DataFrame
+    pressure : float
+        P̂ of the panel.
+    crossover : pandas.DataFrame, optional
+    ax : matplotlib Axes, optional
+    """
+    if ax is None:
+        _, ax = plt.subplots(figsize=(5.2, 4.2), constrained_layout=True)
+    table = coherent[np.isclose(coherent["pressure"], pressure)]
+    colours = _gamma_palette(table["gamma_hat"])
+    for g, sub in table.groupby("gamma_hat"):
+        _coherent_points(ax, sub, "alpha_hat", "alpha_hat_err", colours[g], f"γ̂ = {g:g}")
+    good = table[table["reliable"].astype(bool)]
+    if len(good):
+        top = good[good["gamma_hat"] == good["gamma_hat"].max()].sort_values("omega_hat")
+        w = np.geomspace(table["omega_hat"].min(), table["omega_hat"].max(), 50)
+        w0, a0 = float(top["omega_hat"].iloc[0]), float(top["alpha_hat"].iloc[0])
+        w1, a1 = float(top["omega_hat"].iloc[-1]), float(top["alpha_hat"].iloc[-1])
+        ax.plot(w, a0 * (w / w0) ** 2, "k--", lw=0.7, label=r"$\propto\hat\omega^2$")
+        ax.plot(w, a1 * (w / w1) ** 0.5, "k:", lw=0.9, label=r"$\propto\hat\omega^{1/2}$")
+    if crossover is not None:
+        rows = crossover[np.isclose(crossover["pressure"], pressure)]
+        for r in rows.itertuples():
+            if not np.isfinite(r.omega_star):
+                continue
+            colour = colours.get(float(r.gamma_hat), "k")
+            ax.axvline(r.omega_star, color=colour, lw=1.0, ls="-.")
+            if np.isfinite(r.omega_star_err):
+                ax.axvspan(r.omega_star - r.omega_star_err, r.omega_star + r.omega_star_err, color=colour, alpha=0.15)
+            ax.plot([], [], "-.", color=colour, label=f"ω̂γ̂* = {_plain(r.omega_gamma_star, r.omega_gamma_star_err)}"
+                                                        f" (γ̂ = {r.gamma_hat:g})")
+    ax.set(xscale="log", yscale="log", xlabel=r"$\hat\omega$", ylabel=r"coherent $\hat\alpha$ (per $d_{small}$)",
+           title=f"P̂ = {pressure:g}")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7, loc="upper left")
+    return ax
+
+
+def _plain(value, err):
+    return f"{value:.3g} ± {err:.2g}" if np.isfinite(err) else f"{value:.3g}"
+
+
+def plot_coherent_speed(coherent, c_l: dict, pressure: float, ax=None):
+    """Thesis Fig. 4.9 from the ensemble-coherent wave: ĉ(ω̂)/c_L at one P̂ for every γ̂.
+
+    ``c_l`` maps P̂ to the packings' mean static longitudinal speed ĉ_L (``summary.csv``'s
+    ``c_L_hat``, :mod:`analysis.elastic`); error bars are ĉ's jackknife errors over c_L (its own
+    seed-to-seed spread is not added).  Reliable points filled, the rest hollow.
+    """
+    if ax is None:
+        _, ax = plt.subplots(figsize=(5.2, 4.2), constrained_layout=True)
+    table = coherent[np.isclose(coherent["pressure"], pressure)].copy()
+    c_ref = float(c_l[pressure])
+    table["c_over_cL"] = table["c_hat"] / c_ref
+    table["c_over_cL_err"] = table["c_hat_err"] / c_ref
+    colours = _gamma_palette(table["gamma_hat"])
+    for g, sub in table.groupby("gamma_hat"):
+        _coherent_points(ax, sub, "c_over_cL", "c_over_cL_err", colours[g], f"γ̂ = {g:g}")
+    ax.axhline(1.0, color="k", lw=0.6, ls=":")
+    good = table[table["reliable"].astype(bool)]
+    if len(good):
+        ax.set_ylim(min(0.9 * float(good["c_over_cL"].min()), 0.9), 1.15 * float(good["c_over_cL"].max()))
+    ax.set(xscale="log", xlabel=r"$\hat\omega$", ylabel=r"coherent $\hat c/\hat c_L$",
+           title=f"P̂ = {pressure:g} (ĉ_L = {c_ref:.3f})")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7)
+    return ax
+
+
+def plot_coherent_fraction(profiles, point: dict, ax=None):
+    """The coherent-intensity fraction |⟨Z⟩|²/⟨|Z|²⟩ along x at one point, and where the window ends.
+
+    From ``waves_coherent_profiles.csv`` (``profiles``); ``point`` gives ``pressure``, ``omega_hat``,
+    ``gamma_hat``.  Also drawn: the incoherent remainder of the n-seed mean over ⟨|Z|²⟩ (what the
+    coherent intensity must dominate, :func:`analysis.coherent.coherent_extent`), and the window's slabs.
+    """
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
+    sub = profiles[np.isclose(profiles["pressure"], point["pressure"])
+                   & np.isclose(profiles["omega_hat"], point["omega_hat"])
+                   & np.isclose(profiles["gamma_hat"], point["gamma_hat"])].sort_values("x")
+    total = sub["total_intensity"].to_numpy(float)
+    ax.semilogy(sub["x"], sub["coherent_intensity"] / total, "-", color="C0", lw=1.1,
+                label=r"$|\langle Z\rangle|^2/\langle|Z|^2\rangle$ (coherent fraction)")
+    ax.semilogy(sub["x"], sub["incoherent_of_mean"] / total, "-", color="C3", lw=0.8,
+                label="incoherent remainder of the n-seed mean")
+    inside = sub[sub["in_window"].astype(bool)]
+    if len(inside):
+        ax.axvspan(float(inside["x_lo"].min()), float(inside["x_lo"].max()) + 1.0, color="C2", alpha=0.12,
+                   label="fit window (coherent dominates 4×)")
+    ax.set(xlabel=r"$x$ from the driven face ($d_{small}$)", ylabel="fraction of the total intensity",
+           title=f"P̂ = {point['pressure']:g}, ω̂ = {point['omega_hat']:g}, γ̂ = {point['gamma_hat']:g}")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7)
+    return ax
+
+
+def coherent_campaign_figure(coherent, crossover=None, c_l: dict | None = None, quantity: str = "alpha"):
+    """One panel per P̂ (highest first): :func:`plot_coherent_attenuation` (``quantity="alpha"``) or
+    :func:`plot_coherent_speed` (``"speed"``, needs ``c_l``); returns the Figure."""
+    pressures = sorted(set(coherent["pressure"]), reverse=True)
+    fig, axes = plt.subplots(1, len(pressures), figsize=(5.2 * len(pressures), 4.4), constrained_layout=True,
+                             sharey=quantity == "alpha", squeeze=False)
+    for ax, p in zip(axes[0], pressures):
+        if quantity == "alpha":
+            plot_coherent_attenuation(coherent, p, crossover, ax=ax)
+        else:
+            plot_coherent_speed(coherent, c_l, p, ax=ax)
+    fig.suptitle("ensemble-coherent wave: jackknife errors over seeds; hollow: not reliable (flags, not data)",
+                 fontsize=10)
     return fig
 
 

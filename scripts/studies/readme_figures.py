@@ -82,7 +82,11 @@ PRODUCERS = {p.name: p for p in [
     _study("lr_boson_peak", "--seeds", "1", "--split", "results/lr_attenuation_split/attenuation_split.csv",
            cost="140 s (docs/linear_response.md)", needs=("lr_packings", "lr_attenuation_split")),
     _sweep("config/thesis_2d_subset.yaml", "14.5 min wall, 0.43 core-hours (docs/waves.md)"),
-    _sweep("config/thesis_2d_subset_coherent.yaml", "as thesis_2d_subset (the same packings rebuilt, docs/waves.md)"),
+    _sweep("config/thesis_2d_subset_coherent.yaml", "60 packings of 3000 discs + 1620 linear solves (docs/waves.md, "
+           "'The ensemble-coherent campaign')"),
+    _study("coherent_campaign", "results/thesis_2d_subset_coherent",
+           cost="minutes: reads the 1620 run files, refits every point and its halves (docs/waves.md)",
+           needs=("thesis_2d_subset_coherent",)),
     _study("waves_effective_medium", "results/thesis_2d_subset/waves_by_pressure.csv",
            cost="< 5 s (docs/waves.md)", needs=("thesis_2d_subset",)),
     Producer("waves_effective_medium_coherent",
@@ -120,6 +124,14 @@ FIGURES = {
                                              "results/thesis_2d_subset/figures/waves_amplitude.png"),
     "thesis_2d_subset_coherent_waves_dispersion.png": (
         "thesis_2d_subset_coherent", "results/thesis_2d_subset_coherent/figures/waves_dispersion.png"),
+    "coherent_campaign_attenuation.png": (
+        "coherent_campaign", "results/coherent_campaign/thesis_2d_subset_coherent/coherent_attenuation.png"),
+    "coherent_campaign_speed.png": (
+        "coherent_campaign", "results/coherent_campaign/thesis_2d_subset_coherent/coherent_speed.png"),
+    "coherent_campaign_fraction.png": (
+        "coherent_campaign", "results/coherent_campaign/thesis_2d_subset_coherent/coherent_fraction.png"),
+    "coherent_campaign_must_show.md": (
+        "coherent_campaign", "results/coherent_campaign/thesis_2d_subset_coherent/must_show.md"),
     "waves_effective_medium.png": ("waves_effective_medium",
                                    "results/waves_effective_medium/thesis_2d_subset/waves_effective_medium.png"),
     "waves_effective_medium_coherent.png": (
