@@ -28,7 +28,7 @@ from typing import NamedTuple
 import numpy as np
 
 from analysis.coherent import (MIN_JACKKNIFE_SEEDS, POINT_KEYS, Realisation, SlabProfile, coherent_wave,
-                               common_edges, jackknife, leave_one_out_fits, slab_profile)
+                               common_edges, jackknife, jackknife_ensemble_fit, leave_one_out_fits, slab_profile)
 from analysis.theory import CROSSOVER_SLOPE, slope_crossover_continuum, slope_crossover_lattice
 from analysis.waves import MAX_ALPHA_REL_ERR, MAX_K_REL_ERR
 
@@ -119,13 +119,16 @@ def expected_agreement(n_half: int, sigmas: float = AGREEMENT_SIGMAS) -> float:
     return float(t.cdf(sigmas, dof) - t.cdf(-sigmas, dof))
 
 
-def halves_agreement(ensembles: list[PointEnsemble], sigmas: float = AGREEMENT_SIGMAS):
+def halves_agreement(ensembles: list[PointEnsemble], sigmas: float = AGREEMENT_SIGMAS, window: str = "own"):
     """Split each point's seeds in two halves (:func:`seed_halves`), fit each, and compare.
 
-    Each half gets :meth:`PointEnsemble.wave` (its own window from its own coherent extent, its
-    own jackknife error), so the comparison tests the whole estimator, window included.  A quantity
-    is compared where both halves have a finite value and a finite positive error; it agrees when
-    |a − b| ≤ ``sigmas`` √(err_a² + err_b²).
+    With ``window="own"`` each half gets :meth:`PointEnsemble.wave` (its own window from its own
+    coherent extent, its own jackknife error), so the comparison tests the whole estimator, window
+    included.  With ``window="common"`` both halves are refitted over the shorter of their two
+    windows (:func:`analysis.coherent.jackknife_ensemble_fit`): a disagreement that goes away there
+    comes from α̂ depending on where the window ends (a coherent decay that is not one exponential),
+    not from the errors.  A quantity is compared where both halves have a finite value and a finite
+    positive error; it agrees when |a − b| ≤ ``sigmas`` √(err_a² + err_b²).
 
     Returns
     -------
@@ -133,7 +136,8 @@ def halves_agreement(ensembles: list[PointEnsemble], sigmas: float = AGREEMENT_S
         One row per point with at least 2 × :data:`analysis.coherent.MIN_JACKKNIFE_SEEDS` seeds: the
         point's keys, ``n_a``, ``n_b``, and for q in (alpha, k) ``q_a``, ``q_a_err``, ``q_b``,
         ``q_b_err``, ``q_z`` (the difference in combined standard errors), ``q_compared``,
-        ``q_agree``; ``window_a``, ``window_b`` (fit_x_max, d_small), ``reliable_a``, ``reliable_b``.
+        ``q_agree``; ``window_a``, ``window_b`` (fit_x_max, d_small; NaN with a common window),
+        ``reliable_a``, ``reliable_b`` (each half's own fit).
     """
     import pandas as pd
 
@@ -144,6 +148,14 @@ def halves_agreement(ensembles: list[PointEnsemble], sigmas: float = AGREEMENT_S
             continue
         first, second = seed_halves(n)
         wa, wb = ensemble.wave(first), ensemble.wave(second)
+        if window == "common":
+            slabs = min(wa.coherent_slabs, wb.coherent_slabs)
+            width = float(np.min(np.diff(ensemble.edges)))
+            wa, wb = (_CommonWindowFit(*jackknife_ensemble_fit([ensemble.profiles[i] for i in half], ensemble.omega_hat,
+                                                               width, slabs), wave)
+                      for half, wave in ((first, wa), (second, wb)))
+        elif window != "own":
+            raise ValueError(f"window must be 'own' or 'common', got {window!r}")
         row = {**ensemble.key, "n_a": len(first), "n_b": len(second)}
         for name in ("alpha", "k"):
             a, ea = getattr(wa, f"{name}_hat"), getattr(wa, f"{name}_hat_err")
@@ -158,6 +170,16 @@ def halves_agreement(ensembles: list[PointEnsemble], sigmas: float = AGREEMENT_S
     columns = list(POINT_KEYS) + ["n_a", "n_b"] + [f"{q}_{part}" for q in ("alpha", "k") for part in (
         "a", "a_err", "b", "b_err", "z", "compared", "agree")] + ["window_a", "window_b", "reliable_a", "reliable_b"]
     return pd.DataFrame(rows, columns=columns)
+
+
+class _CommonWindowFit:
+    """A half's :func:`analysis.coherent.jackknife_ensemble_fit` over the common window, read like a CoherentWave."""
+
+    def __init__(self, fit, alpha_err, k_err, own):
+        self.alpha_hat, self.k_hat = fit.alpha_hat, fit.k_hat
+        self.alpha_hat_err, self.k_hat_err = alpha_err, k_err
+        self.fit_x_max = math.nan  # the window is the shorter own window, in slabs, not re-derived here
+        self.reliable = own.reliable
 
 
 def agreement_fraction(halves, quantity: str = "alpha", subset=None) -> tuple[int, int, float]:
@@ -378,7 +400,7 @@ def _fmt(value: float, err: float | None = None, digits: int = 3) -> str:
     return f"{value:.{digits}g} ± {err:.2g}"
 
 
-def must_show(table, halves, crossover, target_reliable: int = 75) -> str:
+def must_show(table, halves, crossover, target_reliable: int = 75, halves_common=None) -> str:
     """The campaign's must-show table as markdown.
 
     Parameters
@@ -386,11 +408,13 @@ def must_show(table, halves, crossover, target_reliable: int = 75) -> str:
     table : pandas.DataFrame
         ``waves_coherent.csv``.
     halves : pandas.DataFrame
-        :func:`halves_agreement`.
+        :func:`halves_agreement` (own windows).
     crossover : pandas.DataFrame
         :func:`crossover_table`.
     target_reliable : int
         The reliable count against which the seeds needed are estimated (:func:`seeds_needed`).
+    halves_common : pandas.DataFrame, optional
+        :func:`halves_agreement` with ``window="common"``, shown beside the own-window rows.
     """
     lines = []
     n_points = len(table)
@@ -424,11 +448,14 @@ def must_show(table, halves, crossover, target_reliable: int = 75) -> str:
     lines.append("## Honest errors: two disjoint halves of the seeds\n")
     lines.append("| quantity | points compared | agree within 2σ | fraction | expected (t, 2(n/2 − 1) dof) |")
     lines.append("|---|---|---|---|---|")
-    keyed = halves.merge(table[list(POINT_KEYS) + ["reliable"]], on=list(POINT_KEYS), how="left")
-    for quantity, label in (("alpha", "α̂"), ("k", "k̂")):
-        for subset, name in ((None, "all"), (keyed["reliable"].astype(bool), "reliable points")):
-            agree, compared, fraction = agreement_fraction(keyed, quantity, subset)
-            lines.append(f"| {label} ({name}) | {compared} | {agree} | {_fmt(fraction)} | {_fmt(expected)} |")
+    variants = [("own windows", halves)] + ([("common window", halves_common)] if halves_common is not None else [])
+    for variant, frame in variants:
+        keyed = frame.merge(table[list(POINT_KEYS) + ["reliable"]], on=list(POINT_KEYS), how="left")
+        for quantity, label in (("alpha", "α̂"), ("k", "k̂")):
+            for subset, name in ((None, "all"), (keyed["reliable"].astype(bool), "reliable points")):
+                agree, compared, fraction = agreement_fraction(keyed, quantity, subset)
+                lines.append(f"| {label} ({name}, {variant}) | {compared} | {agree} | {_fmt(fraction)} | "
+                             f"{_fmt(expected)} |")
     lines.append("\n## Crossover ω̂γ̂* (slope d ln α̂/d ln ω̂ = 1.25, reliable points, jackknife error)\n")
     lines.append("| P̂ | γ̂ | reliable ω̂ | end slopes | ω̂γ̂* | chain (exact lattice) | Kelvin–Voigt | status |")
     lines.append("|---|---|---|---|---|---|---|---|")

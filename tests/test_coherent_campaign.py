@@ -62,15 +62,16 @@ def test_lattice_slope_and_crossover():
 def test_crossover_estimator_on_exact_curves():
     """The secant estimator on the exact Kelvin–Voigt α̂(ω̂): on a 1 % grid it must find the analytic
     crossover within 1e-4 (its error is O(h²), h = 0.01); on the campaign's nine frequencies at
-    γ̂ = 1 (h up to ln 2) its bias is printed and held within 5 % (second order in h ≈ 0.34–0.69 at
-    slope curvature ~1: h²/8 ≈ 1.5–6 %).  A pure ω̂² law crosses above the range, a ω̂^½ law below."""
+    γ̂ = 1 (h = ln 1.4 … ln 2) its bias (6e-4 measured: the secant's and the interpolation's O(h²)
+    errors partly cancel) must stay below 0.5 %, ten times below the 5 % jackknife errors a campaign
+    reaches, so that the grid never matters.  A pure ω̂² law crosses above the range, a ω̂^½ law below."""
     dense = np.geomspace(0.05, 20.0, 600)
     found = slope_crossover(dense, np.imag(q_hat_continuum(dense, 1.0)))
     assert found.status == "ok" and found.omega_star == pytest.approx(slope_crossover_continuum(), rel=1e-4)
     campaign = np.array([0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.4, 2.0])
     coarse = slope_crossover(campaign, np.imag(q_hat_continuum(campaign, 1.0)))
     print(f"campaign grid: ω̂γ̂* = {coarse.omega_star:.4f} against {slope_crossover_continuum():.4f}")
-    assert coarse.omega_star == pytest.approx(slope_crossover_continuum(), rel=0.05)
+    assert coarse.omega_star == pytest.approx(slope_crossover_continuum(), rel=5e-3)
     assert "higher" in slope_crossover(campaign, campaign ** 2).status
     assert "lower" in slope_crossover(campaign, campaign ** 0.5).status
     assert math.isnan(slope_crossover(campaign[:2], campaign[:2]).omega_star)
@@ -107,6 +108,11 @@ def test_halves_agree_at_the_rate_correct_errors_give():
     assert compared == 200 and expected == pytest.approx(0.9266, abs=1e-3)
     assert abs(fraction - expected) <= 3 * math.sqrt(expected * (1 - expected) / compared)
     assert expected_agreement(10 ** 6) == pytest.approx(0.9545, abs=1e-4)
+    # no incoherent floor here, so every window is every slab: a common window changes nothing
+    common = halves_agreement(point_ensembles(runs[:12 * 20]), window="common")
+    np.testing.assert_allclose(common[["alpha_a", "alpha_b", "alpha_a_err", "alpha_b_err"]].to_numpy(float),
+                               halves.iloc[:20][["alpha_a", "alpha_b", "alpha_a_err", "alpha_b_err"]].to_numpy(float),
+                               rtol=1e-12)
     control = agreement_fraction(halves_agreement(point_ensembles(shifted)))[2]
     print(f"negative control (second half shifted by 3σ): {control:.3f}")
     assert control < 0.6

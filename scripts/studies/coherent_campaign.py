@@ -10,7 +10,7 @@ campaign is still running), and writes under ``results/coherent_campaign/<sweep>
 * ``must_show.md``: reliable points of the (P̂, ω̂, γ̂) grid and why the others fail, the seeds the
   errors ask for, the halves agreement, the crossover per pressure ± its jackknife error beside the
   chain's, ξ̂, and ℓ̂, k̂ℓ̂ at the smallest γ̂ (``analysis.coherent_campaign.must_show``);
-* ``halves.csv``, ``crossover.csv``, ``extinction.csv``, ``waves_coherent.csv`` (the table used);
+* ``halves.csv`` (each half its own window), ``halves_common.csv`` (both over the shorter), ``crossover.csv``, ``extinction.csv``, ``waves_coherent.csv`` (the table used);
 * ``coherent_attenuation.png`` (Fig. 4.8: α̂(ω̂) per P̂, the three γ̂, ω̂² and ω̂^½ guides, the
   crossover), ``coherent_speed.png`` (Fig. 4.9: ĉ/c_L), ``coherent_fraction.png`` (|⟨Z⟩|²/⟨|Z|²⟩ along
   x at one point, ``--point``), each also as PDF.
@@ -29,7 +29,7 @@ import pandas as pd
 
 from analysis import layout
 from analysis.atomic import atomic_write_csv
-from analysis.coherent import WAVES_COHERENT_COLUMNS, coherent_table
+from analysis.coherent import POINT_KEYS, WAVES_COHERENT_COLUMNS, coherent_table
 from analysis.coherent_campaign import (crossover_table, extinction_at_smallest_damping, halves_agreement,
                                         must_show, point_ensembles)
 from analysis.figures import coherent_campaign_figure, plot_coherent_fraction, save_figure
@@ -62,29 +62,33 @@ def main(argv: list[str] | None = None) -> int:
     start = time.perf_counter()
     realisations, c_l = load_realisations(args.folder)
     print(f"{len(realisations)} runs loaded in {time.perf_counter() - start:.0f} s", flush=True)
-    table, profiles = coherent_table(realisations)
+    ensembles = point_ensembles(realisations)
     written = args.folder / "waves_coherent.csv"
     if written.exists():
-        summary = pd.read_csv(written)
-        merged = summary.merge(table, on=["dimension", "engine", "pressure", "omega_hat", "gamma_hat"],
-                               suffixes=("", "_again"))
-        if len(merged) != len(table):
-            print(f"waves_coherent.csv has {len(summary)} points, the run files {len(table)}", file=sys.stderr)
+        table = pd.read_csv(written)
+        profiles = pd.read_csv(args.folder / "waves_coherent_profiles.csv")
+        rows = {tuple(r[k] for k in POINT_KEYS): r for _, r in table.iterrows()}
+        missing = [e.point for e in ensembles if e.point not in rows]
+        if missing:
+            print(f"waves_coherent.csv lacks {len(missing)} points of the run files, e.g. {missing[0]}", file=sys.stderr)
             return 1
-        difference = float(np.nanmax(np.abs(merged["alpha_hat"] - merged["alpha_hat_again"]) / merged["alpha_hat"].abs()))
-        print(f"the run files reproduce waves_coherent.csv: max relative α̂ difference {difference:.1e}")
+        difference = max(abs(e.wave().alpha_hat - rows[e.point]["alpha_hat"]) / abs(rows[e.point]["alpha_hat"])
+                         for e in ensembles if math.isfinite(e.wave().alpha_hat))
+        print(f"the run files reproduce waves_coherent.csv: max relative α̂ difference {difference:.1e}", flush=True)
         if not difference < 1e-9:
             return 1
     else:
         print("no waves_coherent.csv yet (campaign running): the table is rebuilt from the run files present")
+        table, profiles = coherent_table(realisations)
     atomic_write_csv(pd.DataFrame(table, columns=WAVES_COHERENT_COLUMNS), out / "waves_coherent.csv")
-    ensembles = point_ensembles(realisations)
     halves = halves_agreement(ensembles)
     atomic_write_csv(halves, out / "halves.csv")
+    halves_common = halves_agreement(ensembles, window="common")
+    atomic_write_csv(halves_common, out / "halves_common.csv")
     crossover = crossover_table(ensembles)
     atomic_write_csv(crossover, out / "crossover.csv")
     atomic_write_csv(extinction_at_smallest_damping(table), out / "extinction.csv")
-    text = must_show(table, halves, crossover)
+    text = must_show(table, halves, crossover, halves_common=halves_common)
     (out / "must_show.md").write_text(f"# {args.folder.resolve().name}: {len(realisations)} runs, "
                                       f"{int(table['n_seeds'].max())} seeds per point\n\n" + text)
     print(text)
