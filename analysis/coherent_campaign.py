@@ -226,17 +226,19 @@ def attenuation_slopes(omega_hat, alpha_hat) -> tuple[np.ndarray, np.ndarray]:
 def slope_crossover(omega_hat, alpha_hat, target: float = CROSSOVER_SLOPE) -> SlopeCrossover:
     """The crossover ω̂* of one attenuation curve α̂(ω̂) at fixed γ̂.
 
-    **Definition.** ω̂* is the frequency at which the local slope d ln α̂/d ln ω̂ first falls through
+    **Definition.** ω̂* is the frequency above which the local slope d ln α̂/d ln ω̂ stays below
     ``target`` (default :data:`analysis.theory.CROSSOVER_SLOPE` = 1.25, halfway from the low-frequency
-    α̂ ∝ ω̂² to the high-frequency α̂ ∝ ω̂^½ of a Kelvin–Voigt medium), going up in frequency.  The local
-    slope is estimated by the secant slopes of neighbouring points placed at their geometric
-    midpoints (:func:`attenuation_slopes`); ω̂* is the first midpoint pair whose slope goes from
-    ≥ ``target`` to < ``target``, interpolated linearly in ln ω̂.  For the Kelvin–Voigt continuum this is
-    ω̂γ̂* = √(5 + 2√13)/3 = 1.1648 (:func:`analysis.theory.slope_crossover_continuum`).
+    α̂ ∝ ω̂² to the high-frequency α̂ ∝ ω̂^½ of a Kelvin–Voigt medium).  The local slope is estimated by
+    the secant slopes of neighbouring points placed at their geometric midpoints
+    (:func:`attenuation_slopes`); ω̂* lies between the last secant ≥ ``target`` and the next one,
+    interpolated linearly in ln ω̂.  For a slope that falls monotonically (the Kelvin–Voigt continuum,
+    ω̂γ̂* = √(5 + 2√13)/3 = 1.1648, :func:`analysis.theory.slope_crossover_continuum`) this is the one
+    crossing; where noise makes the secants cross more than once, the last downward crossing is taken
+    and the status says how many there were.
 
     Points with a non-finite or non-positive α̂ are dropped first.  No crossover (NaN) when fewer than
-    three points remain, when the first slope is already below ``target`` (the crossover lies below
-    the curve's lowest midpoint) or when no slope falls below it (above its highest).
+    three points remain, when no secant reaches ``target`` (the crossover lies below the curve's lowest
+    midpoint) or when the last one still does (above its highest).
     """
     w = np.asarray(omega_hat, float)
     a = np.asarray(alpha_hat, float)
@@ -245,16 +247,18 @@ def slope_crossover(omega_hat, alpha_hat, target: float = CROSSOVER_SLOPE) -> Sl
     if len(w) < 3:
         return SlopeCrossover(math.nan, f"only {len(w)} points", np.zeros(0), np.zeros(0))
     mid, slopes = attenuation_slopes(w, a)
-    if slopes[0] < target:
-        return SlopeCrossover(math.nan, f"slope {slopes[0]:.3g} < {target:g} already at ω̂ = {mid[0]:.3g} "
-                                        "(crossover lower)", mid, slopes)
-    down = np.flatnonzero((slopes[:-1] >= target) & (slopes[1:] < target))
-    if not len(down):
-        return SlopeCrossover(math.nan, f"slope ≥ {target:g} up to ω̂ = {mid[-1]:.3g} (crossover higher)", mid, slopes)
-    i = int(down[0])
+    above = np.flatnonzero(slopes >= target)
+    if not len(above):
+        return SlopeCrossover(math.nan, f"every slope < {target:g} (first {slopes[0]:.3g} at ω̂ = {mid[0]:.3g}): "
+                                        "crossover lower", mid, slopes)
+    i = int(above[-1])
+    if i == len(slopes) - 1:
+        return SlopeCrossover(math.nan, f"slope {slopes[-1]:.3g} ≥ {target:g} at ω̂ = {mid[-1]:.3g}: crossover higher",
+                              mid, slopes)
+    crossings = int(np.sum((slopes[:-1] >= target) & (slopes[1:] < target)))
     fraction = (slopes[i] - target) / (slopes[i] - slopes[i + 1])
     return SlopeCrossover(float(np.exp(np.log(mid[i]) + fraction * (np.log(mid[i + 1]) - np.log(mid[i])))),
-                          "ok", mid, slopes)
+                          "ok" if crossings == 1 else f"ok, the last of {crossings} crossings", mid, slopes)
 
 
 def crossover_table(ensembles: list[PointEnsemble], target: float = CROSSOVER_SLOPE):
@@ -302,6 +306,7 @@ def crossover_table(ensembles: list[PointEnsemble], target: float = CROSSOVER_SL
             windows.append(wave.coherent_slabs)
         full = slope_crossover(omegas, alphas, target)
         err, crossing, n_seeds = math.nan, 0, 0
+        # the replicates need the same seeds at every point (one left out at a time, the same one everywhere)
         if len(seed_sets) == 1 and math.isfinite(full.omega_star):
             by_seed = np.array(replicates).T  # (n_seeds, n_points)
             n_seeds = len(by_seed)

@@ -74,6 +74,15 @@ def test_crossover_estimator_on_exact_curves():
     assert coarse.omega_star == pytest.approx(slope_crossover_continuum(), rel=5e-3)
     assert "higher" in slope_crossover(campaign, campaign ** 2).status
     assert "lower" in slope_crossover(campaign, campaign ** 0.5).status
+    # secant slopes 2, 1, 2, 2, 1, ½, ½, ½ by construction: two falls through 1.25, the last between the
+    # midpoints √(0.3·0.5) and √(0.5·0.7), three quarters of the way in ln ω̂ ((2 − 1.25)/(2 − 1))
+    slopes = np.array([2.0, 1.0, 2.0, 2.0, 1.0, 0.5, 0.5, 0.5])
+    wiggle = np.exp(np.r_[0.0, np.cumsum(slopes * np.diff(np.log(campaign)))])
+    dip = slope_crossover(campaign, wiggle)
+    assert dip.status == "ok, the last of 2 crossings"
+    np.testing.assert_allclose(dip.slopes, slopes, rtol=1e-12)
+    lo, hi = math.log(math.sqrt(0.3 * 0.5)), math.log(math.sqrt(0.5 * 0.7))
+    assert dip.omega_star == pytest.approx(math.exp(lo + 0.75 * (hi - lo)), rel=1e-12)
     assert math.isnan(slope_crossover(campaign[:2], campaign[:2]).omega_star)
 
 
