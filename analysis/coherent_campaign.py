@@ -440,15 +440,16 @@ def must_show(table, halves, crossover, target_reliable: int = 75, halves_common
     need = seeds_needed(table)
     finite = np.sort(need[np.isfinite(need)])
     n_seeds = int(table["n_seeds"].max())
+    reachable = ", ".join(f"{int(np.sum(finite <= factor * n_seeds))} with {factor * n_seeds} seeds"
+                          for factor in (1, 2, 5, 10, 50))
+    lines.append(f"Reliable points the 1/√n scaling of the errors predicts (points failing only on a relative "
+                 f"error; window, phase-step and α̂ ≤ 0 failures are not cured by seeds): {reachable}; "
+                 f"{len(finite)} at most.")
     if len(finite) >= target_reliable:
-        lines.append(f"Seeds for {target_reliable} reliable points by the 1/√n scaling of the errors: "
-                     f"{int(finite[target_reliable - 1])} (now {n_seeds}); {len(finite)} points fail only on "
-                     "a relative error or pass.\n")
+        lines.append(f"{target_reliable} reliable points need {int(finite[target_reliable - 1])} seeds (now {n_seeds}).\n")
     else:
-        lines.append(f"Only {len(finite)} points fail on nothing but a relative error (or pass): "
-                     f"{target_reliable} reliable points cannot be reached by seeds alone; the errors say "
-                     f"{int(finite[-1]) if len(finite) else 0} seeds would make all {len(finite)} reliable "
-                     f"(now {n_seeds}).\n")
+        lines.append(f"{target_reliable} reliable points cannot be reached by seeds alone "
+                     f"({n_points - len(finite)} points fail on another criterion).\n")
     expected = expected_agreement(int(min(halves["n_a"].min(), halves["n_b"].min()))) if len(halves) else math.nan
     lines.append("## Honest errors: two disjoint halves of the seeds\n")
     lines.append("| quantity | points compared | agree within 2σ | fraction | expected (t, 2(n/2 − 1) dof) |")
