@@ -180,3 +180,33 @@ def test_seeds_needed_scale_as_the_squared_relative_error():
     fake = table.assign(alpha_hat_err=0.2 * table["alpha_hat"], reliable=False, reason="α̂ = 0.08 ± 0.016: …")
     assert seeds_needed(fake)[0] == 32
     assert math.isnan(seeds_needed(fake.assign(reason="window 3 d holds less …"))[0])
+
+
+def test_campaign_figures_draw_the_data_and_the_crossover():
+    """The notebook-callable panels: reliable points drawn with their errors, the crossover as a
+    vertical line at ω̂*, ĉ/c_L scaled by the given c_L, and the coherent fraction |⟨Z⟩|²/⟨|Z|²⟩."""
+    import pandas as pd
+
+    from analysis.figures import coherent_campaign_figure, plot_coherent_attenuation, plot_coherent_fraction
+
+    rng = np.random.default_rng(2)
+    runs = []
+    for w in (0.3, 0.5, 0.7, 1.0):
+        q = q_hat_continuum(w, 1.0) / 1.5
+        runs += _realisations((2, "linear", 0.01, w, 1.0), q.imag * (1 + 0.03 * rng.standard_normal(6)), q.real,
+                              slabs=40)
+    table, profiles = coherent_table(runs)
+    assert table["reliable"].all()
+    crossover = pd.DataFrame([{"pressure": 0.01, "gamma_hat": 1.0, "omega_star": 0.8, "omega_star_err": 0.05,
+                               "omega_gamma_star": 0.8, "omega_gamma_star_err": 0.05}])
+    ax = plot_coherent_attenuation(table, 0.01, crossover)
+    x, y = ax.lines[0].get_data()
+    np.testing.assert_allclose(np.asarray(y, float), table.sort_values("omega_hat")["alpha_hat"], rtol=1e-12)
+    assert any(len(line.get_xdata()) == 2 and np.allclose(np.asarray(line.get_xdata(), float), 0.8) for line in ax.lines)
+    fig = coherent_campaign_figure(table, c_l={0.01: 0.5}, quantity="speed")
+    x, y = fig.axes[0].lines[0].get_data()
+    np.testing.assert_allclose(np.asarray(y, float), table.sort_values("omega_hat")["c_hat"] / 0.5, rtol=1e-12)
+    ax = plot_coherent_fraction(profiles, {"pressure": 0.01, "omega_hat": 0.5, "gamma_hat": 1.0})
+    x, y = ax.lines[0].get_data()
+    point = profiles[profiles["omega_hat"] == 0.5]
+    np.testing.assert_allclose(np.asarray(y, float), point["coherent_intensity"] / point["total_intensity"], rtol=1e-12)
