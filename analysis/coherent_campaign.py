@@ -379,14 +379,14 @@ def extinction_at_smallest_damping(table):
 
     The coherent intensity decays as e^{−x/ℓ̂}; at the smallest γ̂ the absorption is smallest, so this ℓ̂
     bounds the scattering-only extinction length from below (the table's ``ell_hat`` is the γ̂ → 0
-    intercept).  Errors propagated from the jackknife errors: δℓ̂/ℓ̂ = δα̂/α̂, and k̂ℓ̂'s relative error
+    intercept); NaN where α̂ ≤ 0.  Errors propagated from the jackknife errors: δℓ̂/ℓ̂ = δα̂/α̂, and k̂ℓ̂'s relative error
     the quadrature sum with δk̂/k̂ (α̂ and k̂ treated as independent).
     """
     import pandas as pd
 
     g_min = table["gamma_hat"].min()
     low = table[table["gamma_hat"] == g_min].copy()
-    low["ell_smallest_gamma"] = 1.0 / (2.0 * low["alpha_hat"])
+    low["ell_smallest_gamma"] = np.where(low["alpha_hat"] > 0, 1.0 / (2.0 * low["alpha_hat"]), np.nan)
     low["ell_smallest_gamma_err"] = low["ell_smallest_gamma"] * low["alpha_hat_err"] / low["alpha_hat"]
     low["k_ell_smallest_gamma"] = low["k_hat"] * low["ell_smallest_gamma"]
     low["k_ell_smallest_gamma_err"] = low["k_ell_smallest_gamma"] * np.hypot(
