@@ -70,7 +70,7 @@ class PointEnsemble:
         return float(self.point[3])
 
     def wave(self, members: list[int] | None = None):
-        """:func:`analysis.coherent.coherent_wave` of all seeds (computed once), or of the seeds at indices ``members``."""
+        """:func:`analysis.coherent.coherent_wave` of all seeds (computed once), or of the seeds at ``members``."""
         if members is None:
             if self._full is None:
                 self._full = coherent_wave(self.profiles, self.edges, self.omega_hat)
@@ -322,7 +322,8 @@ def crossover_table(ensembles: list[PointEnsemble], target: float = CROSSOVER_SL
                      "slope_last": full.slopes[-1] if len(full.slopes) else math.nan,
                      "omega_star": full.omega_star, "omega_star_err": err,
                      "omega_gamma_star": full.omega_star * gamma, "omega_gamma_star_err": err * gamma,
-                     "coherent_slabs_min": min(windows, default=0), "replicates_crossing": crossing, "n_seeds": n_seeds, "status": full.status,
+                     "coherent_slabs_min": min(windows, default=0), "replicates_crossing": crossing,
+                     "n_seeds": n_seeds, "status": full.status,
                      "chain_omega_gamma_star": lattice, "continuum_omega_gamma_star": continuum})
     return pd.DataFrame(rows)
 
@@ -379,7 +380,8 @@ def extinction_at_smallest_damping(table):
 
     The coherent intensity decays as e^{−x/ℓ̂}; at the smallest γ̂ the absorption is smallest, so this ℓ̂
     bounds the scattering-only extinction length from below (the table's ``ell_hat`` is the γ̂ → 0
-    intercept); NaN where α̂ ≤ 0.  Errors propagated from the jackknife errors: δℓ̂/ℓ̂ = δα̂/α̂, and k̂ℓ̂'s relative error
+    intercept); NaN where α̂ ≤ 0.  Errors propagated from the jackknife errors: δℓ̂/ℓ̂ = δα̂/α̂, and k̂ℓ̂'s
+    relative error
     the quadrature sum with δk̂/k̂ (α̂ and k̂ treated as independent).
     """
     import pandas as pd
@@ -446,7 +448,8 @@ def must_show(table, halves, crossover, target_reliable: int = 75, halves_common
                  f"error; window, phase-step and α̂ ≤ 0 failures are not cured by seeds): {reachable}; "
                  f"{len(finite)} at most.")
     if len(finite) >= target_reliable:
-        lines.append(f"{target_reliable} reliable points need {int(finite[target_reliable - 1])} seeds (now {n_seeds}).\n")
+        lines.append(f"{target_reliable} reliable points need {int(finite[target_reliable - 1])} seeds "
+                     f"(now {n_seeds}).\n")
     else:
         lines.append(f"{target_reliable} reliable points cannot be reached by seeds alone "
                      f"({n_points - len(finite)} points fail on another criterion).\n")
@@ -467,7 +470,8 @@ def must_show(table, halves, crossover, target_reliable: int = 75, halves_common
     lines.append("|---|---|---|---|---|---|---|---|")
     for r in crossover.itertuples():
         lines.append(f"| {r.pressure:g} | {r.gamma_hat:g} | {r.n_points} ({_fmt(r.omega_min)}–{_fmt(r.omega_max)}) | "
-                     f"{_fmt(r.slope_first)} → {_fmt(r.slope_last)} | {_fmt(r.omega_gamma_star, r.omega_gamma_star_err)} | "
+                     f"{_fmt(r.slope_first)} → {_fmt(r.slope_last)} | "
+                     f"{_fmt(r.omega_gamma_star, r.omega_gamma_star_err)} | "
                      f"{_fmt(r.chain_omega_gamma_star, digits=4)} | {_fmt(r.continuum_omega_gamma_star, digits=5)} | "
                      f"{r.status} ({r.replicates_crossing}/{r.n_seeds} replicates cross) |")
     lines.append("\n## ξ̂ (1/α̂_typical, d_small) per point\n")
@@ -490,5 +494,6 @@ def must_show(table, halves, crossover, target_reliable: int = 75, halves_common
     for r in low.itertuples():
         lines.append(f"| {r.pressure:g} | {r.omega_hat:g} | {'yes' if r.reliable else 'no'} | "
                      f"{_fmt(r.ell_smallest_gamma, r.ell_smallest_gamma_err)} | "
-                     f"{_fmt(r.k_ell_smallest_gamma, r.k_ell_smallest_gamma_err)} | {_fmt(r.ell_hat)} | {_fmt(r.k_ell)} |")
+                     f"{_fmt(r.k_ell_smallest_gamma, r.k_ell_smallest_gamma_err)} | {_fmt(r.ell_hat)} | "
+                     f"{_fmt(r.k_ell)} |")
     return "\n".join(lines) + "\n"

@@ -161,7 +161,8 @@ def test_crossover_jackknife_error_matches_the_spread_over_draws():
     # the reference is fitted over every slab: the coherent window must (nearly always) reach the end
     assert np.mean(np.array(windows) == slabs) >= 0.9
     print(f"ω̂γ̂* = {np.mean(stars):.4f} (infinite ensemble {reference:.4f}, noiseless "
-          f"{slope_crossover(omegas, q.imag).omega_star:.4f}), σ_MC = {spread:.4f}, mean jackknife {np.mean(errors):.4f}")
+          f"{slope_crossover(omegas, q.imag).omega_star:.4f}), σ_MC = {spread:.4f}, "
+          f"mean jackknife {np.mean(errors):.4f}")
     assert np.mean(errors) == pytest.approx(spread, rel=0.35)
     assert abs(np.mean(stars) - reference) < 3 * spread / math.sqrt(40)
     assert row["continuum_omega_gamma_star"] == pytest.approx(slope_crossover_continuum())
@@ -202,7 +203,8 @@ def test_campaign_figures_draw_the_data_and_the_crossover():
     ax = plot_coherent_attenuation(table, 0.01, crossover)
     x, y = ax.lines[0].get_data()
     np.testing.assert_allclose(np.asarray(y, float), table.sort_values("omega_hat")["alpha_hat"], rtol=1e-12)
-    assert any(len(line.get_xdata()) == 2 and np.allclose(np.asarray(line.get_xdata(), float), 0.8) for line in ax.lines)
+    assert any(len(line.get_xdata()) == 2 and np.allclose(np.asarray(line.get_xdata(), float), 0.8)
+               for line in ax.lines)
     fig = coherent_campaign_figure(table, c_l={0.01: 0.5}, quantity="speed")
     x, y = fig.axes[0].lines[0].get_data()
     np.testing.assert_allclose(np.asarray(y, float), table.sort_values("omega_hat")["c_hat"] / 0.5, rtol=1e-12)

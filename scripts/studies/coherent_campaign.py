@@ -10,7 +10,8 @@ campaign is still running), and writes under ``results/coherent_campaign/<sweep>
 * ``must_show.md``: reliable points of the (P̂, ω̂, γ̂) grid and why the others fail, the seeds the
   errors ask for, the halves agreement, the crossover per pressure ± its jackknife error beside the
   chain's, ξ̂, and ℓ̂, k̂ℓ̂ at the smallest γ̂ (``analysis.coherent_campaign.must_show``);
-* ``halves.csv`` (each half its own window), ``halves_common.csv`` (both over the shorter), ``crossover.csv``, ``extinction.csv``, ``waves_coherent.csv`` (the table used);
+* ``halves.csv`` (each half its own window), ``halves_common.csv`` (both over the shorter),
+  ``crossover.csv``, ``extinction.csv``, ``waves_coherent.csv`` (the table used);
 * ``coherent_attenuation.png`` (Fig. 4.8: α̂(ω̂) per P̂, the three γ̂, ω̂² and ω̂^½ guides, the
   crossover), ``coherent_speed.png`` (Fig. 4.9: ĉ/c_L), ``coherent_fraction.png`` (|⟨Z⟩|²/⟨|Z|²⟩ along
   x at one point, ``--point``), each also as PDF.
@@ -70,7 +71,8 @@ def main(argv: list[str] | None = None) -> int:
         rows = {tuple(r[k] for k in POINT_KEYS): r for _, r in table.iterrows()}
         missing = [e.point for e in ensembles if e.point not in rows]
         if missing:
-            print(f"waves_coherent.csv lacks {len(missing)} points of the run files, e.g. {missing[0]}", file=sys.stderr)
+            print(f"waves_coherent.csv lacks {len(missing)} points of the run files, e.g. {missing[0]}",
+                  file=sys.stderr)
             return 1
         difference = max(abs(e.wave().alpha_hat - rows[e.point]["alpha_hat"]) / abs(rows[e.point]["alpha_hat"])
                          for e in ensembles if math.isfinite(e.wave().alpha_hat))
