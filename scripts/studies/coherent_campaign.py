@@ -40,12 +40,17 @@ from grainsound.waves.summary import realisation
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def load_realisations(folder: Path):
-    """Every finished run of the sweep: its realisation and its packing's c_L, engine by engine."""
+def load_realisations(folder: Path, packings: set[str] | None = None):
+    """Every finished run of the sweep (of ``packings`` only, if given): its realisation and its packing's c_L."""
     realisations, c_l = [], {}
     for path in sorted((folder / "waves").glob(f"*/{layout.LINEAR_H5}")) + \
             sorted((folder / "waves").glob(f"*/{layout.RESULT_H5}")):
+        # a run folder is named after its packing first (grainsound.waves.spec): skip others unread
+        if packings is not None and not any(path.parent.name.startswith(f"{p}_") for p in packings):
+            continue
         result = load_waves_run(path)
+        if packings is not None and result.parameters["packing_id"] not in packings:
+            continue
         realisations.append(realisation(result))
         c_l.setdefault(float(result.parameters["pressure"]), []).append(float(result.packing.get("c_L_hat", math.nan)))
     return realisations, {p: float(np.nanmean(v)) for p, v in c_l.items()}
@@ -57,15 +62,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=None, help="default results/coherent_campaign/<sweep>")
     parser.add_argument("--point", type=float, nargs=3, metavar=("P", "OMEGA", "GAMMA"), default=None,
                         help="the point of the coherent-fraction figure (default: lowest P̂, smallest γ̂, ω̂ = 0.5)")
+    parser.add_argument("--packings", nargs="+", default=None, metavar="PACKING_ID",
+                        help="only the runs of these packings (e.g. the ones a running campaign has finished)")
     args = parser.parse_args(argv)
     out = args.out or ROOT / "results" / "coherent_campaign" / args.folder.resolve().name
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    realisations, c_l = load_realisations(args.folder)
+    realisations, c_l = load_realisations(args.folder, set(args.packings) if args.packings else None)
     print(f"{len(realisations)} runs loaded in {time.perf_counter() - start:.0f} s", flush=True)
     ensembles = point_ensembles(realisations)
     written = args.folder / "waves_coherent.csv"
-    if written.exists():
+    if written.exists() and not args.packings:
         table = pd.read_csv(written)
         profiles = pd.read_csv(args.folder / "waves_coherent_profiles.csv")
         rows = {tuple(r[k] for k in POINT_KEYS): r for _, r in table.iterrows()}
@@ -80,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
         if not difference < 1e-9:
             return 1
     else:
-        print("no waves_coherent.csv yet (campaign running): the table is rebuilt from the run files present")
+        print("the table is rebuilt from the run files used (no waves_coherent.csv yet, or a subset of packings)")
         table, profiles = coherent_table(realisations)
     atomic_write_csv(pd.DataFrame(table, columns=WAVES_COHERENT_COLUMNS), out / "waves_coherent.csv")
     halves = halves_agreement(ensembles)
