@@ -198,5 +198,9 @@ def longitudinal_modulus(system: LinearSystem, wall_skip: float = 2.0,
 
 def packing_longitudinal_speed(packing, wall_skip: float = 2.0) -> LongitudinalModulus:
     """:func:`longitudinal_modulus` of a loaded packing (:class:`analysis.results.PackingResult`)
-    in the waves geometry (x open between its wall grains, the other directions periodic)."""
+    in the waves geometry (x open between its wall grains, the other directions periodic): a channel
+    packing; a fully periodic one (``geometry = periodic``) has no walls to load and is refused."""
+    if packing.geometry != "channel":
+        raise ValueError(f"{packing.path}: the wall-driven uniaxial strain needs a channel packing with walls, "
+                         f"this one is {packing.geometry!r}")
     return longitudinal_modulus(LinearSystem.from_packing(packing), wall_skip=wall_skip)

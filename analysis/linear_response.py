@@ -361,8 +361,10 @@ class LinearSystem:
         ----------
         packing : PackingResult
         periodic : sequence of bool, optional
-            Default: the wave-run geometry, x open (walls at the x faces), y (and z) periodic.
-            Pass all True for the fully periodic packing (normal modes).
+            Default: the packing's own (``packing.periodic``): a channel in the wave-run geometry,
+            x open (walls at the x faces), y (and z) periodic; a ``periodic`` packing periodic in
+            every direction.  Pass all True for a channel packing as it was jammed (normal modes).
+            x open needs walls: a periodic packing has none, so it is refused.
         kappa : float, optional
             Default: the packing's κ.
         copies : int
@@ -377,7 +379,11 @@ class LinearSystem:
         g = packing.grains
         dim = packing.dimension
         if periodic is None:
-            periodic = [False] + [True] * (dim - 1)
+            periodic = packing.periodic
+        if not periodic[0] and not np.any(g["walls"]):
+            raise ValueError(f"{packing.path}: x open needs the walls of a channel packing, but this packing "
+                             f"(geometry {packing.geometry!r}) has none; use periodic = all True (the default "
+                             "for it)")
         kappa = float(packing.parameters.get("kappa", 1.0)) if kappa is None else kappa
         positions, lengths, walls = g["positions"], np.asarray(packing.box_lengths, float), g["walls"]
         if copies > 1:

@@ -29,13 +29,42 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-__all__ = ["JAMMING_PHI", "ContactNetwork", "contact_network", "rattler_mask", "PackingStats", "packing_stats",
+__all__ = ["JAMMING_PHI", "GEOMETRIES", "periodic_axes", "ContactNetwork", "contact_network", "rattler_mask", "PackingStats", "packing_stats",
            "grain_volume", "virial_stress"]
 
 #: Jamming packing fractions φ_J (N → ∞) of frictionless 50:50 bidisperse (1:1.4) grains with
 #: harmonic contacts, O'Hern, Silbert, Liu & Nagel, Phys. Rev. E 68, 011306 (2003); at jamming
 #: the non-rattlers are isostatic, Z_iso = 2D.
 JAMMING_PHI = {2: 0.842, 3: 0.648}
+
+#: Packing geometries (config key ``packing.geometry``).  ``channel``: long in x (L_x ≈ N d / W^(D−1)),
+#: the grains within the wall thickness of either x face become the rigid walls of the wave runs,
+#: y (and z) periodic.  ``periodic``: a square (2D) or cubic (3D) box periodic in every direction,
+#: no walls.  Both are jammed in a fully periodic box; the geometry says how the packing is used.
+GEOMETRIES = ("channel", "periodic")
+
+
+def periodic_axes(geometry: str, dimension: int) -> np.ndarray:
+    """Which of the D directions of a packing of ``geometry`` are periodic where it is used.
+
+    Parameters
+    ----------
+    geometry : str
+        One of :data:`GEOMETRIES`.
+    dimension : int
+        D = 2 or 3.
+
+    Returns
+    -------
+    (D,) bool array
+        ``channel``: x open (bounded by its wall slabs), y (and z) periodic; ``periodic``: all True.
+    """
+    if geometry not in GEOMETRIES:
+        raise ValueError(f"geometry must be one of {GEOMETRIES}, got {geometry!r}")
+    axes = np.ones(int(dimension), dtype=bool)
+    axes[0] = geometry == "periodic"
+    return axes
+
 
 #: A pair is a contact if its overlap exceeds this fraction of the mean positive overlap.
 CONTACT_OVERLAP_FRACTION = 1.0e-6
@@ -182,8 +211,8 @@ class PackingStats:
     pressure : float
         P̂ = tr σ / D.
     pressure_periodic : float
-        Mean of the diagonal stress over the directions that stay periodic in a wave run
-        (y in 2D; y and z in 3D).
+        Mean of the diagonal stress over the directions that stay periodic where the packing is
+        used (a channel: y in 2D, y and z in 3D; a fully periodic box: every direction, = pressure).
     pressure_rms_overlap : float
         The thesis's "pressure" √(2E_p/κ) = √((1/N) Σ_c δ²) (eq. 3.6): an rms overlap.
     z, z_no_rattlers : float
@@ -209,9 +238,13 @@ class PackingStats:
 
 
 def packing_stats(positions, diameters, box_lengths, kappa: float = 1.0,
-                  network: ContactNetwork | None = None) -> tuple[PackingStats, ContactNetwork,
-                                                                  np.ndarray]:
-    """Statistics of a fully periodic packing.
+                  network: ContactNetwork | None = None, periodic=None) -> tuple[PackingStats, ContactNetwork,
+                                                                                 np.ndarray]:
+    """Statistics of a packing jammed in a fully periodic box.
+
+    ``periodic`` ((D,) bool, :func:`periodic_axes`; default a channel's: x open, the others periodic)
+    only selects the directions averaged in ``pressure_periodic``; contacts are always found with
+    the minimum image in every direction (the box the packing was jammed in).
 
     Returns
     -------
@@ -227,6 +260,7 @@ def packing_stats(positions, diameters, box_lengths, kappa: float = 1.0,
         network = contact_network(pos, diameters, lengths, kappa=kappa)
     rattlers = rattler_mask(n, network.pairs, dim)
     stress = virial_stress(network, volume)
+    in_use = periodic_axes("channel", dim) if periodic is None else np.asarray(periodic, dtype=bool)
     keep = ~(rattlers[network.pairs[:, 0]] | rattlers[network.pairs[:, 1]])
     n_backbone = int((~rattlers).sum())
     z_nr = 2.0 * keep.sum() / n_backbone if n_backbone else 0.0
@@ -237,7 +271,7 @@ def packing_stats(positions, diameters, box_lengths, kappa: float = 1.0,
         phi=float(grain_volume(diameters, dim).sum() / volume),
         stress=stress,
         pressure=float(np.trace(stress) / dim),
-        pressure_periodic=float(np.mean(np.diag(stress)[1:])),
+        pressure_periodic=float(np.mean(np.diag(stress)[in_use])),
         pressure_rms_overlap=float(np.sqrt(np.sum(network.overlap**2) / n)),
         z=2.0 * network.n_contacts / n,
         z_no_rattlers=float(z_nr),

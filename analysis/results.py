@@ -45,11 +45,13 @@ import numpy as np
 
 from analysis.atomic import atomic_path
 from analysis.chain_fit import WaveFit
+from analysis.packing import periodic_axes
 from analysis.signals import ChainSignal
 
 __all__ = ["SCHEMA", "SUMMARY_COLUMNS", "TIMING_COLUMNS", "timing_row", "is_complete", "IncompleteResult",
            "RunResult", "write_run", "load_run",
            "PACKING_SCHEMA", "PACKING_COLUMNS", "PackingResult", "write_packing", "load_packing", "read_packing_parameters", "packing_row",
+           "packing_geometry",
            "summary_row", "provenance",
            "WAVES_SCHEMA", "WAVES_COLUMNS", "WAVES_TIMING_COLUMNS", "WavesResult", "write_waves_run", "load_waves_run",
            "waves_row", "waves_timing_row", "WAVES_BY_PRESSURE_COLUMNS", "waves_by_pressure"]
@@ -465,9 +467,14 @@ def is_complete(path: str | Path) -> bool:
 #
 #     /            attrs  schema "grainsound.packing/1", complete (set last), run_id, system, dimension
 #     /provenance  attrs  as for runs
-#     /parameters  attrs  every packing parameter (and ``json``)
-#     /box         lo (D,), lengths (D,); attrs periodic ("x y" / "x y z" at packing time)
-#     /grains      positions (N, D), diameters, masses, types, walls (-1/0/+1), rattler, net_force (N, D)
+#     /parameters  attrs  every packing parameter (and ``json``); ``geometry`` "periodic" for a fully
+#                         periodic box, absent for a channel (the default; every file made before the key)
+#     /box         lo (D,), lengths (D,); attrs periodic: the directions periodic where the packing is
+#                         used, "y" / "y z" for a channel (x bounded by its walls), "x y" / "x y z" for a
+#                         periodic box (files made before the geometry key say "x y" / "x y z", the box
+#                         they were jammed in; they are channels: read PackingResult.periodic)
+#     /grains      positions (N, D), diameters, masses, types, walls (-1/0/+1; all 0 for a periodic
+#                  box), rattler, net_force (N, D)
 #     /contacts    pairs (n_c, 2) 0-based, force, overlap, normal (n_c, D)
 #     /stats       attrs  phi, pressure, pressure_periodic, pressure_rms_overlap, z, z_no_rattlers, ...
 #     /stress      virial stress (D, D) from the contacts; attrs lammps (6 components) and after_check
@@ -482,7 +489,7 @@ PACKING_COLUMNS = [
     "run_id", "dimension", "n_grains", "pressure_target", "pressure", "seed", "phi", "z", "z_no_rattlers",
     "rattler_fraction", "max_force_residual", "pressure_periodic", "pressure_after_check",
     "pressure_rms_overlap", "diagonal_spread", "shear_stress_max", "principal_anisotropy", "ke_per_grain", "ke_max_per_grain", "n_contacts", "n_cycles",
-    "mean_contact_force", "box_x", "box_y", "box_z", "n_wall_grains",
+    "mean_contact_force", "box_x", "box_y", "box_z", "n_wall_grains", "geometry",
 ]
 
 
@@ -496,11 +503,13 @@ PACKING_LAYOUT = Layout(
 def write_packing(path: str | Path, *, parameters: dict, positions, diameters, masses, types, walls,
                   box_lo, box_lengths, stats, network, rattlers, net_force, stress_lammps,
                   stress_after_check, check: dict, protocol: dict, decks: dict, prov: dict) -> Path:
-    """Write one packing atomically and mark it complete last."""
+    """Write one packing atomically and mark it complete last (``parameters["geometry"]``: see
+    :attr:`PackingResult.geometry`)."""
     dim = int(parameters["dimension"])
+    periodic = periodic_axes(packing_geometry(parameters), dim)
     return _write_result(
         path, PACKING_LAYOUT, parameters, root={"run_id": parameters["run_id"], "dimension": dim},
-        attrs={"provenance": prov, "box": {"periodic": " ".join("xyz"[:dim])},
+        attrs={"provenance": prov, "box": {"periodic": " ".join(a for a, p in zip("xyz", periodic) if p)},
                "stats": {key: value for key, value in vars(stats).items() if key != "stress"},
                "stress": {"lammps": np.asarray(stress_lammps, float),
                           "after_check": np.asarray(stress_after_check, float)},
@@ -532,6 +541,23 @@ class PackingResult:
     @property
     def dimension(self) -> int:
         return int(self.parameters["dimension"])
+
+    @property
+    def geometry(self) -> str:
+        """``channel`` (x bounded by wall slabs, y and z periodic) or ``periodic`` (no walls)."""
+        return packing_geometry(self.parameters)
+
+    @property
+    def periodic(self) -> np.ndarray:
+        """(D,) bool: the directions periodic where the packing is used (:func:`analysis.packing.periodic_axes`):
+        what :meth:`analysis.linear_response.LinearSystem.from_packing` takes by default."""
+        return periodic_axes(self.geometry, self.dimension)
+
+
+def packing_geometry(parameters: dict) -> str:
+    """The geometry of a packing from its parameters: ``channel`` where the key is absent (the
+    default, left out of a channel's parameters; every packing made before the key existed)."""
+    return str(parameters.get("geometry", "channel"))
 
 
 def load_packing(path: str | Path) -> PackingResult:
@@ -575,6 +601,7 @@ def packing_row(result: PackingResult) -> dict:
         "mean_contact_force": s["mean_contact_force"],
         "box_x": lengths[0], "box_y": lengths[1], "box_z": lengths[2],
         "n_wall_grains": int(np.count_nonzero(result.grains["walls"])),
+        "geometry": result.geometry,
     }
     return {key: row[key] for key in PACKING_COLUMNS}
 

@@ -23,6 +23,7 @@ __all__ = ["DeckError", "WORD_VALUES", "template_variables", "render_deck"]
 WORD_VALUES = {
     "drive_mode": frozenset({"continuous", "pulse"}),
     "initial": frozenset({"random", "data"}),  # packing.lmp: create the grains, or read initial.data
+    "geometry": frozenset({"channel", "periodic"}),  # packing.lmp: the initial box, long in x or square
     "network": frozenset({"contacts", "bonds"}),  # waves.lmp: pair granular contacts, or the fixed bonded network
     "contact_model": frozenset({"granular", "gran/hooke"}),  # chain.lmp: the same law for equal masses
 }

@@ -13,8 +13,8 @@ __all__ = ["write_initial_data", "write_bonded_data"]
 
 
 def write_initial_data(path: Path, run: PackingRun, config: dict) -> None:
-    """LAMMPS data file (atom_style sphere) of the initial state, with wall types declared."""
-    n_types = 3 * run.n_species_types  # bulk, left wall, right wall
+    """LAMMPS data file (atom_style sphere) of the initial state; a channel's declares the wall types too."""
+    n_types = (3 if run.has_walls else 1) * run.n_species_types  # bulk, left wall, right wall
     diam = species_diameters(run)
     box = config["box"]
     lines = [f"grainsound initial packing state, seed {run.seed} (written by grainsound.packing)", "",

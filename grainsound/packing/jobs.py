@@ -48,7 +48,7 @@ def run_packing_job(params: dict, h5_out: Path, data_out: Path, lammps_log: Path
         except Exception as exc:  # a LAMMPS ERROR line or a failed check: say where the log is
             raise PackingFailed(f"{exc} (LAMMPS log: {lammps_log})") from exc
         stats, network, rattlers = packing_stats(outcome.positions - outcome.box_lo, outcome.diameters,
-                                                 outcome.box_lengths, kappa=run.kappa)
+                                                 outcome.box_lengths, kappa=run.kappa, periodic=run.periodic)
         # the contact-level stress must reproduce LAMMPS's virial (same contacts, same law)
         lammps_diag = outcome.stress_lammps[: run.dimension]
         mismatch = np.abs(np.diag(stats.stress) / lammps_diag - 1.0).max()

@@ -6,8 +6,9 @@ What this module owns (see ``docs/architecture.md``):
   specs (:func:`expand`, pressure outer, seed inner), with the defaults that depend on
   the dimension (:func:`complete_config`);
 * the geometric checks the schema cannot express (:func:`check`);
-* the seeded initial state (:func:`initial_configuration`) and the grain species
-  (:func:`species_diameters`), and which grains become walls (:func:`wall_flags`);
+* the seeded initial state (:func:`initial_configuration`: a channel long in x, or a square/cubic
+  box for ``packing.geometry: periodic``) and the grain species (:func:`species_diameters`), and
+  which grains of a channel become walls (:func:`wall_flags`; a periodic packing has none);
 * the sweep's targets (:func:`targets`) and guarded result files (:func:`result_files`).
 
 The protocol that turns the initial state into a packing is
@@ -28,7 +29,7 @@ import math
 import numpy as np
 
 # JAMMING_PHI sizes the initial box only; the protocol finds the real φ
-from analysis.packing import JAMMING_PHI, grain_volume
+from analysis.packing import GEOMETRIES, JAMMING_PHI, grain_volume
 from analysis import layout
 from grainsound.common.specs import ConfigError, unique_runs
 from grainsound.packing.spec import PackingRun
@@ -107,7 +108,7 @@ def _sweep_points(config: dict):
             width_factor=float(block["width_factor"]), wall_thickness=float(block["wall_thickness"]),
             phi_init=None if block["phi_init"] is None else float(block["phi_init"]),
             pressure_tolerance=float(block["pressure_tolerance"]), max_cycles=int(block["max_cycles"]),
-            check_time=float(block["check_time"]),
+            check_time=float(block["check_time"]), geometry=str(block["geometry"]),
         )
 
 
@@ -121,8 +122,11 @@ def check_config(config: dict) -> None:
 
 def check(run: PackingRun) -> None:
     """Geometric checks the schema cannot express; raise :class:`ConfigError` naming the key."""
+    if run.geometry not in GEOMETRIES:
+        raise ConfigError(f"packing.geometry = {run.geometry!r} is not a packing geometry. "
+                          f"Allowed: one of {', '.join(GEOMETRIES)}")
     d_max = float(species_diameters(run).max())
-    if run.wall_thickness <= d_max:
+    if run.has_walls and run.wall_thickness <= d_max:
         raise ConfigError(
             f"packing.wall_thickness = {run.wall_thickness} must exceed the largest contact distance, the "
             f"large diameter {d_max:g} (else a bulk grain could touch a grain across the periodic x face "
@@ -139,6 +143,16 @@ def check(run: PackingRun) -> None:
     state = initial_configuration(run)
     volume = float(grain_volume(state["diameters"], run.dimension).sum())
     length, width = float(state["box"][0]), float(state["box"][1])  # initial box, a few % larger
+    if not run.has_walls:
+        # the same floor as a channel's periodic width: a contact must never reach its own image
+        # (minimum image needs L > 2 d_max) with room for the box to shrink while it jams
+        if width < 3 * d_max:
+            n_min = math.ceil(run.n_grains * (3 * d_max / width) ** run.dimension)
+            raise ConfigError(
+                f"n_grains = {run.n_grains} with packing.geometry = 'periodic' gives a box only {width:.3g} d "
+                f"wide; a periodic direction needs at least 3 large diameters ({3 * d_max:g} d). "
+                f"Allowed: n_grains >= {n_min} in {run.dimension}D")
+        return
     if width < 3 * d_max:
         raise ConfigError(
             f"packing.width_factor = {run.width_factor} with n_grains = {run.n_grains} gives a channel only "
@@ -184,14 +198,18 @@ def species_diameters(run: PackingRun) -> np.ndarray:
 def initial_box(run: PackingRun, grain_volume_total: float) -> np.ndarray:
     """Edge lengths of the initial periodic box (in d_small).
 
-    The nominal final box has length L_x = N / W^(D-1) and a square cross-section that
-    holds the grains at φ_J; the initial box is that one scaled to ``phi_init``.
+    A channel's nominal final box has length L_x = N / W^(D-1) and a square cross-section that
+    holds the grains at φ_J; a periodic packing's is the square (cube) of edge (V_grains/φ_J)^(1/D).
+    The initial box is the nominal one scaled to ``phi_init``.
     """
     dim = run.dimension
     phi_j = JAMMING_PHI[dim]
-    length = run.n_grains / run.width_factor ** (dim - 1)
-    cross = grain_volume_total / phi_j / length
-    width = cross ** (1.0 / (dim - 1))
+    if run.has_walls:
+        length = run.n_grains / run.width_factor ** (dim - 1)
+        cross = grain_volume_total / phi_j / length
+        width = cross ** (1.0 / (dim - 1))
+    else:
+        length = width = (grain_volume_total / phi_j) ** (1.0 / dim)
     phi_init = run.phi_init if run.phi_init is not None else phi_j + 0.03
     scale = (phi_j / phi_init) ** (1.0 / dim)
     return np.array([length] + [width] * (dim - 1)) * scale

@@ -6,7 +6,8 @@ Protocol (docs/packings.md)
    (overlaps allowed) in a fully periodic box of packing fraction ``phi_init``, a few
    per cent above jamming.  Species (small d = 1, large d = ``diameter_ratio``) are
    assigned by a seeded permutation, so the large fraction is exact.  The box is a
-   channel: its final length is about L_x = N d / W^(D-1) (eq. 3.2 for D = 2).
+   channel, whose final length is about L_x = N d / W^(D-1) (eq. 3.2 for D = 2), or for
+   ``geometry = periodic`` a square (cube) of edge about (V_grains/φ_J)^(1/D).
 2. **Pressure control.**  LAMMPS minimises the elastic energy at fixed box with FIRE
    (``pair harmonic/cut``, the Hooke law with an energy).  After each minimisation
    grainsound reads the diagonal virial stress and rescales the box affinely (one log
@@ -22,10 +23,11 @@ Protocol (docs/packings.md)
    thesis, and the largest single grain's) and the stress at the end are recorded; the
    packing passes if the KE per grain stays below 10⁻²⁰ κd² (the thesis's criterion)
    throughout and the stress is still within tolerance.
-4. **Walls.**  Grains within ``wall_thickness`` of either x face become the rigid walls
-   of the wave runs (types shifted by S and 2S for S species).  The slab is thicker than
-   the largest contact distance, so no bulk grain ever touched a grain across the
-   periodic x face: the bulk's forces are unchanged and it stays exactly balanced.
+4. **Walls** (a channel only; a periodic packing has none).  Grains within ``wall_thickness``
+   of either x face become the rigid walls of the wave runs (types shifted by S and 2S for S
+   species).  The slab is thicker than the largest contact distance, so no bulk grain ever
+   touched a grain across the periodic x face: the bulk's forces are unchanged and it stays
+   exactly balanced.
 
 Units: κ = 1, m_small = 1, d_small = 1; P̂ = P d^(D-2)/κ; masses m ∝ d^D.
 """
@@ -175,7 +177,7 @@ def build_packing(run: PackingRun, workdir: Path, templates: dict[str, Path], pr
         "packing.lmp": render_deck(Path(templates["packing"]).read_text(), {
             "dimension": dim, "seed": run.seed, "initial": "data", "n_grains": run.n_grains,
             "diameter_ratio": run.diameter_ratio, "fraction_large": run.fraction_large,
-            "width_factor": run.width_factor,
+            "width_factor": run.width_factor, "geometry": run.geometry,
             "phi_init": run.phi_init if run.phi_init is not None else JAMMING_PHI[dim] + 0.03,
             "kappa": run.kappa, "pressure": run.pressure_target,
             "tolerance": DECK_TOLERANCE_FACTOR * run.pressure_tolerance, "max_cycles": run.max_cycles,
@@ -306,7 +308,8 @@ def _protocol(lmp, run: PackingRun, ftol: float, loose_ftol: float, say) -> tupl
     stress_lammps = _stress(lmp)
     fmax_final = float(lmp.get_thermo("fmax"))
 
-    walls = wall_flags(positions[:, 0], boxlo[0], boxhi[0], run.wall_thickness)
+    walls = (wall_flags(positions[:, 0], boxlo[0], boxhi[0], run.wall_thickness) if run.has_walls
+             else np.zeros(len(types), np.int8))
     s = run.n_species_types
     new_types = types + np.where(walls == -1, s, np.where(walls == 1, 2 * s, 0))
     # write the data file with the wall types (arrays are in id order, as scatter_atoms

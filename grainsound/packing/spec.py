@@ -8,6 +8,10 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+import numpy as np
+
+from analysis.packing import periodic_axes
+
 __all__ = ["PackingRun"]
 
 
@@ -34,9 +38,9 @@ class PackingRun:
     size_bins : int
         Number of discrete diameters per species when σ > 0 (each is one LAMMPS type).
     width_factor : float
-        W of eq. 3.2: the final channel length is about N d / W^(D-1).
+        W of eq. 3.2: the final channel length is about N d / W^(D-1) (``channel`` only).
     wall_thickness : float
-        Thickness of each frozen wall slab at the x faces, in d_small.
+        Thickness of each frozen wall slab at the x faces, in d_small (``channel`` only).
     phi_init : float or None
         Packing fraction of the random initial state (None: φ_J + 0.03).
     pressure_tolerance : float
@@ -47,6 +51,10 @@ class PackingRun:
         Duration t̂ of the free static check under ``pair granular``.
     kappa : float
         Contact stiffness κ (1 in the project's units).
+    geometry : str
+        ``channel`` (long in x, wall slabs at the x faces, y and z periodic) or ``periodic`` (a
+        square or cubic box periodic in every direction, no walls); see
+        :data:`analysis.packing.GEOMETRIES`.
     """
 
     name: str
@@ -65,6 +73,7 @@ class PackingRun:
     max_cycles: int = 120
     check_time: float = 20.0
     kappa: float = 1.0
+    geometry: str = "channel"
 
     @property
     def run_id(self) -> str:
@@ -76,7 +85,21 @@ class PackingRun:
         """LAMMPS types of the bulk grains: two species, each split into size bins if polydisperse."""
         return 2 * (self.size_bins if self.polydispersity > 0 else 1)
 
+    @property
+    def periodic(self) -> np.ndarray:
+        """(D,) bool: the directions periodic where the packing is used (:func:`analysis.packing.periodic_axes`)."""
+        return periodic_axes(self.geometry, self.dimension)
+
+    @property
+    def has_walls(self) -> bool:
+        """True if the grains at the x faces become walls (a channel), False for a fully periodic box."""
+        return not bool(self.periodic[0])
+
     def as_dict(self) -> dict:
         out = asdict(self)
+        if out["geometry"] == "channel":
+            # the default is left out, so that packings made before the key existed keep their params
+            # (and their files' parameters); a reader takes an absent geometry as a channel
+            del out["geometry"]
         out["run_id"] = self.run_id
         return out

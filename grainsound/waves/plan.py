@@ -133,6 +133,11 @@ def check_config(config: dict) -> None:
             f"waves.absorber_strength = {block['absorber_strength']}: the steady state of a channel with a "
             "reflecting far wall is a standing wave, not the outgoing wave the fit measures. Allowed: "
             "waves.absorber_length > 0 and waves.absorber_strength > 0 with engine linear")
+    if config["packing"]["geometry"] != "channel":
+        raise ConfigError(
+            f"packing.geometry = {config['packing']['geometry']!r}: a waves run drives the left wall of a "
+            "channel packing and fits the wave between its walls; a fully periodic packing has no walls. "
+            "Allowed: packing.geometry = 'channel' for system waves")
     for packing in packings_of(config):
         check_packing(packing)
         length = float(initial_configuration(packing)["box"][0])  # the final box is within a few %
@@ -350,14 +355,25 @@ class PackingBounds:
 
 
 def packing_bounds(packing: PackingResult) -> PackingBounds:
-    """The bounds of :class:`PackingBounds` from a loaded packing."""
+    """The bounds of :class:`PackingBounds` from a loaded packing (a channel: its walls are the drive).
+
+    Raises
+    ------
+    ConfigError
+        If the packing has no walls (``geometry = periodic``), before any LAMMPS time.
+    """
     g, c = packing.grains, packing.contacts
+    walls = np.asarray(g["walls"])
+    if packing.geometry != "channel" or not ((walls == -1).any() and (walls == 1).any()):
+        raise ConfigError(
+            f"packing {packing.path} (geometry {packing.geometry!r}) has no left and right walls: a waves run "
+            "drives the left wall of a channel packing. Allowed: a packing built with packing.geometry = "
+            "'channel'")
     pairs = np.asarray(c["pairs"], int)
     overlap = np.asarray(c["overlap"], float)
     normal = np.asarray(c["normal"], float)
     diam = np.asarray(g["diameters"], float)
     mass = np.asarray(g["masses"], float)
-    walls = np.asarray(g["walls"])
     x = np.asarray(g["positions"], float)[:, 0]
     if len(pairs) == 0:
         raise ConfigError(f"packing {packing.path}: no contacts")

@@ -176,6 +176,16 @@ properties:
     additionalProperties: false
     default: {}
     properties:
+      geometry:
+        type: string
+        description: >
+          channel (the default): a box long in x, about N d / W^(D-1), whose grains within
+          wall_thickness of either x face become the rigid walls of wave runs, periodic in y (and
+          z). periodic: a square (2D) or cubic (3D) box periodic in every direction, no walls (the
+          scattering and density-of-states studies; a waves sweep refuses it); width_factor and
+          wall_thickness are then unused. Both are jammed in a fully periodic box (docs/packings.md).
+        enum: [channel, periodic]
+        default: channel
       diameter_ratio:
         type: number
         description: Diameter of the large grains in units of the small ones (thesis 1.4).
