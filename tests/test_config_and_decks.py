@@ -144,7 +144,7 @@ PACKING_BASE = {"name": "p", "system": "packing", "dimension": 2, "n_grains": 30
 PACKING_DECK_KEYS = ["dimension", "n_grains", "sweep.pressure", "sweep.seed", "packing.diameter_ratio",
                      "packing.fraction_large", "packing.polydispersity", "packing.size_bins",
                      "packing.width_factor", "packing.wall_thickness", "packing.phi_init",
-                     "packing.pressure_tolerance", "packing.max_cycles", "packing.check_time"]
+                     "packing.pressure_tolerance", "packing.max_cycles", "packing.check_time", "packing.geometry"]
 
 
 def _assert_every_key_refuses(base: dict, keys: list[str], payload) -> None:
@@ -167,7 +167,8 @@ def test_injection_is_refused_in_every_packing_field(payload):
     and the packing templates refuse it in every index variable."""
 
     _assert_every_key_refuses(PACKING_BASE, PACKING_DECK_KEYS, payload)
-    packing_values = {"dimension": 2, "seed": 1, "initial": "data", "n_grains": 300, "diameter_ratio": 1.4,
+    packing_values = {"dimension": 2, "seed": 1, "initial": "data", "geometry": "channel", "n_grains": 300,
+                      "diameter_ratio": 1.4,
                       "fraction_large": 0.5, "width_factor": 10.0, "phi_init": 0.87, "kappa": 1.0,
                       "pressure": 1e-2, "tolerance": 0.01, "max_cycles": 120, "bulk_guess": 0.3, "shear": 0.1,
                       "max_step": 0.05, "compress_steps": 200, "damping": 1.0, "md_dt": 0.05, "ftol": 1e-5,

@@ -57,17 +57,19 @@ def _reread_pressure(data: Path, dimension: int) -> tuple[float, np.ndarray, np.
 
 def test_the_deck_declares_every_documented_variable_and_refuses_bad_words():
     """Every index variable of packing.lmp is documented in lammps_inputs/README.md, and the
-    word variable `initial` takes only its allow-listed words."""
+    word variables `initial` and `geometry` take only their allow-listed words."""
     names = template_variables(DECK.read_text())
     readme = (TEMPLATES / "README.md").read_text()
-    assert {"initial", "pressure", "n_grains", "seed", "tolerance", "compress_steps"} <= set(names)
+    assert {"initial", "geometry", "pressure", "n_grains", "seed", "tolerance", "compress_steps"} <= set(names)
     for name in names:
         assert f"`{name}`" in readme, name
-    values = {name: float(default) for name, default in names.items() if name != "initial"}
-    values["initial"] = "data"
+    words = {"initial": "data", "geometry": "periodic"}
+    values = {name: float(default) for name, default in names.items() if name not in words}
+    values.update(words)
     render_deck(DECK.read_text(), values, "packing.lmp")
-    with pytest.raises(DeckError, match="initial"):
-        render_deck(DECK.read_text(), dict(values, initial="include other.lmp"), "packing.lmp")
+    for word in words:
+        with pytest.raises(DeckError, match=word):
+            render_deck(DECK.read_text(), dict(values, **{word: "include other.lmp"}), "packing.lmp")
 
 
 @pytest.mark.lammps
@@ -93,6 +95,31 @@ def test_hand_run_lands_on_its_target_pressure(tmp_path, dimension):
     _hand_run(tmp_path / "again", DECK, dimension=dimension, n_grains=200, pressure=1e-2, seed=3, **extra)
     assert (tmp_path / "again" / "compressed.data").read_text().splitlines()[1:] == \
         (tmp_path / "compressed.data").read_text().splitlines()[1:]
+
+
+@pytest.mark.lammps
+def test_hand_run_of_a_periodic_geometry_builds_a_square_box(tmp_path):
+    """`-var geometry periodic`: 200 discs created in a square box (the deck's own `initial random`
+    path), landing within 2 % of the target as the channel hand run does (same stopping rule); the
+    box stays square within the strains that balance the diagonal stress (< 10 % for 200 discs:
+    measured 0.56 %).  A word outside the deck's two stops the deck before it creates anything."""
+    log = _hand_run(tmp_path, DECK, dimension=2, n_grains=200, pressure=1e-2, seed=3, geometry="periodic")
+    assert "grainsound-deck: landed" in log
+    side = float(log.split("Created orthogonal box = (0 0 -0.5) to (")[1].split()[0])
+    assert side == pytest.approx(float(log.split("Created orthogonal box = (0 0 -0.5) to (")[1].split()[1]))
+    pressure, diag, _ = _reread_pressure(tmp_path / "compressed.data", 2)
+    assert np.abs(diag / 1e-2 - 1).max() < 0.02
+    lengths = [float(line.split()[1]) - float(line.split()[0])
+               for line in (tmp_path / "compressed.data").read_text().splitlines() if line.endswith(("xhi", "yhi"))]
+    print(f"periodic hand run: P/P_target - 1 = {pressure / 1e-2 - 1:+.2e}, L_x/L_y - 1 = {lengths[0] / lengths[1] - 1:+.2e}")
+    assert abs(lengths[0] / lengths[1] - 1) < 0.1, lengths
+    from grainsound.common import lammps_shim
+
+    binary, env = lammps_shim.lmp_binary()
+    bad = subprocess.run([binary, "-in", str(DECK), "-log", "none", "-nocite", "-var", "geometry", "slab"],
+                         cwd=tmp_path, env=env, capture_output=True, text=True, timeout=60)
+    assert bad.returncode != 0 and "geometry must be channel or periodic, not slab" in bad.stdout
+    assert "Created" not in bad.stdout
 
 
 @pytest.mark.lammps

@@ -17,7 +17,7 @@ records the 1-minute load average before and after (``uptime``'s first number).
 channels of width factor :data:`WIDTH`; a ``--baseline`` checkout must then know the key.
 
 Writes ``results/benchmarks/packing_build.csv`` (``packing_build_periodic.csv`` for ``--geometry
-periodic``; one row per build: code, geometry, D, N, ranks, wall s, the
+periodic``; one row per build: code, geometry, D, N, ranks, wall s, CPU s of all its processes, the
 protocol's own seconds, FIRE iterations, cycles, load, and the packing's φ, Z_nr, P̂/P̂_t − 1 and
 largest residual force, so a faster build is seen to give the same kind of packing) and
 ``packing_build.png`` / ``.pdf`` (log-log wall time against N with the fitted power law per D).
@@ -29,6 +29,7 @@ import argparse
 import json
 import os
 import re
+import resource
 import subprocess
 import sys
 import tempfile
@@ -84,12 +85,17 @@ def timed_in_subprocess(checkout: Path, dim: int, n_grains: int, pressure: float
     """:func:`build_one` in a fresh Python that imports ``checkout``'s grainsound and analysis."""
     env = dict(os.environ, PYTHONPATH=str(checkout))
     load_before = os.getloadavg()[0]
+    children_before = resource.getrusage(resource.RUSAGE_CHILDREN)
     out = subprocess.run([sys.executable, __file__, "--one", str(dim), str(n_grains), str(pressure), str(ranks),
                           str(seed), geometry], env=env, capture_output=True, text=True, check=False)
     if out.returncode != 0:
         raise RuntimeError(f"build D={dim} N={n_grains} with {checkout} failed: {out.stderr[-2000:]}")
     row = json.loads(out.stdout.strip().splitlines()[-1])
-    row.update(load_before=load_before, load_after=os.getloadavg()[0])
+    children_after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    # CPU seconds of the build's processes (every rank, waited for): on a shared machine the wall time
+    # grows with the others' load, the CPU time much less (MPICH's busy-waiting ranks still count)
+    cpu = sum(getattr(children_after, f) - getattr(children_before, f) for f in ("ru_utime", "ru_stime"))
+    row.update(load_before=load_before, load_after=os.getloadavg()[0], cpu_s=cpu)
     return row
 
 
@@ -148,7 +154,7 @@ def main() -> None:
                        **timed_in_subprocess(checkout, dim, n_grains, args.pressure, args.ranks, args.seed,
                                              args.geometry)}
                 rows.append(row)
-                print(f"{code:>13s} D={dim} N={n_grains:6d}: {row['wall_s']:7.1f} s wall "
+                print(f"{code:>13s} D={dim} N={n_grains:6d}: {row['wall_s']:7.1f} s wall, {row['cpu_s']:7.1f} s CPU "
                       f"({row['fire_iterations']} FIRE iterations, {row['cycles']} cycles), load "
                       f"{row['load_before']:.2f} → {row['load_after']:.2f}; φ {row['phi']:.5f}, "
                       f"Z_nr {row['z_no_rattlers']:.3f}, |σ/P̂ − 1| ≤ {row['pressure_error']:.1e}, "
