@@ -1,10 +1,12 @@
-"""Packing build time against N, 2D and 3D (docs/performance.md, "Packing builds").
+"""Packing build time against N, 2D and 3D, channel or fully periodic (docs/performance.md, "Packing builds").
 
     PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/packing_build.py                  # the curve
     PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/packing_build.py --sizes-2d 10000 --sizes-3d \\
         --baseline ../old-checkout --repeat 2                                             # before/after
     PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/packing_build.py --ensemble --baseline ../old-checkout \\
         --ranks 1 --ensemble-seeds 10                         # jamming statistics, old against new (same seeds)
+    PYTHONPATH=$PWD .venv/bin/python scripts/benchmarks/packing_build.py --geometry periodic \\
+        --sizes-2d 1000 10000 --sizes-3d                                                  # square boxes
 
 Each point is one production packing job (``grainsound.packing.jobs.run_packing_job``: the deck's
 compression, the refiner, the static check and every check of the job), P̂ = 1e-2 by default, on
@@ -13,7 +15,11 @@ root, e.g. ``git worktree add ../old main``) times that checkout's code the same
 the two are interleaved, point by point (A, B, A, B …), because the machine is shared: each row
 records the 1-minute load average before and after (``uptime``'s first number).
 
-Writes ``results/benchmarks/packing_build.csv`` (one row per build: code, D, N, ranks, wall s, the
+``--geometry periodic`` builds square (cubic) fully periodic boxes (``packing.geometry``) instead of the
+channels of width factor :data:`WIDTH`; a ``--baseline`` checkout must then know the key.
+
+Writes ``results/benchmarks/packing_build.csv`` (``packing_build_periodic.csv`` for ``--geometry
+periodic``; one row per build: code, geometry, D, N, ranks, wall s, CPU s of all its processes, the
 protocol's own seconds, FIRE iterations, cycles, load, and the packing's φ, Z_nr, P̂/P̂_t − 1 and
 largest residual force, so a faster build is seen to give the same kind of packing) and
 ``packing_build.png`` / ``.pdf`` (log-log wall time against N with the fitted power law per D).
@@ -28,6 +34,7 @@ import argparse
 import json
 import os
 import re
+import resource
 import shutil
 import subprocess
 import sys
@@ -54,12 +61,14 @@ ROOT = Path(__file__).resolve().parents[2]
 WIDTH = {2: 10.0, 3: 4.0}
 
 
-def build_one(dim: int, n_grains: int, pressure: float, ranks: int, seed: int, keep: Path | None = None) -> dict:
+def build_one(dim: int, n_grains: int, pressure: float, ranks: int, seed: int, geometry: str = "channel",
+              keep: Path | None = None) -> dict:
     """One packing job in a scratch folder, timed, by the grainsound this process imports (its checkout's
     decks too); ``keep``: where to copy its packing.h5 (the realisation, for :func:`compare_realisations`)."""
     checkout = Path(grainsound.__file__).resolve().parents[1]
+    shape = {} if geometry == "channel" else {"geometry": geometry}  # a baseline may predate the key
     run = PackingRun(name="benchmark_packing", dimension=dim, n_grains=n_grains, pressure_target=pressure,
-                     seed=seed, width_factor=WIDTH[dim])
+                     seed=seed, width_factor=WIDTH[dim], **shape)
     with tempfile.TemporaryDirectory(prefix="packing-build-") as scratch:
         folder = Path(scratch)
         start = time.perf_counter()
@@ -76,6 +85,7 @@ def build_one(dim: int, n_grains: int, pressure: float, ranks: int, seed: int, k
     return {"wall_s": wall, "protocol_s": float(packing.protocol["wall_seconds"]),
             "cycles": int(packing.protocol["n_cycles"]), "fire_iterations": int(sum(iterations)),
             "minimisations": len(iterations), "phi": float(packing.stats["phi"]),
+            "box_lengths": " ".join(f"{length:.6g}" for length in packing.box_lengths),
             "z_no_rattlers": float(packing.stats["z_no_rattlers"]),
             "rattler_fraction": float(packing.stats["rattler_fraction"]),
             "pressure_error": float(np.abs(stress / pressure - 1.0).max()),
@@ -83,16 +93,22 @@ def build_one(dim: int, n_grains: int, pressure: float, ranks: int, seed: int, k
 
 
 def timed_in_subprocess(checkout: Path, dim: int, n_grains: int, pressure: float, ranks: int, seed: int,
-                        keep: Path | None = None) -> dict:
+                        geometry: str = "channel", keep: Path | None = None) -> dict:
     """:func:`build_one` in a fresh Python that imports ``checkout``'s grainsound and analysis."""
     env = dict(os.environ, PYTHONPATH=str(checkout))
     load_before = os.getloadavg()[0]
+    children_before = resource.getrusage(resource.RUSAGE_CHILDREN)
     out = subprocess.run([sys.executable, __file__, "--one", str(dim), str(n_grains), str(pressure), str(ranks),
-                          str(seed), str(keep or "")], env=env, capture_output=True, text=True, check=False)
+                          str(seed), geometry, str(keep or "")], env=env, capture_output=True, text=True,
+                         check=False)
     if out.returncode != 0:
         raise RuntimeError(f"build D={dim} N={n_grains} with {checkout} failed: {out.stderr[-2000:]}")
     row = json.loads(out.stdout.strip().splitlines()[-1])
-    row.update(load_before=load_before, load_after=os.getloadavg()[0])
+    children_after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    # CPU seconds of the build's processes (every rank, waited for): on a shared machine the wall time
+    # grows with the others' load, the CPU time much less (MPICH's busy-waiting ranks still count)
+    cpu = sum(getattr(children_after, f) - getattr(children_before, f) for f in ("ru_utime", "ru_stime"))
+    row.update(load_before=load_before, load_after=os.getloadavg()[0], cpu_s=cpu)
     return row
 
 
@@ -159,7 +175,7 @@ def ensemble(baseline: Path, pressures: list[float], seeds: list[int], n_grains:
                 built[code] = keep / f"{code}_n{n_grains}_p{pressure:g}_s{seed}.h5"
                 row = {"code": code, "dimension": 2, "n_grains": n_grains, "pressure_target": pressure,
                        "seed": seed, "ranks": ranks,
-                       **timed_in_subprocess(checkout, 2, n_grains, pressure, ranks, seed, built[code])}
+                       **timed_in_subprocess(checkout, 2, n_grains, pressure, ranks, seed, keep=built[code])}
                 rows.append(row)
             same = compare_realisations(built["new"], built["old"])
             rows[-2].update(same)
@@ -237,7 +253,8 @@ def plot(table: pd.DataFrame, png: Path, pdf: Path) -> None:
     ax.axhline(1200.0, color="0.6", lw=0.8, ls=":")
     ax.set_xlabel("grains N")
     ax.set_ylabel("packing job wall time (s)")
-    ax.set_title(f"packing builds, P̂ = {table['pressure'].iloc[0]:g}, {int(table['ranks'].iloc[0])} ranks")
+    ax.set_title(f"{table['geometry'].iloc[0]} packing builds, P̂ = {table['pressure'].iloc[0]:g}, "
+                 f"{int(table['ranks'].iloc[0])} ranks")
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(png, dpi=150)
@@ -255,7 +272,10 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=1, help="builds per point (and per code)")
     parser.add_argument("--baseline", type=Path, default=None,
                         help="another checkout's root to time interleaved with this one (before/after)")
-    parser.add_argument("--out", type=Path, default=ROOT / "results" / "benchmarks" / "packing_build.csv")
+    parser.add_argument("--geometry", choices=("channel", "periodic"), default="channel",
+                        help="channel (width factor WIDTH) or a square/cubic fully periodic box")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="default results/benchmarks/packing_build.csv (packing_build_periodic.csv)")
     parser.add_argument("--ensemble", action="store_true",
                         help="old (--baseline) against new jamming statistics instead of timings: 2D, "
                              "--ensemble-n grains, --ensemble-pressures × --ensemble-seeds")
@@ -267,6 +287,9 @@ def main() -> None:
     parser.add_argument("--candidate", type=Path, default=ROOT,
                         help="the checkout whose protocol --ensemble tests against --baseline (default: this one)")
     args = parser.parse_args()
+    if args.out is None:
+        stem = "packing_build" if args.geometry == "channel" else f"packing_build_{args.geometry}"
+        args.out = ROOT / "results" / "benchmarks" / f"{stem}.csv"
     if args.ensemble_summary is not None:
         table = pd.read_csv(args.ensemble_summary)
         summary = summarise_ensemble(table, args.ensemble_n, 2000)
@@ -291,11 +314,12 @@ def main() -> None:
     for dim, n_grains in points:
         for repeat in range(args.repeat):
             for code, checkout in codes.items():
-                row = {"code": code, "dimension": dim, "n_grains": n_grains, "pressure": args.pressure,
-                       "ranks": args.ranks, "repeat": repeat,
-                       **timed_in_subprocess(checkout, dim, n_grains, args.pressure, args.ranks, args.seed)}
+                row = {"code": code, "geometry": args.geometry, "dimension": dim, "n_grains": n_grains,
+                       "pressure": args.pressure, "ranks": args.ranks, "repeat": repeat,
+                       **timed_in_subprocess(checkout, dim, n_grains, args.pressure, args.ranks, args.seed,
+                                             args.geometry)}
                 rows.append(row)
-                print(f"{code:>13s} D={dim} N={n_grains:6d}: {row['wall_s']:7.1f} s wall "
+                print(f"{code:>13s} D={dim} N={n_grains:6d}: {row['wall_s']:7.1f} s wall, {row['cpu_s']:7.1f} s CPU "
                       f"({row['fire_iterations']} FIRE iterations, {row['cycles']} cycles), load "
                       f"{row['load_before']:.2f} → {row['load_after']:.2f}; φ {row['phi']:.5f}, "
                       f"Z_nr {row['z_no_rattlers']:.3f}, |σ/P̂ − 1| ≤ {row['pressure_error']:.1e}, "
@@ -307,9 +331,9 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) == 8 and sys.argv[1] == "--one":
-        dim, n_grains, pressure, ranks, seed, keep = sys.argv[2:]
-        print(json.dumps(build_one(int(dim), int(n_grains), float(pressure), int(ranks), int(seed),
+    if len(sys.argv) == 9 and sys.argv[1] == "--one":
+        dim, n_grains, pressure, ranks, seed, geometry, keep = sys.argv[2:]
+        print(json.dumps(build_one(int(dim), int(n_grains), float(pressure), int(ranks), int(seed), geometry,
                                    Path(keep) if keep else None)))
     else:
         main()
