@@ -71,7 +71,7 @@ from analysis.packing import CONTACT_OVERLAP_FRACTION, ContactNetwork
 
 __all__ = ["NETWORKS", "bonded_pairs", "find_contacts", "stiffness_matrix", "dashpot_matrix", "anchored_rattlers", "LinearSystem",
            "chain_system", "time_discrete_factors", "complex_frequency", "AbsorbingLayer", "layer_reflection_estimate",
-           "DrivenResponse", "driven_response", "undamped_equivalent", "EnergyBalance", "energy_balance", "power_beyond", "LayerReflection",
+           "DrivenResponse", "driven_response", "forced_response", "undamped_equivalent", "EnergyBalance", "energy_balance", "power_beyond", "LayerReflection",
            "layer_reflection", "StandingWaveFit", "standing_wave_fit", "NormalModes", "normal_modes",
            "DensityOfStates", "density_of_states", "plane_wave_speeds", "debye_prefactor",
            "debye_departure_frequency"]
@@ -832,6 +832,51 @@ def undamped_equivalent(system: LinearSystem, omega_hat: float, gamma_hat: float
     terms = _Coefficients(dashpot=0.0, viscous=-1j * big_omega, mass=big_omega**2,
                           eta_dofs=np.repeat(mapped, system.dimension))
     return _steady_state(system, terms, big_omega, 0.0, None, mapped, start, solver)
+
+
+def forced_response(system: LinearSystem, force: np.ndarray, omega_hat: float, gamma_hat: float,
+                    eta: np.ndarray | None = None) -> DrivenResponse:
+    """Solve (K − iω̂ C_tot − ω̂² M) û = f̂ for a prescribed body force on the grains (walls held fixed).
+
+    The counterpart of :func:`driven_response` for a force applied to every grain instead of a
+    moving wall (e.g. a plane wave f̂_i = m_i ê e^{ik·r_i}, :mod:`analysis.plane_waves`): same
+    operator, C_tot = γ̂ C + diag(η), same SuperLU path on the assembled matrix (a body force on a
+    fully periodic network is no channel).  Wall grains (walls ≠ 0) stay fixed (û = 0) and isolated
+    grains are left out (a free mass would respond −f̂/(m ω̂²); a plane-wave study removes rattlers
+    first).  With γ̂ = 0 and η = 0 the operator is singular at every mode frequency: a uniform
+    η_i = ε m_i (damping rate ε on every grain, diagonal in the mode basis) regularises it.
+
+    Parameters
+    ----------
+    system : LinearSystem
+    force : (N, D) complex array
+        f̂ per grain and component, in κ d_small.
+    omega_hat, gamma_hat : float
+        ω̂ and γ̂.
+    eta : (N,) array, optional
+        Viscous coefficient η_i to ground per grain (force −η_i u̇_i on every component).
+    """
+    start = time.perf_counter()
+    eta = _layer_damping(system, None, eta)
+    dim, n = system.dimension, system.n_grains
+    force = np.asarray(force, complex)
+    if force.shape != (n, dim):
+        raise ValueError(f"force must be ({n}, {dim}), got {force.shape}")
+    omega2, s = time_discrete_factors(omega_hat, None)
+    terms = _Coefficients(dashpot=s * gamma_hat, viscous=s, mass=omega2, eta_dofs=np.repeat(eta, dim))
+    solved = (system.walls == 0) & ~system.isolated
+    free = (np.flatnonzero(solved)[:, None] * dim + np.arange(dim)).ravel()
+    rhs = force.ravel()
+    u = np.zeros(n * dim, complex)
+    u[free] = _sparse_solve(system, terms, free, rhs[free])
+    if not np.all(np.isfinite(u)):
+        raise np.linalg.LinAlgError(f"the forced solve at ω̂ = {omega_hat:g}, γ̂ = {gamma_hat:g} is singular")
+    norm = np.linalg.norm(rhs[free])
+    misfit = terms.apply(system, u)[free] - rhs[free]
+    return DrivenResponse(omega_hat=float(omega_hat), gamma_hat=float(gamma_hat), dt_hat=None,
+                          displacement=u.reshape(n, dim), eta=eta, solved=solved,
+                          residual=float(np.linalg.norm(misfit) / norm) if norm > 0 else 0.0,
+                          solve_seconds=time.perf_counter() - start, n_unknowns=int(len(free)))
 
 
 def _layer_damping(system: LinearSystem, layer: AbsorbingLayer | None, eta: np.ndarray | None) -> np.ndarray:
