@@ -1123,7 +1123,8 @@ class NormalModes:
     eigenvalues : (n,) array
         ω̂², ascending (may be slightly negative for zero modes, or negative for an unstable direction).
     vectors : (n_dof, n) array
-        M-orthonormal displacement eigenvectors φ on the dofs of ``grains``.
+        M-orthonormal displacement eigenvectors φ on the dofs of ``grains`` (no columns when computed
+        without vectors).
     grains : (n_kept,) int array
         The grains whose dofs were kept (rattlers removed, walls removed if clamped).
     n_zero : int
@@ -1149,7 +1150,7 @@ class NormalModes:
 
 
 def normal_modes(system: LinearSystem, n_modes: int | None = None, clamp_walls: bool = False,
-                 exclude_rattlers: bool = True, shift: float = EIGEN_SHIFT) -> NormalModes:
+                 exclude_rattlers: bool = True, shift: float = EIGEN_SHIFT, vectors: bool = True) -> NormalModes:
     """Lowest eigenpairs of (K, M).
 
     Parameters
@@ -1166,6 +1167,9 @@ def normal_modes(system: LinearSystem, n_modes: int | None = None, clamp_walls: 
         spurious modes).
     shift : float
         σ of the shift-invert, in κ/m_small: just below zero.
+    vectors : bool
+        False: eigenvalues only (``NormalModes.vectors`` has no columns), a few times cheaper for the
+        dense solve (a density of states needs no vectors).
     """
     dim = system.dimension
     keep = ~system.isolated
@@ -1187,11 +1191,18 @@ def normal_modes(system: LinearSystem, n_modes: int | None = None, clamp_walls: 
     kt = (sp.diags(scale) @ k[dofs][:, dofs] @ sp.diags(scale)).tocsc()
     tol = ZERO_MODE_TOLERANCE * float(np.abs(kt.diagonal()).max())
     if n_modes is None or n_modes >= len(dofs) - 1:
-        lam, vec = scipy.linalg.eigh(kt.toarray())
+        if vectors:
+            lam, vec = scipy.linalg.eigh(kt.toarray())
+        else:
+            lam, vec = scipy.linalg.eigh(kt.toarray(), eigvals_only=True), np.zeros((len(dofs), 0))
     else:
-        lam, vec = spla.eigsh(kt, k=n_modes, sigma=shift, which="LM")
+        if vectors:
+            lam, vec = spla.eigsh(kt, k=n_modes, sigma=shift, which="LM")
+        else:
+            lam, vec = spla.eigsh(kt, k=n_modes, sigma=shift, which="LM", return_eigenvectors=False), np.zeros((len(dofs), 0))
         order = np.argsort(lam)
-        lam, vec = lam[order], vec[:, order]
+        lam = lam[order]
+        vec = vec[:, order] if vectors else vec
     return NormalModes(eigenvalues=lam, vectors=scale[:, None] * vec, grains=grains,
                        n_zero=int(np.sum(np.abs(lam) <= tol)), n_negative=int(np.sum(lam < -tol)),
                        zero_tolerance=tol)

@@ -49,7 +49,7 @@ from scipy.optimize import brentq, least_squares, minimize_scalar
 
 from analysis.linear_response import LinearSystem, forced_response
 
-__all__ = ["POLARISATIONS", "periodic_backbone", "PlaneWave", "plane_wave", "Resolvent", "susceptibility", "PlaneWaveLine",
+__all__ = ["POLARISATIONS", "periodic_backbone", "PlaneWave", "plane_wave", "Resolvent", "ModalResolvent", "susceptibility", "PlaneWaveLine",
            "affine_frequency", "plane_wave_line", "modal_susceptibility", "ioffe_regel_frequency"]
 
 #: Polarisations of :func:`plane_wave`: ê along k, or along the next box axis.
@@ -162,7 +162,10 @@ class Resolvent:
                 - (w * w + 1j * w * self.epsilon) * self._mass)
         matrix = sp.csc_matrix((data, self._pattern.indices, self._pattern.indptr), shape=self._pattern.shape)
         self.n_factorisations += 1
-        return spla.splu(matrix)
+        # A is complex symmetric with a symmetric pattern: a minimum-degree ordering of AᵀA + A and
+        # diagonal pivots halve the fill of the default COLAMD (measured on a 2000-disc packing: 3.7e5
+        # against 7.0e5 factor non-zeros, 0.7 s against 1.0 s CPU); callers check the residual
+        return spla.splu(matrix, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True))
 
     def susceptibility(self, waves: list[PlaneWave], omega_hat: float) -> np.ndarray:
         """χ(k, ω̂) of each plane wave in ``waves`` at one ω̂ (one factorisation)."""
@@ -171,6 +174,54 @@ class Resolvent:
         rhs = np.repeat(masses, self.system.dimension)[:, None] * fields
         u = self.factor(omega_hat).solve(rhs)
         return np.sum(np.conj(rhs) * u, axis=0) / masses.sum()
+
+
+class ModalResolvent:
+    """χ(k, ω̂) from normal modes: Σ_n w_n / (ω̂_n² − ω̂² − iω̂(γ̂ω̂_n² + ε)), w_n = |φ_nᵀ M e|²/(eᴴMe).
+
+    Exact for the undamped contact network (γ̂ = 0, any ε) and for the bonded network at any γ̂ (C = (γ/κ)K
+    is then diagonal in the modes, Γ_n = γ̂ω̂_n²); the sparse :class:`Resolvent` is the general route.
+    After one eigen-decomposition every ω̂ costs O(n_modes) instead of a factorisation, which is what
+    makes the γ̂ = 0 scans of a few-thousand-grain packing affordable.  With the lowest modes only
+    (shift-invert), ``captured_weight`` Σ w_n < 1 measures what the truncation leaves out: a line is
+    exact to that weight if it lies well inside the computed spectrum.
+
+    Parameters
+    ----------
+    system : LinearSystem
+        Fully periodic backbone (:func:`periodic_backbone`).
+    modes : NormalModes
+        With vectors, from ``normal_modes(system, exclude_rattlers=False)`` (all or the lowest).
+    gamma_hat, epsilon : float
+    """
+
+    def __init__(self, system: LinearSystem, modes, gamma_hat: float, epsilon: float = 0.0):
+        if gamma_hat != 0 and system.prestress:
+            raise ValueError("the dashpots of the contact network are not diagonal in its modes: use Resolvent")
+        if modes.vectors.shape[1] != len(modes.eigenvalues) or len(modes.grains) != system.n_grains:
+            raise ValueError("modes of every grain of the system, with vectors, are needed")
+        self.system, self.modes, self.gamma_hat, self.epsilon = system, modes, float(gamma_hat), float(epsilon)
+        self.frequencies = np.sqrt(np.clip(modes.eigenvalues, 0.0, None))
+
+    def weights(self, wave: PlaneWave) -> np.ndarray:
+        """w_n of every computed mode (Σ w_n = 1 over a complete set)."""
+        e = wave.field.ravel()
+        projection = self.modes.vectors.T @ (self.system.mass_dofs * e)
+        return np.abs(projection) ** 2 / np.vdot(e, self.system.mass_dofs * e).real
+
+    def captured_weight(self, wave: PlaneWave) -> float:
+        return float(self.weights(wave).sum())
+
+    def susceptibility(self, waves: list[PlaneWave], omega_hat: float) -> np.ndarray:
+        widths = self.gamma_hat * self.frequencies**2 + self.epsilon
+        return np.array([modal_susceptibility(self.frequencies, self._cached_weights(w), np.array([omega_hat]),
+                                              widths)[0] for w in waves])
+
+    def _cached_weights(self, wave: PlaneWave) -> np.ndarray:
+        cache = self.__dict__.setdefault("_weights", {})
+        if id(wave) not in cache:
+            cache[id(wave)] = (wave, self.weights(wave))
+        return cache[id(wave)][1]
 
 
 def susceptibility(system: LinearSystem, wave: PlaneWave, omega_hat: float, gamma_hat: float,
@@ -263,7 +314,7 @@ def affine_frequency(system: LinearSystem, wave: PlaneWave) -> float:
 
 def plane_wave_line(system: LinearSystem, wave: PlaneWave, gamma_hat: float, epsilon: float = 0.0,
                     window: tuple[float, float] = (0.2, 1.3), n_coarse: int = 40, max_zoom: int = 12,
-                    xtol: float = 1e-13) -> PlaneWaveLine:
+                    xtol: float = 1e-13, resolvent: "Resolvent | ModalResolvent | None" = None) -> PlaneWaveLine:
     """Scan ω̂ at fixed k, zoom in on the peak of ω̂ Im χ, and measure its centre Ω and width Γ.
 
     The scan starts on ``n_coarse`` points over ``window`` × the affine frequency
@@ -287,10 +338,16 @@ def plane_wave_line(system: LinearSystem, wave: PlaneWave, gamma_hat: float, eps
         Scan range as fractions of the affine frequency.
     n_coarse : int
         Points of the first scan.
+    resolvent : Resolvent or ModalResolvent, optional
+        The χ evaluator (its γ̂ and ε must be ``gamma_hat`` and ``epsilon``); default: a sparse
+        :class:`Resolvent` of ``system``.
     """
     if not (gamma_hat > 0 or epsilon > 0):
         raise ValueError("an undamped resolvent is singular at the modes: give gamma_hat > 0 or epsilon > 0")
-    resolvent = Resolvent(system, gamma_hat, epsilon)
+    if resolvent is None:
+        resolvent = Resolvent(system, gamma_hat, epsilon)
+    elif (resolvent.gamma_hat, resolvent.epsilon) != (float(gamma_hat), float(epsilon)):
+        raise ValueError("the resolvent's γ̂, ε differ from the line's")
     cache: dict[float, complex] = {}
 
     def chi(w: float) -> complex:

@@ -13,7 +13,7 @@ import pytest
 
 from analysis.linear_response import LinearSystem, forced_response, normal_modes
 from analysis.lr_physics import boson_peak_frequency
-from analysis.plane_waves import (Resolvent, affine_frequency, ioffe_regel_frequency, modal_susceptibility,
+from analysis.plane_waves import (ModalResolvent, Resolvent, affine_frequency, ioffe_regel_frequency, modal_susceptibility,
                                   periodic_backbone, plane_wave, plane_wave_line, susceptibility)
 from tests.test_linear_response import triangular_crystal
 
@@ -98,6 +98,11 @@ def test_crystal_reduced_dos_counts_the_exact_eigenvalues():
     modes = normal_modes(system)
     assert modes.n_zero == 2 and modes.n_negative == 0
     np.testing.assert_allclose(modes.eigenvalues, exact, rtol=0, atol=1e-12 * exact.max())
+    values_only = normal_modes(system, vectors=False)
+    assert values_only.vectors.shape[1] == 0
+    np.testing.assert_allclose(values_only.eigenvalues, exact, rtol=0, atol=1e-12 * exact.max())
+    lowest = normal_modes(system, n_modes=10, vectors=False)  # shift-invert, the low end of a large packing
+    np.testing.assert_allclose(lowest.eigenvalues, exact[:10], rtol=0, atol=1e-12 * exact.max())
     omega_exact = np.sqrt(exact[2:])
     peak = boson_peak_frequency(modes.omega_hat, 2, bins_per_decade=6)
     # the bins' edges, from the geometric centres: e_i = √(c_{i−1} c_i) inside, extrapolated at the ends
@@ -153,12 +158,13 @@ def test_packing_line_is_the_modal_sum_and_obeys_the_f_sum_rule(packing_backbone
     (2/π)∫_0^∞ ω̂ Im χ dω̂ = 1 (the f-sum rule, from χ → −1/ω̂² and causality; it holds at any ε).
     The integral: trapezoid on a grid of step ε/10 up to 1.3 ω̂_max (error of the trapezoid rule on
     Lorentzians of width ε: exponentially small in ε/step), log grid beyond to W = 30 ω̂_max, plus the
-    tail ε/W (ω̂ Im χ → ε/ω̂²; the next order is ε ω̂_max²/W³ ~ 1e-6).  Tolerance 1e-3 on 1."""
+    tail ε/W (ω̂ Im χ → ε/ω̂²; the next order is ε ω̂_max²/W³ ~ 1e-6).  Tolerance 1e-3 on 1 (measured
+    deviation 2e-5)."""
     system = packing_backbone
     modes = normal_modes(system, exclude_rattlers=False)
     assert modes.n_negative == 0 and modes.n_zero == 2
     frequencies = np.sqrt(np.clip(modes.eigenvalues, 0.0, None))
-    epsilon = 0.05
+    epsilon = 0.1
     wave = plane_wave(system, 2, "longitudinal")
     weights = _modal_weights(system, modes, wave)
     assert weights.sum() == pytest.approx(1.0, abs=1e-12)
@@ -169,7 +175,8 @@ def test_packing_line_is_the_modal_sum_and_obeys_the_f_sum_rule(packing_backbone
     modal = modal_susceptibility(frequencies, weights, grid, epsilon)
     assert np.max(np.abs(driven - modal) / np.abs(modal)) < 1e-10
     integral = np.trapezoid(grid * driven.imag, grid) + epsilon / grid[-1]
-    integral += 0.5 * grid[0] * grid[0] * driven[0].imag  # the strip [0, first point]: ω̂ Im χ ∝ ω̂ there
+    integral += grid[0] * grid[0] * driven[0].imag  # the strip [0, ε/10]: ω̂ Im χ varies by O(ε/10 / ε) there
+    print(f"f-sum rule: (2/π)∫ω̂ Im χ dω̂ − 1 = {2 / math.pi * integral - 1:.2e}")
     assert 2 / math.pi * integral == pytest.approx(1.0, abs=1e-3)
 
 
@@ -194,3 +201,27 @@ def test_packing_scattering_width_is_positive_and_epsilon_independent(packing_ba
         widths.append(line.width - epsilon)
     widths = np.array(widths)
     assert np.ptp(widths) / widths.mean() < 1.0 / math.sqrt(n_effective), widths
+
+
+@pytest.mark.lammps
+def test_modal_resolvent_is_the_sparse_resolvent(packing_backbone):
+    """The modal route (all modes, dense eigh) and the sparse solve give the same χ (1e-10 relative,
+    measured ~1e-14) and hence the same line; the lowest 150 modes by shift-invert capture the
+    longest wave's weight to ≥ 0.98 (measured 0.990) and, the line lying inside their range, its width to
+    1e-3 (measured 1.5e-5: the missing weight sits far above the line)."""
+    system = packing_backbone
+    wave = plane_wave(system, 1, "longitudinal")
+    epsilon = 0.08
+    modal = ModalResolvent(system, normal_modes(system, exclude_rattlers=False), 0.0, epsilon)
+    sparse = Resolvent(system, 0.0, epsilon)
+    assert modal.captured_weight(wave) == pytest.approx(1.0, abs=1e-12)
+    for omega in [0.1, 0.25, 0.6]:
+        assert modal.susceptibility([wave], omega)[0] == pytest.approx(sparse.susceptibility([wave], omega)[0], rel=1e-10)
+    full = plane_wave_line(system, wave, 0.0, epsilon, resolvent=modal)
+    lowest = ModalResolvent(system, normal_modes(system, n_modes=150, exclude_rattlers=False), 0.0, epsilon)
+    assert lowest.captured_weight(wave) > 0.98
+    assert lowest.frequencies.max() > 2 * full.omega_plus
+    truncated = plane_wave_line(system, wave, 0.0, epsilon, resolvent=lowest)
+    print(f"captured {lowest.captured_weight(wave):.4f}, width {truncated.width / full.width - 1:.2e}, "
+          f"centre {truncated.center / full.center - 1:.2e}")
+    assert truncated.width == pytest.approx(full.width, rel=1e-3)

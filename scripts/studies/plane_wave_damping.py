@@ -1,0 +1,282 @@
+"""Plane-wave damping Γ(ω̂) at γ̂ = 0, the reduced DOS and ω̂* of square periodic 2D packings (docs/plane_waves.md).
+
+    PYTHONPATH=. .venv/bin/python scripts/studies/plane_wave_damping.py \
+        --packings results/plane_wave_packings/packings --large results/plane_wave_packings_large/packings
+
+For every packing (fully periodic, rattlers removed: :func:`analysis.plane_waves.periodic_backbone`):
+
+* the lines of the plane waves k = 2πn/L along x and along y (n = 1 … ``--modes``), longitudinal and
+  transverse, at γ̂ = 0 with the regulariser ε = f·ω̂_aff (the plane wave's affine frequency) for f in ``--epsilon-fractions``
+  (:func:`analysis.plane_waves.plane_wave_line`); the scattering width is Γ₀ = Γ(ε) − ε at the smallest ε
+  (exact for a Lorentzian envelope: εM adds ε to every mode).  A line is *resolved* when Γ₀ > ε at the
+  smallest ε and the ladder agrees on Γ₀ within ``--epsilon-tolerance``; otherwise Γ₀ is ε-limited
+  (the plane wave sits on one or a few modes of the finite box) and is not used;
+* for N ≤ ``--dense-limit`` every normal mode (dense eigenvalues), the reduced DOS D(ω̂)/ω̂ binned from
+  the box's lowest transverse mode 2πc_T/L (c_T = Ω_T(k_min)/k_min of the n = 1 line) and ω̂* as its
+  maximum (:func:`analysis.lr_physics.boson_peak_frequency`), ΔZ of the backbone.
+
+Per pressure: ω̂* (mean ± jackknife over seeds) and its P̂ exponent, the Rayleigh exponent of Γ_L(Ω_L)
+below ω̂*/3 (and, where the box resolves nothing there, below ω̂*) with its fit error and a
+jackknife over packings, the Ioffe–Regel frequency (Γ = Ω/π), and the cost of one solve (time and the
+memory of the SuperLU factors, per grain).  Writes ``lines.csv``, ``packings.csv``, ``summary.json`` and
+the figures ``plane_wave_damping.png`` (Γ(ω̂) by pressure with the Rayleigh ω̂³ line) and
+``reduced_dos.png`` under ``--out`` (default ``results/plane_wave_damping``).  Per-packing results are
+cached as ``packing_<id>.json`` (delete them to recompute).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import resource
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from analysis.atomic import atomic_write_csv, atomic_write_text
+from analysis.linear_response import LinearSystem, normal_modes
+from analysis.lr_physics import boson_peak_frequency, excess_coordination, power_law_fit
+from analysis.plane_waves import (POLARISATIONS, Resolvent, affine_frequency, ioffe_regel_frequency, periodic_backbone,
+                                  plane_wave, plane_wave_line)
+from analysis.results import load_packing
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def solve_cost(system: LinearSystem, omega_hat: float, repeats: int = 3) -> dict:
+    """Time of one factorisation + solve (best of ``repeats``, wall and CPU) and the memory of the complex
+    SuperLU factors (L and U non-zeros × 16 bytes + 8-byte indices), per grain."""
+    resolvent = Resolvent(system, 0.0, 0.01 * omega_hat)
+    wave = plane_wave(system, 1, "longitudinal")
+    wall, cpu = [], []
+    for _ in range(repeats):
+        start, start_cpu = time.perf_counter(), time.process_time()
+        resolvent.susceptibility([wave], omega_hat)
+        wall.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
+    factors = resolvent.factor(omega_hat)
+    nnz = int(factors.L.nnz + factors.U.nnz)
+    return dict(solve_wall_s=min(wall), solve_cpu_s=min(cpu), factor_nnz=nnz,
+                factor_bytes_per_grain=nnz * 24.0 / system.n_grains,
+                solve_cpu_us_per_grain=1e6 * min(cpu) / system.n_grains)
+
+
+def packing_result(path: Path, args) -> dict:
+    packing = load_packing(path)
+    system = periodic_backbone(LinearSystem.from_packing(packing, periodic=[True] * packing.dimension))
+    pressure = float(packing.parameters["pressure_target"])
+    seed = int(packing.parameters["seed"])
+    lines = []
+    start = time.perf_counter()
+    n_solves = 0
+    for axis in range(system.dimension):
+        for polarisation in POLARISATIONS:
+            for mode in range(1, args.modes + 1):
+                wave = plane_wave(system, mode, polarisation, axis=axis)
+                ladder = []
+                for fraction in sorted(args.epsilon_fractions):
+                    # ε relative to the affine frequency (known before the scan; it exceeds Ω by the
+                    # non-affine relaxation, up to ~2× for transverse waves near jamming)
+                    epsilon = fraction * affine_frequency(system, wave)
+                    line = plane_wave_line(system, wave, 0.0, epsilon=epsilon, n_coarse=args.n_coarse)
+                    n_solves += line.n_solves
+                    ladder.append((epsilon, line))
+                eps_small, small = ladder[0]
+                widths = np.array([line.width - eps for eps, line in ladder])
+                spread = float(np.ptp(widths) / abs(widths[0])) if widths[0] != 0 else math.inf
+                lines.append(dict(pressure=pressure, seed=seed, n_grains=system.n_grains, axis=axis,
+                                  polarisation=polarisation, mode_number=mode, k_hat=wave.k_hat,
+                                  center=small.center, width=float(widths[0]), epsilon=eps_small,
+                                  width_raw=small.width, epsilon_spread=spread,
+                                  resolved=bool(widths[0] > eps_small and spread < args.epsilon_tolerance),
+                                  fit_width=small.fit_width - eps_small, fit_width_stderr=small.fit_width_stderr,
+                                  fit_relative_residual=small.fit_relative_residual))
+    line_seconds = time.perf_counter() - start
+    first = {p: next(r for r in lines if r["polarisation"] == p and r["mode_number"] == 1 and r["axis"] == 0)
+             for p in POLARISATIONS}
+    c_l = first["longitudinal"]["center"] / first["longitudinal"]["k_hat"]
+    c_t = first["transverse"]["center"] / first["transverse"]["k_hat"]
+    box_mode = 2 * math.pi * c_t / float(max(system.box_lengths))
+    result = dict(path=str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else path.name, pressure=pressure,
+                  seed=seed, n_grains=system.n_grains, box_x=float(system.box_lengths[0]),
+                  box_y=float(system.box_lengths[1]), c_l=c_l, c_t=c_t, box_lowest_transverse=box_mode,
+                  line_seconds=line_seconds, n_solves=n_solves, **solve_cost(system, first["longitudinal"]["center"]))
+    z, dz = excess_coordination(system)
+    result.update(z=z, delta_z=dz)
+    if system.n_grains <= args.dense_limit:
+        start = time.perf_counter()
+        modes = normal_modes(system, exclude_rattlers=False, vectors=False)
+        result["eig_seconds"] = time.perf_counter() - start
+        result["n_negative"] = modes.n_negative
+        peak = boson_peak_frequency(modes.omega_hat, system.dimension, omega_min=box_mode)
+        result.update(omega_star=peak.omega_star, dos_centres=peak.bin_centres.tolist(),
+                      dos_reduced=peak.reduced.tolist(), omega_star_at_lower_edge=bool(peak.omega_star < 1.3 * box_mode))
+    result["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    result["lines"] = lines
+    return result
+
+
+def jackknife(values: np.ndarray, statistic) -> tuple[float, float]:
+    """statistic(values) and its jackknife standard error over the leading axis (NaN for one value)."""
+    full = float(statistic(values))
+    n = len(values)
+    if n < 2:
+        return full, math.nan
+    leave = np.array([statistic(np.delete(values, i, axis=0)) for i in range(n)])
+    return full, float(math.sqrt((n - 1) / n * np.sum((leave - leave.mean()) ** 2)))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--packings", type=Path, default=ROOT / "results" / "plane_wave_packings" / "packings")
+    parser.add_argument("--large", type=Path, default=ROOT / "results" / "plane_wave_packings_large" / "packings",
+                        help="extra, larger packings (lines only: no dense DOS)")
+    parser.add_argument("--modes", type=int, default=4, help="n = 1 … modes of k = 2πn/L")
+    parser.add_argument("--epsilon-fractions", type=float, nargs="+", default=[0.02, 0.04])
+    parser.add_argument("--epsilon-tolerance", type=float, default=0.25)
+    parser.add_argument("--n-coarse", type=int, default=30, help="points of each line's first scan")
+    parser.add_argument("--dense-limit", type=int, default=3000)
+    parser.add_argument("--out", type=Path, default=ROOT / "results" / "plane_wave_damping")
+    args = parser.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    results = []
+    folders = sorted(args.packings.glob("*/packing.h5"))
+    if args.large is not None and args.large.exists():
+        folders += sorted(args.large.glob("*/packing.h5"))
+    for path in folders:
+        cache = args.out / f"packing_{path.parent.parent.parent.name}_{path.parent.name}.json"
+        if cache.exists():
+            results.append(json.loads(cache.read_text()))
+            continue
+        result = packing_result(path, args)
+        atomic_write_text(cache, json.dumps(result))
+        results.append(result)
+        print(f"{path.parent.name} N={result['n_grains']}: c_L={result['c_l']:.3f} c_T={result['c_t']:.3f} "
+              f"ω̂*={result.get('omega_star', math.nan):.3f}; {result['n_solves']} solves in "
+              f"{result['line_seconds']:.0f} s, {result['solve_cpu_us_per_grain']:.1f} µs CPU and "
+              f"{result['factor_bytes_per_grain']:.0f} B per grain per solve", flush=True)
+    lines = pd.DataFrame([row for r in results for row in r["lines"]])
+    table = pd.DataFrame([{k: v for k, v in r.items() if k not in ("lines", "dos_centres", "dos_reduced")}
+                          for r in results])
+    atomic_write_csv(lines, args.out / "lines.csv")
+    atomic_write_csv(table, args.out / "packings.csv")
+    summary = summarise(lines, table)
+    atomic_write_text(args.out / "summary.json", json.dumps(summary, indent=1))
+    print(json.dumps(summary, indent=1))
+    plot(args, lines, results, summary)
+
+
+def summarise(lines: pd.DataFrame, table: pd.DataFrame) -> dict:
+    summary = {}
+    dense = table[table["omega_star"].notna()] if "omega_star" in table else table.iloc[:0]
+    pressures = sorted(table["pressure"].unique())
+    stars = {}
+    for pressure in pressures:
+        sel = dense[dense["pressure"] == pressure]
+        star, star_err = jackknife(sel["omega_star"].to_numpy(), np.mean)
+        stars[pressure] = star
+        entry = dict(omega_star=star, omega_star_jackknife=star_err, n_dense_packings=int(len(sel)),
+                     delta_z=float(sel["delta_z"].mean()) if len(sel) else math.nan,
+                     omega_star_at_lower_edge=int(sel["omega_star_at_lower_edge"].sum()) if len(sel) else 0)
+        for polarisation in ("longitudinal", "transverse"):
+            mine = lines[(lines["pressure"] == pressure) & (lines["polarisation"] == polarisation)]
+            ok = mine[mine["resolved"]]
+            key = polarisation[0].upper()
+            entry[f"{key}_lines"] = int(len(mine))
+            entry[f"{key}_resolved"] = int(len(ok))
+            entry[f"{key}_lowest_center"] = float(mine["center"].min())
+            entry[f"{key}_ioffe_regel"] = float(np.nanmean([ioffe_regel_frequency(g["center"].to_numpy(), g["width"].to_numpy())
+                                                            for _, g in ok.groupby(["seed", "axis", "n_grains"])]
+                                                           or [math.nan]))
+            for label, limit in (("below_third", star / 3), ("below_star", star)):
+                pts = ok[ok["center"] < limit]
+                fit = power_law_fit(pts["center"].to_numpy(), pts["width"].to_numpy())
+                packs = [g for _, g in pts.groupby(["seed", "n_grains"])]
+                jack = math.nan
+                if len(packs) > 1:
+                    leave = [power_law_fit(pd.concat([p for j, p in enumerate(packs) if j != i])["center"].to_numpy(),
+                                           pd.concat([p for j, p in enumerate(packs) if j != i])["width"].to_numpy()).exponent
+                             for i in range(len(packs))]
+                    leave = np.array(leave)
+                    if np.all(np.isfinite(leave)):
+                        jack = float(math.sqrt((len(leave) - 1) / len(leave) * np.sum((leave - leave.mean()) ** 2)))
+                entry[f"{key}_exponent_{label}"] = dict(exponent=fit.exponent, fit_stderr=fit.exponent_stderr,
+                                                       jackknife=jack, n_points=fit.n_points,
+                                                       omega_range=[float(pts["center"].min()) if len(pts) else math.nan,
+                                                                    float(pts["center"].max()) if len(pts) else math.nan])
+        summary[f"{pressure:g}"] = entry
+    p = np.array([x for x in pressures if np.isfinite(stars[x])])
+    if len(p) >= 2:
+        ws = np.array([stars[x] for x in p])
+        errs = np.array([summary[f"{x:g}"]["omega_star_jackknife"] for x in p])
+        fit = power_law_fit(p, ws, errs if np.all(np.isfinite(errs) & (errs > 0)) else None)
+        dz = np.array([summary[f"{x:g}"]["delta_z"] for x in p])
+        summary["omega_star_vs_P"] = dict(exponent=fit.exponent, stderr=fit.exponent_stderr)
+        summary["delta_z_vs_P"] = dict(exponent=power_law_fit(p, dz).exponent, stderr=power_law_fit(p, dz).exponent_stderr)
+        summary["omega_star_over_delta_z"] = (ws / dz).tolist()
+    cost = table.groupby("n_grains")[["solve_cpu_s", "solve_wall_s", "solve_cpu_us_per_grain", "factor_bytes_per_grain"]].median()
+    summary["cost_per_solve"] = {int(n): row.to_dict() for n, row in cost.iterrows()}
+    return summary
+
+
+def plot(args, lines: pd.DataFrame, results: list[dict], summary: dict) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from analysis.figures import save_figure
+
+    pressures = sorted(lines["pressure"].unique())
+    colours = dict(zip(pressures, ["tab:blue", "tab:orange", "tab:green", "tab:red"]))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.4))
+    for ax, polarisation in zip(axes, ("longitudinal", "transverse")):
+        for pressure in pressures:
+            sel = lines[(lines["pressure"] == pressure) & (lines["polarisation"] == polarisation)]
+            for resolved, marker in ((True, "o"), (False, "x")):
+                pts = sel[sel["resolved"] == resolved]
+                ax.plot(pts["center"], np.where(pts["width"] > 0, pts["width"], np.nan), marker, ms=4 if resolved else 3,
+                        color=colours[pressure], alpha=0.8 if resolved else 0.4, ls="none",
+                        label=rf"$\hat P$={pressure:g}" if resolved else None)
+            star = summary[f"{pressure:g}"]["omega_star"]
+            if np.isfinite(star):
+                ax.axvline(star, color=colours[pressure], ls=":", lw=1)
+                ax.axvline(star / 3, color=colours[pressure], ls="--", lw=0.7)
+        w = np.geomspace(lines["center"].min(), lines["center"].max(), 20)
+        ok = lines[lines["resolved"] & (lines["polarisation"] == polarisation)]
+        if len(ok):
+            anchor = ok.iloc[int(np.argmin(ok["center"]))]
+            ax.plot(w, anchor["width"] * (w / anchor["center"]) ** 3, "k-", lw=0.8, label=r"$\propto\hat\omega^3$ (Rayleigh, 2D)")
+        ax.plot(w, w / math.pi, "k--", lw=0.8, label=r"$\Gamma=\Omega/\pi$ (Ioffe–Regel)")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel(r"$\Omega$ ($\sqrt{\kappa/m}$)")
+        ax.set_ylabel(r"$\Gamma$ at $\hat\gamma=0$ ($\sqrt{\kappa/m}$)")
+        ax.set_title(f"{polarisation}: o resolved, x ε-limited; dotted ω̂*, dashed ω̂*/3", fontsize=9)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7)
+    fig.suptitle("Scattering width of plane waves, square periodic 2D packings", fontsize=10)
+    save_figure(fig, args.out / "plane_wave_damping")
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(5.5, 4.3))
+    for r in results:
+        if "dos_reduced" in r:
+            ax.plot(r["dos_centres"], r["dos_reduced"], "-", lw=0.9, color=colours[r["pressure"]],
+                    label=rf"$\hat P$={r['pressure']:g}" if r["seed"] == 1 else None)
+            ax.axvline(r["omega_star"], color=colours[r["pressure"]], ls=":", lw=0.8)
+            ax.axvline(r["box_lowest_transverse"], color=colours[r["pressure"]], ls="-", lw=0.4, alpha=0.5)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$\hat\omega$")
+    ax.set_ylabel(r"$D(\hat\omega)/\hat\omega$")
+    ax.set_title("Reduced DOS; dotted ω̂*, thin: box's lowest mode 2πc_T/L", fontsize=9)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    save_figure(fig, args.out / "reduced_dos")
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    main()
