@@ -37,29 +37,32 @@ import numpy as np
 import pandas as pd
 
 from analysis.atomic import atomic_write_csv, atomic_write_text
-from analysis.linear_response import LinearSystem, normal_modes
+from analysis.linear_response import LinearSystem, debye_prefactor, normal_modes
 from analysis.lr_physics import boson_peak_frequency, excess_coordination, power_law_fit
-from analysis.plane_waves import (POLARISATIONS, Resolvent, affine_frequency, ioffe_regel_frequency, periodic_backbone,
+from analysis.plane_waves import (POLARISATIONS, ModalResolvent, Resolvent, affine_frequency, ioffe_regel_frequency, periodic_backbone,
                                   plane_wave, plane_wave_line)
 from analysis.results import load_packing
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def solve_cost(system: LinearSystem, omega_hat: float, repeats: int = 3) -> dict:
-    """Time of one factorisation + solve (best of ``repeats``, wall and CPU) and the memory of the complex
-    SuperLU factors (L and U non-zeros × 16 bytes + 8-byte indices), per grain."""
-    resolvent = Resolvent(system, 0.0, 0.01 * omega_hat)
+def solve_cost(system: LinearSystem, modes, omega_hat: float, repeats: int = 2) -> dict:
+    """Time of one sparse factorisation + solve (best of ``repeats``, wall and CPU), the memory of the
+    complex SuperLU factors (L and U non-zeros × 16 bytes + 8-byte indices) per grain, and the relative
+    difference of its χ to the modal χ at the same ω̂ (the two routes of analysis.plane_waves)."""
+    epsilon = 0.02 * omega_hat
+    resolvent = Resolvent(system, 0.0, epsilon)
     wave = plane_wave(system, 1, "longitudinal")
     wall, cpu = [], []
     for _ in range(repeats):
         start, start_cpu = time.perf_counter(), time.process_time()
-        resolvent.susceptibility([wave], omega_hat)
+        chi = resolvent.susceptibility([wave], omega_hat)[0]
         wall.append(time.perf_counter() - start)
         cpu.append(time.process_time() - start_cpu)
+    modal = ModalResolvent(system, modes, 0.0, epsilon).susceptibility([wave], omega_hat)[0]
     factors = resolvent.factor(omega_hat)
     nnz = int(factors.L.nnz + factors.U.nnz)
-    return dict(solve_wall_s=min(wall), solve_cpu_s=min(cpu), factor_nnz=nnz,
+    return dict(solve_wall_s=min(wall), solve_cpu_s=min(cpu), factor_nnz=nnz, sparse_vs_modal=float(abs(chi - modal) / abs(chi)),
                 factor_bytes_per_grain=nnz * 24.0 / system.n_grains,
                 solve_cpu_us_per_grain=1e6 * min(cpu) / system.n_grains)
 
@@ -69,6 +72,14 @@ def packing_result(path: Path, args) -> dict:
     system = periodic_backbone(LinearSystem.from_packing(packing, periodic=[True] * packing.dimension))
     pressure = float(packing.parameters["pressure_target"])
     seed = int(packing.parameters["seed"])
+    dense = system.n_grains <= args.dense_limit
+    start = time.perf_counter()
+    # the γ̂ = 0 lines come from the modes (exact, ModalResolvent): all of them (dense) for small
+    # packings, the lowest by shift-invert for large ones; the sparse solve is timed and compared below
+    modes = (normal_modes(system, exclude_rattlers=False) if dense
+             else normal_modes(system, n_modes=args.lowest_modes, exclude_rattlers=False))
+    eig_seconds = time.perf_counter() - start
+    top_mode = float(np.sqrt(modes.eigenvalues.max()))
     lines = []
     start = time.perf_counter()
     n_solves = 0
@@ -81,17 +92,28 @@ def packing_result(path: Path, args) -> dict:
                     # ε relative to the affine frequency (known before the scan; it exceeds Ω by the
                     # non-affine relaxation, up to ~2× for transverse waves near jamming)
                     epsilon = fraction * affine_frequency(system, wave)
-                    line = plane_wave_line(system, wave, 0.0, epsilon=epsilon, n_coarse=args.n_coarse)
+                    resolvent = ModalResolvent(system, modes, 0.0, epsilon)
+                    try:
+                        line = plane_wave_line(system, wave, 0.0, epsilon=epsilon, n_coarse=args.n_coarse,
+                                               resolvent=resolvent)
+                    except ValueError:  # the peak outside the scan: above the computed modes
+                        ladder = []
+                        break
                     n_solves += line.n_solves
                     ladder.append((epsilon, line))
+                if not ladder:
+                    continue
                 eps_small, small = ladder[0]
+                captured = resolvent.captured_weight(wave)
+                inside = bool(dense or (captured > 0.98 and small.omega_plus < 0.7 * top_mode))
                 widths = np.array([line.width - eps for eps, line in ladder])
                 spread = float(np.ptp(widths) / abs(widths[0])) if widths[0] != 0 else math.inf
                 lines.append(dict(pressure=pressure, seed=seed, n_grains=system.n_grains, axis=axis,
                                   polarisation=polarisation, mode_number=mode, k_hat=wave.k_hat,
                                   center=small.center, width=float(widths[0]), epsilon=eps_small,
                                   width_raw=small.width, epsilon_spread=spread,
-                                  resolved=bool(widths[0] > eps_small and spread < args.epsilon_tolerance),
+                                  captured_weight=captured, inside_spectrum=inside,
+                                  resolved=bool(inside and widths[0] > eps_small and spread < args.epsilon_tolerance),
                                   fit_width=small.fit_width - eps_small, fit_width_stderr=small.fit_width_stderr,
                                   fit_relative_residual=small.fit_relative_residual))
     line_seconds = time.perf_counter() - start
@@ -103,20 +125,28 @@ def packing_result(path: Path, args) -> dict:
     result = dict(path=str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else path.name, pressure=pressure,
                   seed=seed, n_grains=system.n_grains, box_x=float(system.box_lengths[0]),
                   box_y=float(system.box_lengths[1]), c_l=c_l, c_t=c_t, box_lowest_transverse=box_mode,
-                  line_seconds=line_seconds, n_solves=n_solves, **solve_cost(system, first["longitudinal"]["center"]))
+                  line_seconds=line_seconds, n_chi_evaluations=n_solves, eig_seconds=eig_seconds, n_modes=len(modes.eigenvalues),
+                  top_mode=top_mode, **solve_cost(system, modes, first["longitudinal"]["center"]))
     z, dz = excess_coordination(system)
     result.update(z=z, delta_z=dz)
-    if system.n_grains <= args.dense_limit:
-        start = time.perf_counter()
-        modes = normal_modes(system, exclude_rattlers=False, vectors=False)
-        result["eig_seconds"] = time.perf_counter() - start
-        result["n_negative"] = modes.n_negative
-        peak = boson_peak_frequency(modes.omega_hat, system.dimension, omega_min=box_mode)
+    result["n_negative"] = modes.n_negative
+    if dense:
+        # below the second shell of box modes the spectrum is a few discrete, degenerate shells whose
+        # reduced DOS is spikes, not a density: bin from 2 × 2πc_T/L
+        peak = boson_peak_frequency(modes.omega_hat, system.dimension, bins_per_decade=args.bins_per_decade,
+                                    omega_min=2 * box_mode)
         result.update(omega_star=peak.omega_star, dos_centres=peak.bin_centres.tolist(),
-                      dos_reduced=peak.reduced.tolist(), omega_star_at_lower_edge=bool(peak.omega_star < 1.3 * box_mode))
+                      dos_reduced=peak.reduced.tolist(), omega_star_at_lower_edge=bool(peak.omega_star < 2.6 * box_mode),
+                      debye_reduced=float(2 * debye_prefactor(float(np.prod(system.box_lengths)), 2, c_l, c_t)
+                                          / len(modes.omega_hat)))
+        np.save(args.out / f"modes_{path.parent.name}.npy", modes.omega_hat)
     result["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     result["lines"] = lines
     return result
+
+
+def _n_grains(path: Path) -> int:
+    return int(load_packing(path).parameters["n_grains"])
 
 
 def jackknife(values: np.ndarray, statistic) -> tuple[float, float]:
@@ -137,27 +167,33 @@ def main() -> None:
     parser.add_argument("--modes", type=int, default=4, help="n = 1 … modes of k = 2πn/L")
     parser.add_argument("--epsilon-fractions", type=float, nargs="+", default=[0.02, 0.04])
     parser.add_argument("--epsilon-tolerance", type=float, default=0.25)
+    parser.add_argument("--select", default="*", help="glob of the packing folders to use (e.g. '*_s1')")
+    parser.add_argument("--cached-only", action="store_true", help="only aggregate the packings already computed")
     parser.add_argument("--n-coarse", type=int, default=30, help="points of each line's first scan")
-    parser.add_argument("--dense-limit", type=int, default=3000)
+    parser.add_argument("--dense-limit", type=int, default=3000, help="all modes (dense) up to this N")
+    parser.add_argument("--bins-per-decade", type=int, default=8, help="log bins of the reduced DOS")
+    parser.add_argument("--lowest-modes", type=int, default=400, help="modes by shift-invert above it")
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "plane_wave_damping")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     results = []
-    folders = sorted(args.packings.glob("*/packing.h5"))
+    folders = sorted(args.packings.glob(f"{args.select}/packing.h5"))
     if args.large is not None and args.large.exists():
-        folders += sorted(args.large.glob("*/packing.h5"))
+        folders += sorted(args.large.glob(f"{args.select}/packing.h5"))
     for path in folders:
-        cache = args.out / f"packing_{path.parent.parent.parent.name}_{path.parent.name}.json"
+        cache = args.out / f"packing_{path.parent.name}_n{_n_grains(path)}.json"
         if cache.exists():
             results.append(json.loads(cache.read_text()))
+            continue
+        if args.cached_only:
             continue
         result = packing_result(path, args)
         atomic_write_text(cache, json.dumps(result))
         results.append(result)
         print(f"{path.parent.name} N={result['n_grains']}: c_L={result['c_l']:.3f} c_T={result['c_t']:.3f} "
-              f"ω̂*={result.get('omega_star', math.nan):.3f}; {result['n_solves']} solves in "
-              f"{result['line_seconds']:.0f} s, {result['solve_cpu_us_per_grain']:.1f} µs CPU and "
-              f"{result['factor_bytes_per_grain']:.0f} B per grain per solve", flush=True)
+              f"ω̂*={result.get('omega_star', math.nan):.3f}; modes {result['eig_seconds']:.0f} s, lines "
+              f"{result['line_seconds']:.0f} s; a sparse solve {result['solve_cpu_s']:.2f} s CPU "
+              f"({result['factor_bytes_per_grain']:.0f} B factors per grain), vs modal {result['sparse_vs_modal']:.1e}", flush=True)
     lines = pd.DataFrame([row for r in results for row in r["lines"]])
     table = pd.DataFrame([{k: v for k, v in r.items() if k not in ("lines", "dos_centres", "dos_reduced")}
                           for r in results])
