@@ -146,6 +146,7 @@ def packing_result(path: Path, args) -> dict:
 
 
 def _n_grains(path: Path) -> int:
+    """The packing's configured N (the cache key: the same folder name occurs in both packing sweeps)."""
     return int(load_packing(path).parameters["n_grains"])
 
 
@@ -168,7 +169,7 @@ def main() -> None:
     parser.add_argument("--epsilon-fractions", type=float, nargs="+", default=[0.02, 0.04])
     parser.add_argument("--epsilon-tolerance", type=float, default=0.25)
     parser.add_argument("--select", default="*", help="glob of the packing folders to use (e.g. '*_s1')")
-    parser.add_argument("--cached-only", action="store_true", help="only aggregate the packings already computed")
+    parser.add_argument("--cached-only", action="store_true", help="only aggregate the packing_*.json already in --out")
     parser.add_argument("--n-coarse", type=int, default=30, help="points of each line's first scan")
     parser.add_argument("--dense-limit", type=int, default=3000, help="all modes (dense) up to this N")
     parser.add_argument("--bins-per-decade", type=int, default=8, help="log bins of the reduced DOS")
@@ -177,23 +178,25 @@ def main() -> None:
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     results = []
-    folders = sorted(args.packings.glob(f"{args.select}/packing.h5"))
-    if args.large is not None and args.large.exists():
-        folders += sorted(args.large.glob(f"{args.select}/packing.h5"))
-    for path in folders:
-        cache = args.out / f"packing_{path.parent.name}_n{_n_grains(path)}.json"
-        if cache.exists():
-            results.append(json.loads(cache.read_text()))
-            continue
-        if args.cached_only:
-            continue
-        result = packing_result(path, args)
-        atomic_write_text(cache, json.dumps(result))
-        results.append(result)
-        print(f"{path.parent.name} N={result['n_grains']}: c_L={result['c_l']:.3f} c_T={result['c_t']:.3f} "
-              f"ω̂*={result.get('omega_star', math.nan):.3f}; modes {result['eig_seconds']:.0f} s, lines "
-              f"{result['line_seconds']:.0f} s; a sparse solve {result['solve_cpu_s']:.2f} s CPU "
-              f"({result['factor_bytes_per_grain']:.0f} B factors per grain), vs modal {result['sparse_vs_modal']:.1e}", flush=True)
+    if args.cached_only:
+        results = [json.loads(path.read_text()) for path in sorted(args.out.glob("packing_*.json"))]
+    else:
+        folders = sorted(args.packings.glob(f"{args.select}/packing.h5"))
+        if args.large is not None and args.large.exists():
+            folders += sorted(args.large.glob(f"{args.select}/packing.h5"))
+        for path in folders:
+            cache = args.out / f"packing_{path.parent.name}_n{_n_grains(path)}.json"
+            if cache.exists():
+                results.append(json.loads(cache.read_text()))
+                continue
+            result = packing_result(path, args)
+            atomic_write_text(cache, json.dumps(result))
+            results.append(result)
+            print(f"{path.parent.name} N={result['n_grains']}: c_L={result['c_l']:.3f} c_T={result['c_t']:.3f} "
+                  f"ω̂*={result.get('omega_star', math.nan):.3f}; modes {result['eig_seconds']:.0f} s, lines "
+                  f"{result['line_seconds']:.0f} s; a sparse solve {result['solve_cpu_s']:.2f} s CPU "
+                  f"({result['factor_bytes_per_grain']:.0f} B factors per grain), vs modal {result['sparse_vs_modal']:.1e}",
+                  flush=True)
     lines = pd.DataFrame([row for r in results for row in r["lines"]])
     table = pd.DataFrame([{k: v for k, v in r.items() if k not in ("lines", "dos_centres", "dos_reduced")}
                           for r in results])
