@@ -230,7 +230,8 @@ def summarise(lines: pd.DataFrame, table: pd.DataFrame) -> dict:
             entry[f"{key}_ioffe_regel"] = float(np.nanmean([ioffe_regel_frequency(g["center"].to_numpy(), g["width"].to_numpy())
                                                             for _, g in ok.groupby(["seed", "axis", "n_grains"])]
                                                            or [math.nan]))
-            for label, limit in (("below_third", star / 3), ("below_star", star)):
+            # ω̂* is an upper bound where it sits at the lowest bin (omega_star_at_lower_edge): then "all"
+            for label, limit in (("below_third", star / 3), ("below_star", star), ("all", math.inf)):
                 pts = ok[ok["center"] < limit]
                 fit = power_law_fit(pts["center"].to_numpy(), pts["width"].to_numpy())
                 packs = [g for _, g in pts.groupby(["seed", "n_grains"])]
