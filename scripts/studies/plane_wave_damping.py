@@ -311,7 +311,7 @@ def plot(args, lines: pd.DataFrame, results: list[dict], summary: dict) -> None:
     ax.set_yscale("log")
     ax.set_xlabel(r"$\hat\omega$")
     ax.set_ylabel(r"$D(\hat\omega)/\hat\omega$")
-    ax.set_title("Reduced DOS; dotted ω̂*, thin: box's lowest mode 2πc_T/L", fontsize=9)
+    ax.set_title("Reduced DOS; dotted: its maximum ω̂* (an upper bound when at the lowest bin),\nthin: box's lowest mode 2πc_T/L; bins from twice it", fontsize=8)
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
     save_figure(fig, args.out / "reduced_dos")
