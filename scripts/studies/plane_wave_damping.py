@@ -210,7 +210,10 @@ def main() -> None:
 
 def summarise(lines: pd.DataFrame, table: pd.DataFrame) -> dict:
     summary = {}
-    dense = table[table["omega_star"].notna()] if "omega_star" in table else table.iloc[:0]
+    for column in ("omega_star", "omega_star_at_lower_edge"):  # absent when no packing was small enough
+        if column not in table:
+            table[column] = math.nan
+    dense = table[table["omega_star"].notna()]
     pressures = sorted(table["pressure"].unique())
     stars = {}
     for pressure in pressures:
