@@ -1202,10 +1202,14 @@ def normal_modes(system: LinearSystem, n_modes: int | None = None, clamp_walls: 
         else:
             lam, vec = scipy.linalg.eigh(kt.toarray(), eigvals_only=True), np.zeros((len(dofs), 0))
     else:
+        # a seeded start vector: ARPACK's own is random, so the same call could return another set
+        # where a requested window cuts through a degenerate cluster
+        start = np.random.default_rng(0).standard_normal(len(dofs))
         if vectors:
-            lam, vec = spla.eigsh(kt, k=n_modes, sigma=shift, which="LM")
+            lam, vec = spla.eigsh(kt, k=n_modes, sigma=shift, which="LM", v0=start)
         else:
-            lam, vec = spla.eigsh(kt, k=n_modes, sigma=shift, which="LM", return_eigenvectors=False), np.zeros((len(dofs), 0))
+            lam, vec = (spla.eigsh(kt, k=n_modes, sigma=shift, which="LM", v0=start, return_eigenvectors=False),
+                        np.zeros((len(dofs), 0)))
         order = np.argsort(lam)
         lam = lam[order]
         vec = vec[:, order] if vectors else vec

@@ -101,8 +101,13 @@ def test_crystal_reduced_dos_counts_the_exact_eigenvalues():
     values_only = normal_modes(system, vectors=False)
     assert values_only.vectors.shape[1] == 0
     np.testing.assert_allclose(values_only.eigenvalues, exact, rtol=0, atol=1e-12 * exact.max())
-    lowest = normal_modes(system, n_modes=10, vectors=False)  # shift-invert, the low end of a large packing
-    np.testing.assert_allclose(lowest.eigenvalues, exact[:10], rtol=0, atol=1e-12 * exact.max())
+    # shift-invert, the low end of a large packing.  The window ends in a gap of the spectrum (after the
+    # two zero modes and two doubly degenerate pairs): Lanczos is not guaranteed every copy of an exactly
+    # degenerate eigenvalue when the window cuts into a cluster (the crystal's fourfold 0.3368 came back
+    # threefold once); a disordered packing has no degeneracy beyond its D zero modes.
+    assert exact[6] - exact[5] > 0.1 * exact[6]
+    lowest = normal_modes(system, n_modes=6, vectors=False)
+    np.testing.assert_allclose(lowest.eigenvalues, exact[:6], rtol=0, atol=1e-12 * exact.max())
     omega_exact = np.sqrt(exact[2:])
     peak = boson_peak_frequency(modes.omega_hat, 2, bins_per_decade=6)
     # the bins' edges, from the geometric centres: e_i = √(c_{i−1} c_i) inside, extrapolated at the ends
