@@ -21,7 +21,7 @@ timestep:
   tolerance: 1.0e-2
 waves:
   absorber_length: auto   # two wavelengths at each run's ω̂, strength and slabs designed (docs/waves.md, 'The absorber')
-  slab_width: 0.5         # k̂ reaches 2.5 at ω̂ = 2: the phase step per slab k̂·w stays below π/2
+  slab_width: 1.0
   slab_average: coherent  # the cross-section mean per slab (docs/waves.md)
 sweep:
   pressure: [0.066, 0.0058, 0.001]
