@@ -677,8 +677,9 @@ def plan_waves_run(run: WavesRun, bounds: PackingBounds) -> WavesPlan:
 
 def deck_variables(run: WavesRun, plan: WavesPlan) -> dict:
     """The value of every ``index`` variable of ``lammps_inputs/waves.lmp`` for this run (its
-    ``auto`` values as resolved in ``plan``)."""
-    run = plan.run
+    ``auto`` values as resolved in ``plan``, whose ``plan.run`` is this run resolved on the packing)."""
+    if not is_resolved(run):
+        run = plan.run
     return {
         "dimension": run.dimension,
         "n_species": plan.bounds.n_species,
