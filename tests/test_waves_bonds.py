@@ -143,35 +143,46 @@ def test_bonded_slab_fits_agree_within_half_a_percent(compared, omega_hat, gamma
 @pytest.mark.lammps
 def test_low_pressure_contact_opens_in_the_contact_network_but_the_bond_holds(tmp_path):
     """P̂ = 1e-3 (mean overlap 1.1e-3, smallest 6e-6), A = 5e-5 (the largest the amplitude check allows),
-    γ̂ = 0.1 so the wave reaches the weak contacts.  Contact network: a load-bearing contact opens
-    (two backbone grains end with one contact fewer; flagged, the run invalid).  Bonded network: the
-    same pair crosses r_i + r_j (counted as a change) but the bond holds, so their counts are back at
-    the initial ones and nothing unbonded touched them (closed flag 0).  Grains that no bond holds
-    (rattlers with no contact) can still collide with their cage in both runs; those are flagged as
-    closings in the bonded run (measured: 6 backbone grains here), never ignored."""
+    γ̂ = 0.1 so the wave reaches the weak contacts, a slow 40-period ramp.  Contact network: a
+    load-bearing contact opens (two backbone grains end with one contact fewer; flagged, the run
+    invalid, its energy balance off by 7e-2).  Bonded network: the same pair crosses r_i + r_j (counted
+    as a change) but the bond holds, so their counts are back at the initial ones and nothing unbonded
+    touched them (closed flag 0), and the bonds' budget closes.
+
+    Why the slow ramp: this γ̂ = 0.1 network keeps what the start-up excites (its soft modes decay over
+    hundreds of periods), and the budget reads that transient as a residual.  With the default 3-period
+    ramp the bonded residual of seeds 1–5 is 1.5e-3, −1.7e-2, 2.4e-3, 7.3e-3, −5e-4 even with pair
+    granular switched off (amplitude-independent: the same at A = 5e-6), and rattlers kicked during the
+    ramp add ±2e-3 (seed 1: −7e-5 or 3.3e-3 depending on the packing protocol).  With 40 periods it is
+    ≤ 3.3e-4 for seeds 1–4 with either protocol; seed 5 is 2.2e-3 (1.9e-3 with the tight refiner), with 12
+    (13) grains touching a grain they are not bonded to (1.5e-4 without pair granular), which the run
+    reports (``contacts_closed``)
+    (scripts/studies/bonded_energy_residual.py; docs/waves.md)."""
     spec = PackingRun(name="t", dimension=2, n_grains=600, pressure_target=1e-3, seed=1)
     folder = tmp_path / spec.run_id
     run_packing_job(spec.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
                     PACKING_TEMPLATES, progress=lambda message: None)
     rattler = np.asarray(load_packing(folder / "packing.h5").grains["rattler"], bool)
-    final, energy = {}, {}
+    final, energy, health = {}, {}, {}
     for network in ("contacts", "bonds"):
         run = WavesRun(name="t", packing_id=spec.run_id, dimension=2, pressure=1e-3, seed=1, omega_hat=0.5,
                        gamma_hat=0.1, amplitude=5e-5, absorber_length=20.0, absorber_strength=1.0, network=network,
-                       # the finer uncorrected step: the energy budget of this far-from-steady
-                       # window with rattler collisions is the check, and it was measured on that path; at
-                       # the corrected step the bonded residual is 2.4e-3, above the 1e-3 flag
+                       ramp_periods=40,
+                       # the finer uncorrected step, on which the residuals above were measured
                        dashpot_correction=False)
         result = load_waves_run(run_point(run, tmp_path / run.run_id, TEMPLATES / "waves.lmp",
                                           folder / "packing.h5", folder / "packing.data"))
         assert result.health["contacts_changed_backbone"] > 0 and not result.health["valid"]
+        health[network] = result.health
         final[network] = np.loadtxt(tmp_path / run.run_id / "final.dump", skiprows=9, ndmin=2)
         energy[network] = result.health["energy_residual"]
-    # the opened contact breaks the contact run's power budget (measured 5.9e-2); the bonded run's closes
-    # (measured −7e-5, with dE/dt 19 % of the power in: this window is far from steady)
+    # the opened contact breaks the contact run's power budget (measured 7.1e-2); the bonded run's closes
+    # (measured 9.9e-5, 9.4e-5 with the previous packing protocol)
     print(f"energy residual: contacts {energy['contacts']:.3g}, bonds {energy['bonds']:.3g}")
     assert abs(energy["contacts"]) > 10 * WAVES_ENERGY_RTOL and abs(energy["bonds"]) < WAVES_ENERGY_RTOL
+    assert not health["contacts"]["valid"] and health["contacts"]["contacts_closed"] == 0
     c, b = final["contacts"], final["bonds"]
+    assert health["bonds"]["contacts_closed"] == int((b[:, 8] > 0).sum())  # closings reported, rattlers included
     opened = (c[:, 6] < c[:, 5]) & ~rattler  # backbone grains that end with fewer contacts
     print(f"contact network: {int(opened.sum())} backbone grains lost a contact (ids {c[opened, 0].astype(int)}); "
           f"bonded: counts {b[opened, 5:7].tolist()}, changed {b[opened, 7].tolist()}, closed {b[opened, 8].tolist()}")

@@ -12,7 +12,11 @@ Protocol (docs/packings.md)
    (``pair harmonic/cut``, the Hooke law with an energy).  After each minimisation
    grainsound reads the diagonal virial stress and rescales the box affinely (one log
    strain per axis) with a Broyden quasi-Newton step, until every diagonal component
-   is within ``pressure_tolerance`` of the target.  All diagonal components are then
+   is within ``pressure_tolerance`` of the target.  The boxes are searched at the loose force
+   tolerance (10⁻⁵ P̂); only the box on target is minimised to the tight one and judged again.
+   The deck (``packing.lmp``) compresses to within 1 % with FIRE's ``tmax`` 5; the refiner,
+   which only relaxes inside the basin the deck reached, lets FIRE's step grow to ``tmax`` 10.
+   All diagonal components are then
    equal, so the directions that stay periodic in a wave run (y, and z in 3D) carry the
    target pressure and the x direction does too.  The shear components are not
    controlled (that would need a tilted box, at odds with walls at the x faces); they
@@ -67,8 +71,15 @@ MAX_ITERATIONS = 400000
 #: Timestep t̂ of the static check (stable: ω_max ≈ 2√(Zκ/m) ≈ 6, so ω_max Δt ≈ 0.3 ≪ 2).
 CHECK_DT = 0.05
 #: The deck's own compression (packing.lmp) stops within this multiple of pressure_tolerance: 5 × 0.2 %
-#: = 1 %, where the refiner switches to the tight force tolerance (``close`` in build_packing).
+#: = 1 %; the refiner takes it to the tolerance at the loose force tolerance, then tightens (``close``).
 DECK_TOLERANCE_FACTOR = 5.0
+#: FIRE's largest step in the refiner, in units of its initial step (LAMMPS's ``min_modify tmax``, its
+#: default).  The deck compresses with tmax 5 (its path to the packing, kept as it is); the refiner only
+#: relaxes within the basin the deck reached, where tmax 10 takes 0.57 × the iterations to the tight
+#: tolerance (docs/performance.md, "Packing builds").  Stable: the step grows to 10 × 0.05 = 0.5 t̂,
+#: inside the velocity-Verlet bound 2/ω_max ≥ 0.58, since ω_max² ≤ 2 Z_max κ/m_small with Z_max = 6 for
+#: the small grain (Gershgorin on the mass-weighted stiffness), and FIRE halves the step on any uphill move.
+REFINER_FIRE_TMAX = 10.0
 #: packing.lmp's compression settings (lammps_inputs/README.md): first bulk modulus and shear modulus
 #: of its Newton step, largest Δ ln V per cycle, MD steps per `fix deform` box change, fix viscous γ
 #: and the MD timestep (well below the stability limit, as CHECK_DT).
@@ -263,9 +274,14 @@ def _protocol(lmp, run: PackingRun, ftol: float, loose_ftol: float, say) -> tupl
     lmp.file("packing.lmp")  # compresses to near the target and writes compressed.data
     deck_pressure = float(_stress(lmp, dim).mean())
     say(f"[{run.run_id}] deck: P/P_target - 1 = {deck_pressure / pt - 1.0:+.2e}")
+    lmp.command(f"min_modify tmax {REFINER_FIRE_TMAX!r}")
     controller = PressureController(pt, dim)
     converged = False
-    close = False  # within 5x the tolerance: from then on, the tight force tolerance
+    # The box search runs at the loose force tolerance: a loose minimum's stress is within
+    # ~loose_ftol/P̂ = 1e-5 of the tight one's, far inside the 0.2 % tolerance, and a tight FIRE run
+    # costs ~3e4 iterations at N = 1e4 (docs/performance.md, "Packing builds").  Only a box whose
+    # loose stress is on target is tightened and judged again; from then on every cycle is tight.
+    close = False
     for cycle in range(run.max_cycles):
         cycle_ftol = ftol if close else loose_ftol
         lmp.command(f"minimize 0.0 {cycle_ftol!r} {MAX_ITERATIONS} {10 * MAX_ITERATIONS}")
@@ -281,7 +297,7 @@ def _protocol(lmp, run: PackingRun, ftol: float, loose_ftol: float, say) -> tupl
         if np.abs(residual).max() < run.pressure_tolerance and fmax <= 10 * ftol:
             converged = True
             break
-        if not close and np.abs(residual).max() < 5 * run.pressure_tolerance:
+        if not close and np.abs(residual).max() < run.pressure_tolerance:
             close = True
             continue  # same box, tighter forces, then judge again
         if close and fmax > 10 * ftol:

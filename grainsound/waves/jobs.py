@@ -183,13 +183,15 @@ def extract_run(params: Path, run_json: Path, deck: Path, initial: Path, signal:
     final_rows = _read_final(final)
     changed = final_rows[:, 7] > 0
     changed_backbone = int((changed & ~rattler).sum())
-    closed_backbone = int(((final_rows[:, 8] > 0) & ~rattler).sum()) if final_rows.shape[1] > 8 else 0
+    closed = (final_rows[:, 8] > 0) if final_rows.shape[1] > 8 else np.zeros(len(final_rows), bool)
+    closed_backbone = int((closed & ~rattler).sum())
     bonded = run.get("network", "contacts") == "bonds"
     # contacts: any change of a non-rattler's contact count breaks the linear model.  bonds: the bonded
     # pairs stay linear springs whatever their distance (their crossings of r_i + r_j are counted and
     # flagged, not fatal); only a pair that was not bonded and closed (pair granular acts) breaks it.
     health = {"finite_ok": finite_ok, "contacts_changed": int(changed.sum()),
               "contacts_changed_backbone": changed_backbone, "contacts_closed_backbone": closed_backbone,
+              "contacts_closed": int(closed.sum()),
               "contacts_ok": (closed_backbone == 0) if bonded else changed_backbone == 0}
     health["valid"] = bool(finite_ok and health["contacts_ok"])
     health["reason"] = ("ok" if health["valid"] else "non-finite signal" if not finite_ok else
@@ -199,8 +201,14 @@ def extract_run(params: Path, run_json: Path, deck: Path, initial: Path, signal:
     # first order; an unsteady far field fails it even where the near-field fit is good (docs/waves.md)
     health.update(_energy_balance(initial, signal, wall_force, run, plan, packing, steps, time, x0))
     if not health["energy_ok"]:
-        log.warning("extract %s: energy balance off by %.3g (allowed %g)", run["run_id"], health["energy_residual"],
-                    WAVES_ENERGY_RTOL)
+        # bonds: the budget counts the bonds' springs and dashpots only.  A pair no bond joins that touches
+        # (a rattler hitting its cage, rattlers included here) acts through pair granular, outside it, and
+        # a kick before the window leaves a slowly decaying transient in it (docs/waves.md), so say how many
+        closings = (f"; {health['contacts_closed']} grains (rattlers included) touched a grain they are not "
+                    "bonded to during the run, whose contact forces and the transients they start are outside "
+                    "the bonds' budget" if bonded and health["contacts_closed"] else "")
+        log.warning("extract %s: energy balance off by %.3g (allowed %g)%s", run["run_id"], health["energy_residual"],
+                    WAVES_ENERGY_RTOL, closings)
     theory = {}
     if packing.protocol.get("lattice"):
         a = float(packing.protocol["spacing"])  # q̂ is per spacing a; α̂, k̂ here are per d
@@ -337,7 +345,7 @@ class _LinearPacking:
         fit = _with_absorber_reflection(fit, run.as_dict(), plan, packing, eta, z=response.x_amplitude)
         energy_ok = abs(balance.relative_residual) < LINEAR_ENERGY_TOLERANCE
         health = {"finite_ok": finite_ok, "contacts_changed": 0, "contacts_changed_backbone": 0,
-                  "contacts_closed_backbone": 0, "contacts_ok": True,  # the linear model's contact network is fixed by construction
+                  "contacts_closed_backbone": 0, "contacts_closed": 0, "contacts_ok": True,  # the linear model's contact network is fixed by construction
                   "power_in": balance.power_in, "energy_residual": balance.relative_residual, "energy_ok": energy_ok,
                   "valid": bool(finite_ok and energy_ok),
                   "reason": "ok" if finite_ok and energy_ok else
