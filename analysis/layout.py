@@ -58,6 +58,10 @@ BONDED_DATA = "bonded.data"
 #: The packing protocol's files in its scratch folder: the seeded start, the compressed packing,
 #: and what a compression that did not converge leaves behind.
 INITIAL_DATA = "initial.data"
+#: Plane-wave decay (``plane_wave.lmp``): the rattler-free backbone of a periodic packing it reads, and
+#: the plane wave's projections it writes.
+BACKBONE_DATA = "backbone.data"
+PLANE_WAVE_TXT = "plane_wave.txt"
 COMPRESSED_DATA = "compressed.data"
 NOT_CONVERGED_DATA = "not_converged.data"
 #: A sweep's one table, one row per run, and its wall-clock numbers (never in the summary).
@@ -82,6 +86,7 @@ DECK_WRITES = {
     "waves.lmp": (INITIAL_DUMP, SIGNAL_DUMP, FINAL_DUMP, CONTACTS_TXT, WALL_FORCE_TXT),
     "packing.lmp": (COMPRESSED_DATA, NOT_CONVERGED_DATA),
     "packing_check.lmp": (),
+    "plane_wave.lmp": (PLANE_WAVE_TXT,),
 }
 #: The files each template reads from its working folder (``read_data``): the job copies them in.
 DECK_READS = {
@@ -89,6 +94,7 @@ DECK_READS = {
     "waves.lmp": (PACKING_DATA, BONDED_DATA),
     "packing.lmp": (INITIAL_DATA,),
     "packing_check.lmp": (),
+    "plane_wave.lmp": (BACKBONE_DATA,),
 }
 
 # ----------------------------------------------------------------------------------------------

@@ -73,7 +73,7 @@ __all__ = ["NETWORKS", "bonded_pairs", "find_contacts", "stiffness_matrix", "das
            "chain_system", "time_discrete_factors", "complex_frequency", "AbsorbingLayer", "layer_reflection_estimate",
            "DrivenResponse", "driven_response", "forced_response", "undamped_equivalent", "EnergyBalance", "energy_balance", "power_beyond", "LayerReflection",
            "layer_reflection", "StandingWaveFit", "standing_wave_fit", "NormalModes", "normal_modes",
-           "DensityOfStates", "density_of_states", "plane_wave_speeds", "debye_prefactor",
+           "DensityOfStates", "density_of_states", "ModeCount", "mode_counts", "plane_wave_speeds", "debye_prefactor",
            "debye_departure_frequency"]
 
 #: The contact laws a packing's linear system can represent: the contact network (Hookean contacts
@@ -1155,6 +1155,29 @@ class NormalModes:
         return np.sqrt(lam)
 
 
+def _mass_weighted_hessian(system: LinearSystem, clamp_walls: bool,
+                           exclude_rattlers: bool) -> tuple[np.ndarray, np.ndarray, sp.csc_matrix]:
+    """(kept grains, M^(-1/2) on their dofs, M^(-1/2) K M^(-1/2)) of the modes' eigenproblem."""
+    dim = system.dimension
+    keep = ~system.isolated
+    if exclude_rattlers:
+        keep &= ~system.rattler
+    if clamp_walls:
+        keep &= system.walls == 0
+    grains = np.flatnonzero(keep)
+    dofs = (grains[:, None] * dim + np.arange(dim)).ravel()
+    k = system.stiffness
+    if exclude_rattlers and system.rattler.any():
+        # drop the rattlers' contacts from the backbone's Hessian (their pre-stress included)
+        net = system.network
+        backbone = ~(system.rattler[net.pairs[:, 0]] | system.rattler[net.pairs[:, 1]])
+        sub = ContactNetwork(net.pairs[backbone], net.overlap[backbone], net.normal[backbone],
+                             net.branch[backbone], net.force[backbone])
+        k = stiffness_matrix(system.n_grains, sub, system.kappa)
+    scale = 1.0 / np.sqrt(system.mass_dofs[dofs])
+    return grains, scale, (sp.diags(scale) @ k[dofs][:, dofs] @ sp.diags(scale)).tocsc()
+
+
 def normal_modes(system: LinearSystem, n_modes: int | None = None, clamp_walls: bool = False,
                  exclude_rattlers: bool = True, shift: float = EIGEN_SHIFT, vectors: bool = True) -> NormalModes:
     """Lowest eigenpairs of (K, M).
@@ -1177,39 +1200,23 @@ def normal_modes(system: LinearSystem, n_modes: int | None = None, clamp_walls: 
         False: eigenvalues only (``NormalModes.vectors`` has no columns), a few times cheaper for the
         dense solve (a density of states needs no vectors).
     """
-    dim = system.dimension
-    keep = ~system.isolated
-    if exclude_rattlers:
-        keep &= ~system.rattler
-    if clamp_walls:
-        keep &= system.walls == 0
-    grains = np.flatnonzero(keep)
-    dofs = (grains[:, None] * dim + np.arange(dim)).ravel()
-    k = system.stiffness
-    if exclude_rattlers and system.rattler.any():
-        # drop the rattlers' contacts from the backbone's Hessian (their pre-stress included)
-        net = system.network
-        backbone = ~(system.rattler[net.pairs[:, 0]] | system.rattler[net.pairs[:, 1]])
-        sub = ContactNetwork(net.pairs[backbone], net.overlap[backbone], net.normal[backbone],
-                             net.branch[backbone], net.force[backbone])
-        k = stiffness_matrix(system.n_grains, sub, system.kappa)
-    scale = 1.0 / np.sqrt(system.mass_dofs[dofs])
-    kt = (sp.diags(scale) @ k[dofs][:, dofs] @ sp.diags(scale)).tocsc()
+    grains, scale, kt = _mass_weighted_hessian(system, clamp_walls, exclude_rattlers)
+    n_dofs = kt.shape[0]
     tol = ZERO_MODE_TOLERANCE * float(np.abs(kt.diagonal()).max())
-    if n_modes is None or n_modes >= len(dofs) - 1:
+    if n_modes is None or n_modes >= n_dofs - 1:
         if vectors:
             lam, vec = scipy.linalg.eigh(kt.toarray())
         else:
-            lam, vec = scipy.linalg.eigh(kt.toarray(), eigvals_only=True), np.zeros((len(dofs), 0))
+            lam, vec = scipy.linalg.eigh(kt.toarray(), eigvals_only=True), np.zeros((n_dofs, 0))
     else:
         # a seeded start vector: ARPACK's own is random, so the same call could return another set
         # where a requested window cuts through a degenerate cluster
-        start = np.random.default_rng(0).standard_normal(len(dofs))
+        start = np.random.default_rng(0).standard_normal(n_dofs)
         if vectors:
             lam, vec = spla.eigsh(kt, k=n_modes, sigma=shift, which="LM", v0=start)
         else:
             lam, vec = (spla.eigsh(kt, k=n_modes, sigma=shift, which="LM", v0=start, return_eigenvectors=False),
-                        np.zeros((len(dofs), 0)))
+                        np.zeros((n_dofs, 0)))
         order = np.argsort(lam)
         lam = lam[order]
         vec = vec[:, order] if vectors else vec
@@ -1242,6 +1249,96 @@ def density_of_states(omega_hat: np.ndarray, bins: int | np.ndarray = 40) -> Den
     density, edges = np.histogram(w, bins=bins, density=True)
     return DensityOfStates(bin_edges=edges, bin_centres=0.5 * (edges[1:] + edges[:-1]), density=density,
                            n_modes=len(w))
+
+
+@dataclass(frozen=True)
+class ModeCount:
+    """Cumulative mode counts N(ω̂) of the (rattler-free) packing, exact, from matrix inertia.
+
+    Attributes
+    ----------
+    omega_hat : (m,) array
+        The frequencies counted at, ascending, √(κ/m_small).
+    below : (m,) int array
+        Non-zero stable modes with ω̂_n < ω̂ (the zero and unstable modes, counted at
+        ω̂ → 0⁺, are subtracted).
+    n_zero : int
+        Modes at or below ω̂² = zero tolerance (global translations, floppy modes) and unstable ones.
+    n_modes : int
+        All modes of the kept dofs (D × kept grains), zero modes included.
+    grains : (n_kept,) int array
+        The grains whose dofs were kept.
+    seconds : (m,) array
+        Wall time of each count (one sparse factorisation).
+    factor_nonzeros : (m,) int array
+        Non-zeros of L + U of each factorisation (its memory is ≈ 12 bytes each: value and index).
+    """
+
+    omega_hat: np.ndarray
+    below: np.ndarray
+    n_zero: int
+    n_modes: int
+    grains: np.ndarray
+    seconds: np.ndarray
+    factor_nonzeros: np.ndarray
+
+    @property
+    def n_nonzero(self) -> int:
+        """Non-zero stable modes: the normalisation of the density of states."""
+        return self.n_modes - self.n_zero
+
+
+def _negative_pivots(matrix: sp.csc_matrix) -> tuple[int, int]:
+    """(negative eigenvalues, factor non-zeros) of a real symmetric sparse matrix by Sylvester's law of
+    inertia: the symmetric-mode SuperLU factorisation P A Pᵀ = L U without row pivoting is L D Lᵀ with
+    D = diag(U), and the signs of D are the signs of A's eigenvalues, counted."""
+    lu = spla.splu(matrix, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                   options=dict(SymmetricMode=True))
+    if not np.array_equal(lu.perm_r, lu.perm_c):
+        # a row pivot breaks the congruence (the count would be meaningless): fail loudly
+        raise RuntimeError("SuperLU pivoted off the diagonal; the inertia count needs a symmetric factorisation")
+    pivots = lu.U.diagonal()
+    if not np.all(np.isfinite(pivots)) or np.any(pivots == 0.0):
+        raise RuntimeError("singular or non-finite pivot: move the count frequency off the eigenvalue")
+    return int(np.sum(pivots < 0.0)), int(lu.L.nnz + lu.U.nnz)
+
+
+def mode_counts(system: LinearSystem, omega_hat, clamp_walls: bool = False,
+                exclude_rattlers: bool = True) -> ModeCount:
+    """The number of normal modes below each ω̂, exactly, without computing any mode.
+
+    The count of eigenvalues of K φ = ω̂² M φ below σ = ω̂² is the number of negative eigenvalues of
+    M^(-1/2) K M^(-1/2) − σ I (Sylvester), read off the pivots of one sparse L D Lᵀ factorisation
+    (:func:`_negative_pivots`).  Differences of counts give the density of states at any resolution
+    over a packing far too large for an eigen-decomposition (memory: the factors, not 2N vectors);
+    the counts are integers, with no statistical or truncation error.  The same kept dofs as
+    :func:`normal_modes` (rattlers out by default).
+
+    Parameters
+    ----------
+    system : LinearSystem
+        Usually the fully periodic packing.
+    omega_hat : array_like
+        Frequencies (> 0) to count below, √(κ/m_small).
+    clamp_walls, exclude_rattlers : bool
+        As :func:`normal_modes`.
+    """
+    w = np.sort(np.atleast_1d(np.asarray(omega_hat, float)))
+    if not np.all(w > 0):
+        raise ValueError("mode_counts: every omega_hat must be > 0")
+    grains, _, kt = _mass_weighted_hessian(system, clamp_walls, exclude_rattlers)
+    identity = sp.identity(kt.shape[0], format="csc")
+    tol = ZERO_MODE_TOLERANCE * float(np.abs(kt.diagonal()).max())
+    n_zero, _ = _negative_pivots((kt - tol * identity).tocsc())
+    below, seconds, nonzeros = [], [], []
+    for value in w:
+        start = time.perf_counter()
+        n, nnz = _negative_pivots((kt - value * value * identity).tocsc())
+        below.append(n - n_zero)
+        seconds.append(time.perf_counter() - start)
+        nonzeros.append(nnz)
+    return ModeCount(omega_hat=w, below=np.asarray(below, int), n_zero=n_zero, n_modes=int(kt.shape[0]),
+                     grains=grains, seconds=np.asarray(seconds), factor_nonzeros=np.asarray(nonzeros, int))
 
 
 def plane_wave_speeds(system: LinearSystem, modes: NormalModes, axis: int = 0) -> tuple[float, float]:

@@ -24,7 +24,7 @@ from analysis.linear_response import LinearSystem
 from analysis.physical import PhysicalChain, PhysicalCurves, dem_to_physical
 
 __all__ = ["TABLE_2_1", "PowerLaw", "power_law_fit", "BosonPeak",
-           "boson_peak_frequency", "excess_coordination", "copies_for_length", "physical_case",
+           "boson_peak_frequency", "boson_peak_from_counts", "boson_peak_counting_error", "excess_coordination", "copies_for_length", "physical_case",
            "LammpsCost", "lammps_cost_estimate"]
 
 #: Thesis Table 2.1 (§2.2): κ (N/m), γ (N·s/m), d (m), ρ (kg/m³); case 2 with the mixture density
@@ -99,11 +99,14 @@ class BosonPeak:
         neighbours in (ln ω̂, ln D/ω̂^(D−1)).
     bin_centres, reduced : arrays
         Geometric bin centres and D(ω̂)/ω̂^(D−1) (D normalised to ∫D dω̂ = 1).
+    at_lower_edge : bool
+        The largest bin is the lowest one searched: ω̂* is then only an upper bound.
     """
 
     omega_star: float
     bin_centres: np.ndarray
     reduced: np.ndarray
+    at_lower_edge: bool = False
 
 
 def boson_peak_frequency(omega_hat: np.ndarray, dimension: int, bins_per_decade: int = 12,
@@ -135,19 +138,70 @@ def boson_peak_frequency(omega_hat: np.ndarray, dimension: int, bins_per_decade:
     lo = w[0] if omega_min is None else omega_min
     n_bins = max(int(math.ceil(math.log10(w[-1] / lo) * bins_per_decade)), 3)
     edges = np.geomspace(lo, w[-1] * (1 + 1e-12), n_bins + 1)
-    count, _ = np.histogram(w, bins=edges)
+    return boson_peak_from_counts(edges, np.searchsorted(w, edges, side="left"), len(w), dimension)
+
+
+def boson_peak_from_counts(edges: np.ndarray, below: np.ndarray, n_modes: int, dimension: int,
+                           min_modes: int = 0) -> BosonPeak:
+    """ω̂* from cumulative mode counts N(ω̂) at bin edges (:func:`analysis.linear_response.mode_counts`).
+
+    The same estimator as :func:`boson_peak_frequency` (which bins the frequencies themselves): D(ω̂) in
+    each bin is ΔN/(n_modes Δω̂), reduced by ω̂^(D−1) at the bin's geometric centre, and ω̂* is the
+    vertex of the parabola through the largest bin and its neighbours in (ln ω̂, ln D/ω̂^(D−1)).
+
+    Parameters
+    ----------
+    edges : (m + 1,) array
+        Ascending bin edges, √(κ/m_small).
+    below : (m + 1,) int array
+        Non-zero modes below each edge.
+    n_modes : int
+        All non-zero modes (the normalisation ∫ D dω̂ = 1).
+    dimension : int
+        D.
+    min_modes : int
+        The maximum is searched only from the first bin holding at least this many modes on: the
+        lowest bins of a box hold a few degenerate shells of plane waves, whose reduced DOS is their
+        discreteness (±1/√n), not a density.
+    """
+    edges = np.asarray(edges, float)
+    count = np.diff(np.asarray(below, float))
     centres = np.sqrt(edges[1:] * edges[:-1])
-    density = count / (len(w) * np.diff(edges))
+    density = count / (n_modes * np.diff(edges))
     reduced = density / centres ** (dimension - 1)
-    i = int(np.argmax(reduced))
+    first = int(np.argmax(count >= min_modes)) if np.any(count >= min_modes) else len(count) - 1
+    i = first + int(np.argmax(reduced[first:]))
     star = centres[i]
-    if 0 < i < len(reduced) - 1 and np.all(reduced[i - 1:i + 2] > 0):
+    if first < i < len(reduced) - 1 and np.all(reduced[i - 1:i + 2] > 0):
         lx = np.log(centres[i - 1:i + 2])
         ly = np.log(reduced[i - 1:i + 2])
         a, b, _ = np.polyfit(lx, ly, 2)
         if a < 0:
             star = float(np.exp(np.clip(-b / (2 * a), lx[0], lx[2])))
-    return BosonPeak(omega_star=float(star), bin_centres=centres, reduced=reduced)
+    return BosonPeak(omega_star=float(star), bin_centres=centres, reduced=reduced, at_lower_edge=bool(i == first))
+
+
+def boson_peak_counting_error(edges: np.ndarray, below: np.ndarray, n_modes: int, dimension: int,
+                              n_resamples: int = 2000, seed: int = 0, min_modes: int = 0) -> tuple[float, np.ndarray]:
+    """Spread of ω̂* (:func:`boson_peak_from_counts`) when every bin's mode count is redrawn as Poisson.
+
+    One packing has one spectrum, and a box's counts fluctuate less than Poisson between
+    realisations (level repulsion makes spectra rigid), so this is a conservative stand-in for the
+    realisation-to-realisation spread where only one large packing exists; compare it with the spread
+    over seeds where there are several.
+
+    Returns
+    -------
+    (standard deviation of ω̂*, the resampled ω̂* values) : (float, array)
+    """
+    rng = np.random.default_rng(seed)
+    count = np.diff(np.asarray(below, float))
+    stars = np.empty(n_resamples)
+    for i in range(n_resamples):
+        drawn = rng.poisson(count)
+        stars[i] = boson_peak_from_counts(edges, np.concatenate([[0.0], np.cumsum(drawn)]), n_modes,
+                                          dimension, min_modes).omega_star
+    return float(np.std(stars, ddof=1)), stars
 
 
 def excess_coordination(system: LinearSystem) -> tuple[float, float]:

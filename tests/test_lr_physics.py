@@ -146,3 +146,29 @@ def test_lammps_cost_estimate_counts_steps():
     assert cost.n_steps == pytest.approx(18 * 128, abs=1)
     assert cost.atom_steps == pytest.approx(1000 * cost.n_steps)
     assert cost.seconds == pytest.approx(cost.atom_steps / 1e7)
+
+
+def test_boson_peak_counting_error_is_the_spread_of_poisson_realisations():
+    """Synthetic spectrum: a reduced DOS with a log-parabolic maximum at ω̂* = 0.05, its bin counts
+    Poisson around their means (2·10⁴ in the top bin).  The spread of ω̂* over 300 independent
+    realisations is the truth; the redraw of one realisation's counts estimates it, and over 20
+    realisations its median must be within 20 % of the truth (measured: 1.04; a single realisation's
+    estimate scatters by 0.9–1.3×, and by 0.5–1.8× at a tenth of the counts, where the largest bin
+    changes between neighbours: one packing's error bar is itself uncertain by that much)."""
+    import numpy as np
+
+    from analysis.lr_physics import boson_peak_counting_error, boson_peak_from_counts
+
+    edges = np.geomspace(0.01, 0.3, 13)
+    centres = np.sqrt(edges[1:] * edges[:-1])
+    mean = 2.0e4 * np.exp(-0.8 * np.log(centres / 0.05) ** 2) * centres * np.diff(edges) / (centres * np.diff(edges))[5]
+    rng = np.random.default_rng(3)
+
+    def star(count):
+        return boson_peak_from_counts(edges, np.concatenate([[0.0], np.cumsum(count)]), 10**6, 2).omega_star
+
+    truth = np.std([star(rng.poisson(mean)) for _ in range(300)], ddof=1)
+    estimates = [boson_peak_counting_error(edges, np.concatenate([[0], np.cumsum(rng.poisson(mean))]), 10**6, 2,
+                                           n_resamples=300, seed=i)[0] for i in range(20)]
+    assert np.median(estimates) == pytest.approx(truth, rel=0.2)
+    assert abs(star(rng.poisson(mean)) - 0.05) < 4 * truth  # the estimator itself is centred on ω̂*

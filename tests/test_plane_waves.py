@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from analysis.linear_response import LinearSystem, forced_response, normal_modes
-from analysis.lr_physics import boson_peak_frequency
+from analysis.linear_response import LinearSystem, forced_response, mode_counts, normal_modes
+from analysis.lr_physics import boson_peak_frequency, boson_peak_from_counts
 from analysis.plane_waves import (ModalResolvent, Resolvent, affine_frequency, ioffe_regel_frequency, modal_susceptibility,
                                   periodic_backbone, plane_wave, plane_wave_line, susceptibility)
 from tests.test_linear_response import triangular_crystal
@@ -123,6 +123,31 @@ def test_crystal_reduced_dos_counts_the_exact_eigenvalues():
     np.testing.assert_allclose(peak.reduced, expected, rtol=1e-9)
 
 
+def test_mode_counts_are_the_crystals_exact_eigenvalue_counts():
+    """The inertia of K − ω̂²M counts the crystal's exact Bloch eigenvalues below ω̂ (an integer: no
+    tolerance), at frequencies between and beside its degenerate shells, and the reduced DOS built from
+    those counts is boson_peak_frequency's from the eigenvalues themselves."""
+    system, neighbours, q_grid = crystal("contacts", columns=8, row_pairs=4)
+    exact = np.sort(np.concatenate([np.linalg.eigvalsh(bloch_matrices(neighbours, q, True)[0]) for q in q_grid]))
+    omega_exact = np.sqrt(exact[2:])
+    distinct = np.unique(np.round(omega_exact, 9))
+    probes = np.concatenate([0.5 * (distinct[1:] + distinct[:-1]), [0.5 * distinct[0], 1.01 * distinct[-1]]])
+    counts = mode_counts(system, probes)
+    assert counts.n_zero == 2 and counts.n_modes == len(exact)
+    np.testing.assert_array_equal(counts.below, np.searchsorted(omega_exact, counts.omega_hat))
+    assert counts.below[-1] == counts.n_nonzero
+    peak = boson_peak_frequency(omega_exact, 2, bins_per_decade=6)
+    ratio = peak.bin_centres[1] / peak.bin_centres[0]
+    edges = np.concatenate([[omega_exact[0]], np.sqrt(peak.bin_centres[1:] * peak.bin_centres[:-1]),
+                            [omega_exact[-1] * (1 + 1e-12)]])
+    np.testing.assert_allclose(edges[-2] / edges[-3], ratio, rtol=1e-9)
+    # the lowest edge sits on the lowest (degenerate) shell: count there just below it, as the histogram does
+    at = mode_counts(system, np.concatenate([[omega_exact[0] * (1 - 1e-9)], edges[1:]]))
+    from_counts = boson_peak_from_counts(edges, at.below, at.n_nonzero, 2)
+    np.testing.assert_allclose(from_counts.reduced, peak.reduced, rtol=1e-12)
+    assert from_counts.omega_star == pytest.approx(peak.omega_star, rel=1e-12)
+
+
 def test_ioffe_regel_frequency_interpolates_the_crossing():
     """Γ = Ω^3/π crosses Γ = Ω/π at Ω = 1; a log-linear interpolation of πΓ/Ω (a power law here) is exact."""
     omega = np.array([0.25, 0.5, 2.0, 4.0])
@@ -230,3 +255,15 @@ def test_modal_resolvent_is_the_sparse_resolvent(packing_backbone):
     print(f"captured {lowest.captured_weight(wave):.4f}, width {truncated.width / full.width - 1:.2e}, "
           f"centre {truncated.center / full.center - 1:.2e}")
     assert truncated.width == pytest.approx(full.width, rel=1e-3)
+
+
+@pytest.mark.lammps
+def test_mode_counts_of_a_jammed_packing_are_its_dense_spectrum(packing_backbone):
+    """On a disordered packing (no degeneracy beyond the zero modes) the counts at 40 frequencies
+    across the band equal the dense eigenvalues' counts exactly."""
+    modes = normal_modes(packing_backbone, vectors=False)
+    w = modes.omega_hat
+    probes = np.geomspace(0.5 * w[0], 1.01 * w[-1], 40)
+    counts = mode_counts(packing_backbone, probes)
+    assert counts.n_zero == modes.n_zero + modes.n_negative
+    np.testing.assert_array_equal(counts.below, np.searchsorted(w, probes))

@@ -37,8 +37,9 @@ import numpy as np
 import pandas as pd
 
 from analysis.atomic import atomic_write_csv, atomic_write_text
-from analysis.linear_response import LinearSystem, debye_prefactor, normal_modes
-from analysis.lr_physics import boson_peak_frequency, excess_coordination, power_law_fit
+from analysis.linear_response import LinearSystem, debye_prefactor, mode_counts, normal_modes
+from analysis.lr_physics import (boson_peak_counting_error, boson_peak_frequency, boson_peak_from_counts, excess_coordination,
+                                 power_law_fit)
 from analysis.plane_waves import (POLARISATIONS, ModalResolvent, Resolvent, affine_frequency, ioffe_regel_frequency, periodic_backbone,
                                   plane_wave, plane_wave_line)
 from analysis.results import load_packing
@@ -73,6 +74,8 @@ def packing_result(path: Path, args) -> dict:
     pressure = float(packing.parameters["pressure_target"])
     seed = int(packing.parameters["seed"])
     dense = system.n_grains <= args.dense_limit
+    if system.n_grains > args.lines_limit:
+        return counted_packing_result(path, system, pressure, seed, args)
     start = time.perf_counter()
     # the γ̂ = 0 lines come from the modes (exact, ModalResolvent): all of them (dense) for small
     # packings, the lowest by shift-invert for large ones; the sparse solve is timed and compared below
@@ -145,6 +148,88 @@ def packing_result(path: Path, args) -> dict:
     return result
 
 
+def counted_packing_result(path: Path, system: LinearSystem, pressure: float, seed: int, args) -> dict:
+    """The reduced DOS and ω̂* of a packing too large for its modes, from exact mode counts.
+
+    The box's lowest mode ω̂₁ (the n = 1 transverse shell) comes from a few shift-invert modes; the
+    counts (:func:`analysis.linear_response.mode_counts`, one sparse L D Lᵀ each) are taken at log-spaced
+    edges from 2ω̂₁ upwards until the reduced DOS has fallen below ``--dos-fall`` of its maximum for two
+    bins past it: ω̂* needs the peak and its flanks, not the whole band (the normalisation, the number of
+    non-zero modes, is known).  The maximum is searched from the first bin with ``--min-bin-modes`` modes
+    (:func:`counted_peak`): below it the spectrum is a few degenerate shells of plane waves, not a density."""
+    start = time.perf_counter()
+    lowest = normal_modes(system, n_modes=args.speed_modes, exclude_rattlers=False, vectors=True)
+    box_mode = float(lowest.omega_hat[0])
+    c_l, c_t, weight_l = _speeds(system, lowest)
+    eig_seconds = time.perf_counter() - start
+    del lowest
+    ratio = 10.0 ** (1.0 / args.bins_per_decade)
+    edges, below, seconds, nonzeros = [2.0 * box_mode], [], [], []
+    first = mode_counts(system, edges)
+    below.append(int(first.below[0]))
+    seconds.append(float(first.seconds[0]))
+    nonzeros.append(int(first.factor_nonzeros[0]))
+    n_nonzero = first.n_nonzero
+    peak = None
+    while edges[-1] < args.dos_max:
+        edges.append(edges[-1] * ratio)
+        count = mode_counts(system, edges[-1:])
+        below.append(int(count.below[0]))
+        seconds.append(float(count.seconds[0]))
+        nonzeros.append(int(count.factor_nonzeros[0]))
+        if len(edges) >= 4:
+            peak = boson_peak_from_counts(np.array(edges), np.array(below), n_nonzero, system.dimension,
+                                          args.min_bin_modes)
+            i = int(np.clip(np.searchsorted(edges, peak.omega_star) - 1, 0, len(peak.reduced) - 1))
+            tail = peak.reduced[i + 1:]
+            if len(tail) >= 2 and np.all(tail[-2:] < args.dos_fall * peak.reduced[i]):
+                break
+        print(f"  {path.parent.name}: N(ω̂ < {edges[-1]:.4f}) = {below[-1]} ({seconds[-1]:.0f} s)", flush=True)
+    z, dz = excess_coordination(system)
+    result = dict(path=str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else path.name, pressure=pressure,
+                  seed=seed, n_grains=system.n_grains, box_x=float(system.box_lengths[0]), box_y=float(system.box_lengths[1]),
+                  c_l=c_l, c_t=c_t, c_l_captured_weight=weight_l, box_lowest_transverse=box_mode,
+                  debye_reduced=float(2 * debye_prefactor(float(np.prod(system.box_lengths)), 2, c_l, c_t) / n_nonzero),
+                  eig_seconds=eig_seconds, z=z, delta_z=dz, dos_edges=edges, dos_below=below, n_nonzero_modes=n_nonzero,
+                  count_seconds=seconds, count_factor_bytes_per_grain=[12.0 * n / system.n_grains for n in nonzeros],
+                  peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, lines=[])
+    return counted_peak(result, args)
+
+
+def counted_peak(result: dict, args) -> dict:
+    """ω̂*, its counting error and the reduced DOS of a counted packing, from its stored counts (so a
+    cached packing is re-estimated with the current ``--min-bin-modes`` without recounting)."""
+    edges, below = np.array(result["dos_edges"]), np.array(result["dos_below"])
+    n_nonzero = result["n_nonzero_modes"]
+    peak = boson_peak_from_counts(edges, below, n_nonzero, 2, args.min_bin_modes)
+    first = int(np.argmax(np.diff(below) >= args.min_bin_modes))
+    spread, resampled = boson_peak_counting_error(edges, below, n_nonzero, 2, min_modes=args.min_bin_modes)
+    star = peak.omega_star
+    return dict(result, omega_star=star, omega_star_over_lowest_mode=star / result["box_lowest_transverse"],
+                omega_star_at_lower_edge=peak.at_lower_edge, min_bin_modes=args.min_bin_modes,
+                dos_lowest_used=float(edges[first]), omega_star_counting_error=spread,
+                omega_star_counting_interval=np.percentile(resampled, [16, 84]).tolist(),
+                dos_centres=peak.bin_centres.tolist(), dos_reduced=peak.reduced.tolist())
+
+
+def _speeds(system: LinearSystem, modes, fraction: float = 0.02) -> tuple[float, float, float]:
+    """(c_L, c_T, the longitudinal wave's weight captured by the computed modes) from the centres Ω of
+    the k = 2π/L lines along x at γ̂ = 0 (ε = ``fraction`` × the affine frequency, the modal route, as
+    the lines of :func:`packing_result`); NaN for a line above the computed modes."""
+    speeds = []
+    for polarisation in ("longitudinal", "transverse"):
+        wave = plane_wave(system, 1, polarisation, axis=0)
+        resolvent = ModalResolvent(system, modes, 0.0, fraction * affine_frequency(system, wave))
+        try:
+            line = plane_wave_line(system, wave, 0.0, epsilon=resolvent.epsilon, resolvent=resolvent)
+            speeds.append(line.center / wave.k_hat)
+        except ValueError:
+            speeds.append(math.nan)
+        if polarisation == "longitudinal":
+            captured = resolvent.captured_weight(wave)
+    return speeds[0], speeds[1], float(captured)
+
+
 def _n_grains(path: Path) -> int:
     """The packing's configured N (the cache key: the same folder name occurs in both packing sweeps)."""
     return int(load_packing(path).parameters["n_grains"])
@@ -174,12 +259,22 @@ def main() -> None:
     parser.add_argument("--dense-limit", type=int, default=3000, help="all modes (dense) up to this N")
     parser.add_argument("--bins-per-decade", type=int, default=8, help="log bins of the reduced DOS")
     parser.add_argument("--lowest-modes", type=int, default=400, help="modes by shift-invert above it")
+    parser.add_argument("--lines-limit", type=int, default=20000,
+                        help="above this N no lines; the reduced DOS from exact mode counts instead")
+    parser.add_argument("--speed-modes", type=int, default=400,
+                        help="lowest modes (with vectors) of a large packing, for c_L and c_T")
+    parser.add_argument("--min-bin-modes", type=int, default=50,
+                        help="large packings: ω̂* searched from the first bin with this many modes (box shells below)")
+    parser.add_argument("--dos-max", type=float, default=3.0, help="highest edge counted (large packings)")
+    parser.add_argument("--dos-fall", type=float, default=0.7,
+                        help="stop counting when two bins past the peak are below this fraction of it")
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "plane_wave_damping")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     results = []
     if args.cached_only:
         results = [json.loads(path.read_text()) for path in sorted(args.out.glob("packing_*.json"))]
+        results = [counted_peak(r, args) if "dos_below" in r else r for r in results]
     else:
         folders = sorted(args.packings.glob(f"{args.select}/packing.h5"))
         if args.large is not None and args.large.exists():
@@ -187,16 +282,13 @@ def main() -> None:
         for path in folders:
             cache = args.out / f"packing_{path.parent.name}_n{_n_grains(path)}.json"
             if cache.exists():
-                results.append(json.loads(cache.read_text()))
+                cached = json.loads(cache.read_text())
+                results.append(counted_peak(cached, args) if "dos_below" in cached else cached)
                 continue
             result = packing_result(path, args)
             atomic_write_text(cache, json.dumps(result))
             results.append(result)
-            print(f"{path.parent.name} N={result['n_grains']}: c_L={result['c_l']:.3f} c_T={result['c_t']:.3f} "
-                  f"ω̂*={result.get('omega_star', math.nan):.3f}; modes {result['eig_seconds']:.0f} s, lines "
-                  f"{result['line_seconds']:.0f} s; a sparse solve {result['solve_cpu_s']:.2f} s CPU "
-                  f"({result['factor_bytes_per_grain']:.0f} B factors per grain), vs modal {result['sparse_vs_modal']:.1e}",
-                  flush=True)
+            print(describe(path, result), flush=True)
     lines = pd.DataFrame([row for r in results for row in r["lines"]])
     table = pd.DataFrame([{k: v for k, v in r.items() if k not in ("lines", "dos_centres", "dos_reduced")}
                           for r in results])
@@ -206,6 +298,17 @@ def main() -> None:
     atomic_write_text(args.out / "summary.json", json.dumps(summary, indent=1))
     print(json.dumps(summary, indent=1))
     plot(args, lines, results, summary)
+
+
+def describe(path: Path, result: dict) -> str:
+    """One line of progress per packing."""
+    text = (f"{path.parent.name} N={result['n_grains']}: c_T={result['c_t']:.3f} ω̂*={result.get('omega_star', math.nan):.4f}"
+            f" (lowest mode {result['box_lowest_transverse']:.4f}); modes {result['eig_seconds']:.0f} s")
+    if "count_seconds" in result:
+        return text + (f", {len(result['count_seconds'])} mode counts {sum(result['count_seconds']):.0f} s "
+                       f"({max(result['count_factor_bytes_per_grain']):.0f} B factors per grain)")
+    return text + (f", c_L={result['c_l']:.3f}; lines {result['line_seconds']:.0f} s; a sparse solve {result['solve_cpu_s']:.2f} s"
+                   f" CPU ({result['factor_bytes_per_grain']:.0f} B factors per grain), vs modal {result['sparse_vs_modal']:.1e}")
 
 
 def summarise(lines: pd.DataFrame, table: pd.DataFrame) -> dict:
@@ -219,11 +322,17 @@ def summarise(lines: pd.DataFrame, table: pd.DataFrame) -> dict:
     for pressure in pressures:
         sel = dense[dense["pressure"] == pressure]
         star, star_err = jackknife(sel["omega_star"].to_numpy(), np.mean)
+        error_kind = "jackknife over seeds"
+        if len(sel) == 1 and "omega_star_counting_error" in sel and np.isfinite(sel["omega_star_counting_error"].iloc[0]):
+            # one large packing: no seeds to resample, the Poisson redraw of its bin counts instead
+            star_err = float(sel["omega_star_counting_error"].iloc[0])
+            error_kind = "Poisson redraw of one packing's bin counts (conservative)"
         stars[pressure] = star
-        entry = dict(omega_star=star, omega_star_jackknife=star_err, n_dense_packings=int(len(sel)),
+        entry = dict(omega_star=star, omega_star_jackknife=star_err, omega_star_error_kind=error_kind,
+                     n_dense_packings=int(len(sel)),
                      delta_z=float(sel["delta_z"].mean()) if len(sel) else math.nan,
                      omega_star_at_lower_edge=int(sel["omega_star_at_lower_edge"].sum()) if len(sel) else 0)
-        for polarisation in ("longitudinal", "transverse"):
+        for polarisation in ("longitudinal", "transverse") if len(lines) else ():
             mine = lines[(lines["pressure"] == pressure) & (lines["polarisation"] == polarisation)]
             ok = mine[mine["resolved"]]
             key = polarisation[0].upper()
@@ -260,7 +369,8 @@ def summarise(lines: pd.DataFrame, table: pd.DataFrame) -> dict:
         summary["omega_star_vs_P"] = dict(exponent=fit.exponent, stderr=fit.exponent_stderr)
         summary["delta_z_vs_P"] = dict(exponent=power_law_fit(p, dz).exponent, stderr=power_law_fit(p, dz).exponent_stderr)
         summary["omega_star_over_delta_z"] = (ws / dz).tolist()
-    cost = table.groupby("n_grains")[["solve_cpu_s", "solve_wall_s", "solve_cpu_us_per_grain", "factor_bytes_per_grain"]].median()
+    columns = [c for c in ("solve_cpu_s", "solve_wall_s", "solve_cpu_us_per_grain", "factor_bytes_per_grain") if c in table]
+    cost = table.groupby("n_grains")[columns].median()
     summary["cost_per_solve"] = {int(n): row.to_dict() for n, row in cost.iterrows()}
     return summary
 
@@ -272,10 +382,10 @@ def plot(args, lines: pd.DataFrame, results: list[dict], summary: dict) -> None:
 
     from analysis.figures import save_figure
 
-    pressures = sorted(lines["pressure"].unique())
-    colours = dict(zip(pressures, ["tab:blue", "tab:orange", "tab:green", "tab:red"]))
+    pressures = sorted({r["pressure"] for r in results})
+    colours = dict(zip(pressures, ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown"]))
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.4))
-    for ax, polarisation in zip(axes, ("longitudinal", "transverse")):
+    for ax, polarisation in zip(axes, ("longitudinal", "transverse") if len(lines) else ()):
         for pressure in pressures:
             sel = lines[(lines["pressure"] == pressure) & (lines["polarisation"] == polarisation)]
             for resolved, marker in ((True, "o"), (False, "x")):
@@ -301,7 +411,8 @@ def plot(args, lines: pd.DataFrame, results: list[dict], summary: dict) -> None:
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7)
     fig.suptitle("Scattering width of plane waves, square periodic 2D packings", fontsize=10)
-    save_figure(fig, args.out / "plane_wave_damping")
+    if len(lines):
+        save_figure(fig, args.out / "plane_wave_damping")
     plt.close(fig)
     fig, ax = plt.subplots(figsize=(5.5, 4.3))
     for r in results:
@@ -310,11 +421,15 @@ def plot(args, lines: pd.DataFrame, results: list[dict], summary: dict) -> None:
                     label=rf"$\hat P$={r['pressure']:g}" if r["seed"] == 1 else None)
             ax.axvline(r["omega_star"], color=colours[r["pressure"]], ls=":", lw=0.8)
             ax.axvline(r["box_lowest_transverse"], color=colours[r["pressure"]], ls="-", lw=0.4, alpha=0.5)
+            if np.isfinite(r.get("debye_reduced", math.nan)):
+                ax.plot([r["dos_centres"][0], r["dos_centres"][-1]], [r["debye_reduced"]] * 2, "--", lw=0.7,
+                        color=colours[r["pressure"]], alpha=0.7)
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel(r"$\hat\omega$")
     ax.set_ylabel(r"$D(\hat\omega)/\hat\omega$")
-    ax.set_title("Reduced DOS; dotted: its maximum ω̂* (an upper bound when at the lowest bin),\nthin: box's lowest mode 2πc_T/L; bins from twice it", fontsize=8)
+    ax.set_title("Reduced DOS; dotted: its maximum ω̂* (an upper bound when at the lowest bin),\n"
+                 "thin: box's lowest mode; dashed: Debye level from c_L, c_T; bins from twice the lowest mode", fontsize=8)
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
     save_figure(fig, args.out / "reduced_dos")

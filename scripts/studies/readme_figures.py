@@ -101,6 +101,13 @@ PRODUCERS = {p.name: p for p in [
            extra=("--config", "engine=linear"), name="thesis_2d_linear"),
     _sweep("config/thesis_2d_coherent.yaml", "405 solves, 153 s, on thesis_2d's packings (docs/waves.md)",
            needs=("thesis_2d_linear",)),
+    _sweep("config/periodic_packings.yaml", "three 10⁵-disc periodic boxes, ≈ 14 min of one core each "
+           "(docs/performance.md, 'Fully periodic square boxes')"),
+    Producer("periodic_dos",
+             ("python", "scripts/studies/plane_wave_damping.py", "--packings", "results/periodic_packings/packings",
+              "--large", "none", "--out", "results/periodic_dos", "--speed-modes", "160"),
+             "5–10 min per 10⁵-disc box: its lowest 160 modes and ≈ 13 mode counts (docs/plane_waves.md)",
+             needs=("periodic_packings",)),
 ]}
 
 #: docs/figures/<name> ← (producer, the file it writes under the project root)
@@ -124,6 +131,7 @@ FIGURES = {
                                              "results/thesis_2d_subset/figures/waves_amplitude.png"),
     "thesis_2d_subset_coherent_waves_dispersion.png": (
         "thesis_2d_subset_coherent", "results/thesis_2d_subset_coherent/figures/waves_dispersion.png"),
+    "periodic_reduced_dos.png": ("periodic_dos", "results/periodic_dos/reduced_dos.png"),
     "coherent_campaign_attenuation.png": (
         "coherent_campaign", "results/coherent_campaign/thesis_2d_subset_coherent/coherent_attenuation.png"),
     "coherent_campaign_speed.png": (
