@@ -12,7 +12,8 @@ not the typical decay of one realisation (docs/waves.md, "The ensemble-coherent 
   field ⟨Z⟩ (grains of every seed pooled), the coherent intensity |⟨Z⟩|², the total ⟨|Z|²⟩, the
   incoherent remainder of the n-seed mean and the typical log-amplitude ⟨ln|Z|⟩;
 * :func:`coherent_extent`: how far from the driven side the coherent intensity dominates that
-  remainder (the fit window's end);
+  remainder, and :func:`tracked_phase`: how far its phase can be followed slab by slab (the fit
+  window ends at the nearer of the two);
 * :func:`ensemble_fit`, :func:`jackknife_ensemble_fit`, :func:`leave_one_out_fits`: the line fit of ⟨Z⟩
   (:func:`analysis.waves.fit_slabs`, one point per slab), its leave-one-seed-out errors and replicates;
 * :func:`coherent_wave`: all of it for one (P̂, ω̂, γ̂): window, α̂, k̂, ĉ with jackknife errors (no
@@ -33,12 +34,12 @@ from typing import NamedTuple
 import numpy as np
 
 from analysis.chain_fit import line_fit
-from analysis.waves import SlabFit, fit_slabs, reliability
+from analysis.waves import MAX_PHASE_STEP, SlabFit, fit_slabs, reliability
 
 __all__ = ["SlabProfile", "slab_profile", "ensemble_profile", "coherent_extent", "ensemble_fit",
            "jackknife_ensemble_fit", "leave_one_out_fits", "jackknife", "CoherentWave", "coherent_wave",
-           "extinction", "Realisation", "coherent_table", "common_edges", "POINT_KEYS", "COHERENT_DOMINANCE",
-           "COHERENT_POOL_SLABS", "MIN_JACKKNIFE_SEEDS", "WAVES_COHERENT_COLUMNS", "WAVES_COHERENT_PROFILE_COLUMNS"]
+           "extinction", "Realisation", "coherent_table", "common_edges", "tracked_phase", "phase_extent", "POINT_KEYS",
+           "COHERENT_DOMINANCE", "COHERENT_POOL_SLABS", "PHASE_MEMORY_SLABS", "MIN_JACKKNIFE_SEEDS", "WAVES_COHERENT_COLUMNS", "WAVES_COHERENT_PROFILE_COLUMNS"]
 
 #: The window ends before the first slab from which the coherent intensity |⟨Z⟩|² of the next
 #: ``COHERENT_POOL_SLABS`` slabs falls below this multiple of their incoherent remainder of the
@@ -50,6 +51,71 @@ COHERENT_DOMINANCE = 4.0
 COHERENT_POOL_SLABS = 3
 #: Fewest seeds for a leave-one-out error: with two, each leave-one-out mean is one packing.
 MIN_JACKKNIFE_SEEDS = 3
+#: :func:`tracked_phase` predicts each slab's phase from the secant slope of the previous this many
+#: slabs: long enough that one noisy slab barely moves the prediction, short enough to follow a k̂
+#: that drifts along the channel (near the driven wall).
+PHASE_MEMORY_SLABS = 8
+
+
+def _wrapped(angle: np.ndarray | float):
+    """An angle (rad) brought into [−π, π)."""
+    return (np.asarray(angle) + math.pi) % (2 * math.pi) - math.pi
+
+
+def tracked_phase(x: np.ndarray, amplitude: np.ndarray, memory: int = PHASE_MEMORY_SLABS) -> tuple[np.ndarray, np.ndarray]:
+    """Unwrap arg Z of one value per slab by following the wave along x.
+
+    The phase of the first two slabs is unwrapped as usual (their step taken in [−π, π)); from then on
+    each slab's phase is the one within π of what the wave predicts there, the last phase plus the
+    secant slope of the previous ``memory`` slabs times the distance.  A fixed step rule (|Δφ| ≤ π/2
+    between slabs) refuses a well-sampled short wave (k̂w = 2 rad between 1 d slabs is a step of
+    2 rad with no ambiguity); the prediction's deviation is what measures the trust: the unwrapping
+    is ambiguous only where noise moves a slab's phase by ~π from the prediction.
+
+    Parameters
+    ----------
+    x : (S,) array
+        Slab positions, ascending (d_small).
+    amplitude : (S,) complex array
+        One complex value per slab (e.g. the coherent field ⟨Z⟩).
+    memory : int
+        :data:`PHASE_MEMORY_SLABS`.
+
+    Returns
+    -------
+    phase : (S,) array
+        The unwrapped phase (rad).
+    deviation : (S,) array
+        |phase − predicted| per slab (rad; 0 for the first two, which have no prediction).
+    """
+    x = np.asarray(x, float)
+    angle = np.angle(np.asarray(amplitude, complex))
+    n = len(x)
+    phase, deviation = np.zeros(n), np.zeros(n)
+    if n == 0:
+        return phase, deviation
+    phase[0] = angle[0]
+    if n > 1:
+        phase[1] = phase[0] + _wrapped(angle[1] - angle[0])
+    for i in range(2, n):
+        lo = max(0, i - 1 - memory)
+        slope = (phase[i - 1] - phase[lo]) / (x[i - 1] - x[lo])
+        predicted = phase[i - 1] + slope * (x[i] - x[i - 1])
+        step = float(_wrapped(angle[i] - predicted))
+        phase[i] = predicted + step
+        deviation[i] = abs(step)
+    return phase, deviation
+
+
+def phase_extent(x: np.ndarray, amplitude: np.ndarray, max_deviation: float = MAX_PHASE_STEP) -> int:
+    """How many slabs, from the first, :func:`tracked_phase` follows within ``max_deviation`` of its prediction.
+
+    The first slab whose phase is further than ``max_deviation`` (π/2: half-way to the ambiguity) from
+    the wave's prediction ends the count: from there on noise can have moved the phase by a whole turn.
+    """
+    _, deviation = tracked_phase(x, amplitude)
+    jumps = np.flatnonzero(deviation > max_deviation)
+    return int(jumps[0]) if len(jumps) else len(deviation)
 
 
 class SlabProfile(NamedTuple):
@@ -161,13 +227,27 @@ def coherent_extent(profile: dict, dominance: float = COHERENT_DOMINANCE, pool: 
 
 
 def _line_fit_slabs(xs: np.ndarray, values: np.ndarray, omega_hat: float, slab_width: float) -> SlabFit:
-    """:func:`analysis.waves.fit_slabs` of one complex value per slab (coherent, no clipping)."""
+    """:func:`analysis.waves.fit_slabs` of one complex value per slab (coherent, no clipping).
+
+    The values are first demodulated by the reference wave e^{ik̂_ref x}, k̂_ref the slope of their
+    :func:`tracked_phase`, so that fit_slabs' own unwrapping and its ``max_phase_step`` see only the
+    departure from that wave; k̂_ref is added back to k̂ and to the slabs' phases.
+    """
     if len(xs) < 3:
         return SlabFit(n_slabs=len(xs), status=f"only {len(xs)} slabs")
+    phase, _ = tracked_phase(xs, values)
+    k_reference = float(line_fit(xs, phase)[0])
+    carrier = np.exp(1j * k_reference * xs)
     # one point per slab: re-binning the slab means at their own spacing could merge two of them
     width = 0.5 * float(np.min(np.diff(xs)))
-    fit = fit_slabs(xs, values, np.ones(len(xs), bool), slab_width=width, x_min=float(xs[0]) - 0.5 * width,
+    fit = fit_slabs(xs, values / carrier, np.ones(len(xs), bool), slab_width=width, x_min=float(xs[0]) - 0.5 * width,
                     x_max=float(xs[-1]) + 0.5 * width, omega_hat=omega_hat, clip=0.0, average="coherent")
+    if fit.status == "ok":
+        fit.k_hat += k_reference
+        fit.c_hat = omega_hat / fit.k_hat if omega_hat is not None and fit.k_hat != 0 else math.nan
+        fit.c_hat_err = abs(fit.c_hat) * fit.k_hat_err / abs(fit.k_hat) if math.isfinite(fit.c_hat) else math.nan
+        fit.slabs["phase"] = fit.slabs["phase"] + k_reference * fit.slabs["x"]
+        fit.slabs["amplitude"] = fit.slabs["amplitude"] * np.exp(1j * k_reference * fit.slabs["x"])
     return fit
 
 
@@ -247,8 +327,13 @@ class CoherentWave:
     fit_x_min, fit_x_max : float
         The window: slab edges, from the common origin of the profiles.
     n_slabs : int
-        Slabs in the window; ``coherent_slabs`` of ``slabs_available`` kept slabs were dominated by the
-        coherent intensity (the window's end).
+        Slabs in the window; the window is the first ``coherent_slabs`` of ``slabs_available`` kept slabs.
+    window_end : str
+        What ended the window: ``coherent intensity`` (no longer dominant, :func:`coherent_extent`),
+        ``phase`` (no longer followed, :func:`phase_extent`) or ``common slabs`` (the seeds' shared range).
+    max_phase_step : float
+        Largest phase change between neighbouring slabs of the window once the fitted wave is taken
+        out (rad; the unwrapping is trusted below π/2).
     alpha_typical, alpha_typical_err : float
         −d⟨ln|Z|⟩/dx over every kept slab and its jackknife error: the typical decay rate.
     xi_hat : float
@@ -274,6 +359,7 @@ class CoherentWave:
     n_slabs: int = 0
     coherent_slabs: int = 0
     slabs_available: int = 0
+    window_end: str = ""
     max_phase_step: float = math.nan
     alpha_typical: float = math.nan
     alpha_typical_err: float = math.nan
@@ -292,7 +378,8 @@ def coherent_wave(profiles: list[SlabProfile], edges: np.ndarray, omega_hat: flo
     """The ensemble-coherent wave of several packings' :func:`slab_profile` on the same ``edges``.
 
     The window runs from the first kept slab to the last slab where the coherent intensity
-    dominates the incoherent remainder of the n-seed mean (:func:`coherent_extent`); α̂, k̂ are the
+    dominates the incoherent remainder of the n-seed mean (:func:`coherent_extent`) and the phase
+    of ⟨Z⟩ is still followed within π/2 of the wave's prediction (:func:`phase_extent`); α̂, k̂ are the
     line fit of ⟨Z⟩ over it (:func:`ensemble_fit`), their errors the jackknife over seeds with the
     window held fixed (:func:`jackknife_ensemble_fit`).  The typical decay rate is fitted to
     ⟨ln|Z|⟩ over every kept slab (it goes on long after the coherent wave is lost), with its own
@@ -320,6 +407,10 @@ def coherent_wave(profiles: list[SlabProfile], edges: np.ndarray, omega_hat: flo
     out.profile = profile
     out.slabs_available = len(profile["x"])
     end = coherent_extent(profile, dominance)
+    out.window_end = "coherent intensity" if end < out.slabs_available else "common slabs"
+    followed = phase_extent(profile["x"][:end], profile["amplitude"][:end])
+    if followed < end:
+        end, out.window_end = followed, "phase"
     out.coherent_slabs = end
     slab_width = float(np.min(np.diff(edges)))
     fit, a_err, k_err = jackknife_ensemble_fit(profiles, omega_hat, slab_width, end)
@@ -380,7 +471,7 @@ def extinction(gamma_hat: np.ndarray, alpha_hat: np.ndarray, alpha_hat_err: np.n
 WAVES_COHERENT_COLUMNS = [
     "dimension", "engine", "pressure", "omega_hat", "gamma_hat", "omega_gamma", "n_seeds", "seeds",
     "alpha_hat", "alpha_hat_err", "k_hat", "k_hat_err", "c_hat", "c_hat_err", "alpha_hat_fit_err", "k_hat_fit_err",
-    "fit_x_min", "fit_x_max", "n_slabs", "coherent_slabs", "slabs_available", "reliable", "reason",
+    "fit_x_min", "fit_x_max", "n_slabs", "coherent_slabs", "slabs_available", "window_end", "reliable", "reason",
     "alpha_typical", "alpha_typical_err", "xi_hat", "alpha_scattering", "alpha_scattering_err", "ell_hat", "k_ell",
 ]
 #: Columns of waves_coherent_profiles.csv, one row per slab of every point.

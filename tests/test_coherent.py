@@ -17,7 +17,7 @@ from tests.conftest import PROJECT, SNAKEMAKE
 from tests.test_waves import TINY_WAVES
 
 from analysis.coherent import (COHERENT_DOMINANCE, WAVES_COHERENT_COLUMNS, coherent_wave, ensemble_fit,
-                               ensemble_profile, extinction, slab_profile)
+                               ensemble_profile, extinction, phase_extent, slab_profile, tracked_phase)
 from analysis.results import load_waves_run
 from analysis.waves import MAX_ALPHA_REL_ERR, reliability
 
@@ -110,6 +110,62 @@ def test_window_stops_where_an_incoherent_floor_takes_over():
     assert wave.reliable, wave.reason
     free = coherent_wave([slab_profile(x, clean, mask, edges)] * 3, edges, 0.5)
     assert free.fit_x_max == pytest.approx(150.0)
+
+
+def test_a_short_wave_is_followed_slab_by_slab():
+    """k̂ = 2.3 per d between 1 d slabs: every raw phase step is 2.3 rad, beyond a fixed π/2 step rule,
+    yet the wave is sampled below Nyquist (k̂w < π).  With a per-slab phase jitter of up to ±0.6 rad
+    (the same in every copy: a coherent field measured with noise) some raw steps pass π and the
+    usual unwrapping takes the wrong turn; following the wave (each phase within π of the prediction)
+    does not, recovers k̂, and the point is reliable: after the fitted wave is taken out neighbouring
+    slabs differ by ≤ 1.2 rad < π/2.  A wave at k̂w > π would alias, which no unwrapping can undo."""
+    rng = np.random.default_rng(8)
+    x = _grains(rng, 2400)
+    mask = np.ones(len(x), bool)
+    k_short = 2.3
+    slab = np.floor(x).astype(int)
+    jitter = np.exp(1j * rng.uniform(-0.6, 0.6, size=len(EDGES)))
+    profile = slab_profile(x, _plane_wave(x, k_short, ALPHA) * jitter[slab], mask, EDGES)
+    xs, values = profile.x_sum / profile.count, profile.u_sum / profile.count
+    raw = np.abs(_wrapped_steps(values))
+    assert np.median(raw) > math.pi / 2  # the fixed step rule refuses this wave (most steps pass π/2)
+    naive = np.unwrap(np.angle(values))
+    naive_k = np.polyfit(xs, naive, 1)[0]
+    assert abs(naive_k - k_short) > 0.05, naive_k  # the usual unwrapping lost turns
+    phase, deviation = tracked_phase(xs, values)
+    assert deviation.max() < math.pi / 2
+    wave = coherent_wave([profile] * 3, EDGES, 1.5)
+    print(f"k̂: followed {wave.k_hat:.5f}, usual unwrapping {naive_k:.4f}; largest step after the wave "
+          f"is taken out {wave.max_phase_step:.3f} rad")
+    # the jitter (σ = 0.35 rad per slab, 60 slabs) moves the fitted slope by ~0.35·√(12/60³) ≈ 3e-3
+    assert wave.k_hat == pytest.approx(k_short, abs=0.01)
+    assert wave.window_end == "common slabs" and wave.coherent_slabs == len(EDGES) - 1
+    assert wave.reliable, wave.reason
+
+
+def _wrapped_steps(values):
+    return np.angle(values[1:] / values[:-1])
+
+
+def test_window_ends_where_the_phase_is_lost():
+    """The coherent wave of identical copies (no incoherent remainder, so the intensity never ends the
+    window) whose phase is scrambled from x = 40 d on: the window must end at the first slab the
+    tracker cannot follow (within 8 slabs of 40 d: each scrambled slab lies within π/2 of the
+    prediction with probability ½), say so (``window_end``), and fit the clean part exactly."""
+    rng = np.random.default_rng(3)
+    x = _grains(rng, 2400)
+    mask = np.ones(len(x), bool)
+    z = _plane_wave(x, 1.1, ALPHA)
+    slab = np.floor(x).astype(int)
+    scramble = np.exp(2j * math.pi * rng.uniform(size=len(EDGES)))
+    z = np.where(x >= 40.0, z * scramble[slab], z)
+    wave = coherent_wave([slab_profile(x, z, mask, EDGES)] * 3, EDGES, 0.8)
+    print(f"window [{wave.fit_x_min}, {wave.fit_x_max}), ended by {wave.window_end}: k̂ = {wave.k_hat:.6f}")
+    assert wave.window_end == "phase"
+    assert 40.0 <= wave.fit_x_max <= 48.0
+    assert wave.k_hat == pytest.approx(1.1, rel=2e-3) and wave.reliable, wave.reason
+    assert phase_extent(*(lambda p: (p["x"], p["amplitude"]))(ensemble_profile([slab_profile(x, z, mask, EDGES)]))) \
+        == wave.coherent_slabs
 
 
 def test_typical_decay_is_the_mean_log_amplitude():
