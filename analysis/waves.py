@@ -14,6 +14,8 @@ initial positions (the LAMMPS runs here, a frequency-domain linear solve) uses t
 :func:`fit_waves` chooses the window from the signal: clear of the driven wall's layer, before
 the right wall, the absorber and the region the wall's reflection can have reached, and only
 as far as the slabs are steady (two halves of the lock-in agree) and above the noise floor.
+:func:`amplitude_modulation` measures the dominant spatial modulation of ln|Z| about its straight
+decay (the thesis's Fig. 5.2): 2k̂ for a wave and its reflection, |k̂₁ − k̂₂| for two beating waves.
 
 Units: κ = m_small = d_small = 1, ω̂ = ω√(m_small/κ), α̂ and k̂ per d_small, ĉ = ω̂/k̂.
 """
@@ -24,13 +26,15 @@ import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
+from scipy.optimize import least_squares
 
 from analysis.chain_fit import line_fit
 from analysis.signals import lockin_windows
 
 __all__ = ["SlabFit", "slab_medians", "fit_slabs", "WavesFit", "fit_waves", "fit_field", "reliability", "MIN_SLABS",
            "MAX_UNSTEADINESS", "MIN_SNR", "MAX_PHASE_STEP", "MAX_K_REL_ERR", "MAX_ALPHA_REL_ERR", "MIN_WAVELENGTHS",
-           "MIN_DECAY_LENGTHS"]
+           "MIN_DECAY_LENGTHS", "AmplitudeModulation", "amplitude_modulation",
+           "wavenumber_spectrum"]
 
 #: Fewest slabs in a fit window.
 MIN_SLABS = 5
@@ -384,3 +388,192 @@ def reliability(k_hat: float, k_hat_err: float, alpha_hat: float, alpha_hat_err:
         return (f"window {window_length:.3g} d holds less than {MIN_WAVELENGTHS:g} wavelength (2π/k̂ = "
                 f"{2 * math.pi / k_hat:.3g} d) and {MIN_DECAY_LENGTHS:g} decay lengths (1/α̂ = {1 / alpha_hat:.3g} d)")
     return "ok"
+
+
+@dataclass(frozen=True)
+class AmplitudeModulation:
+    """The dominant spatial modulation of an amplitude profile about its exponential decay.
+
+    The model fitted to y = ln|Z| over the window, ξ = x − x_ref:
+    y = c₀ + c₁ξ + e^{βξ} [a cos k_m ξ + b sin k_m ξ] (β = 0 unless ``growth`` was fitted).
+    A wave Z = e^{iq̂x} (q̂ = k̂ + iα̂) and its reflection r e^{iq̂(2L−x)} from a wall at x = L give
+    ln|Z| = −α̂x + ln|1 + r e^{2iq̂(L−x)}|: k_m = 2k̂ and β = 2α̂ (the depth |r| e^{−2α̂(L−x)} grows
+    towards the wall).  Two forward waves e^{iq̂₁x} + b e^{iq̂₂x} beat: k_m = |k̂₁ − k̂₂|, β = α̂₁ − α̂₂
+    (the weaker one's decay relative to the stronger one's; the sign of β depends on which dominates).
+
+    Attributes
+    ----------
+    wavenumber : float
+        k_m, rad per d_small.
+    wavenumber_err : float
+        Its standard error from the least-squares covariance with the residual taken as white; the
+        rest of a disordered profile (the scattered field) is correlated over a few d, so for a
+        packing this is a lower bound and ``resolution`` the honest scale.
+    resolution : float
+        2π/X, X = ``x_max`` − ``x_min``: the window's Rayleigh resolution (lines closer than this are
+        not separated; the Hann main lobe is ±2 resolutions wide).
+    depth : float
+        √(a² + b²): the modulation's amplitude in ln|Z| (nepers) at ``x_ref``: |Z| swings by the
+        factor e^{±depth} about its decay there.
+    growth, growth_err : float
+        β (per d_small) and its standard error (0, NaN when not fitted).
+    slope : float
+        c₁ (per d_small): −α̂ of the decay, fitted together with the sinusoid.
+    x_ref, x_min, x_max : float
+        Window centre and ends (d_small).
+    residual_rms : float
+        rms of y about the straight line alone (before the sinusoid).
+    explained : float
+        Fraction of that detrended variance the sinusoid removes (1: a pure modulation; ~0: none).
+    peak_wavenumber : float
+        Maximum of the periodogram (the refinement's start, on the grid).
+    periodogram_k, periodogram : arrays
+        Grid of k (spacing resolution / ``pad``) and the Hann-windowed amplitude periodogram of the
+        line-detrended y, scaled so that a sinusoid of amplitude a on a uniform grid peaks at ≈ a.
+    n_points : int
+    """
+
+    wavenumber: float
+    wavenumber_err: float
+    resolution: float
+    depth: float
+    growth: float
+    growth_err: float
+    slope: float
+    x_ref: float
+    x_min: float
+    x_max: float
+    residual_rms: float
+    explained: float
+    peak_wavenumber: float
+    periodogram_k: np.ndarray
+    periodogram: np.ndarray
+    n_points: int
+
+    def depth_at(self, x) -> np.ndarray:
+        """The modulation's amplitude in ln|Z| at x: depth · e^{β(x − x_ref)}."""
+        return self.depth * np.exp(self.growth * (np.asarray(x, float) - self.x_ref))
+
+    def scalars(self) -> dict:
+        out = asdict(self)
+        out.pop("periodogram_k")
+        out.pop("periodogram")
+        return out
+
+
+def amplitude_modulation(x, amplitude, k_min: float | None = None, k_max: float | None = None, pad: int = 8,
+                         growth: bool = True) -> AmplitudeModulation:
+    """The dominant modulation wavenumber of ln|Z(x)| about a straight decay (:class:`AmplitudeModulation`).
+
+    1. y = ln|Z| is detrended by a least-squares line in x;
+    2. the Hann-windowed amplitude periodogram P(k) = 2|Σ_j w_j r_j e^{−ikx_j}| / Σ_j w_j of the
+       residual r, zero-padded (k on a grid ``pad`` times finer than the resolution 2π/X), gives the
+       strongest line in [``k_min``, ``k_max``];
+    3. from there y = c₀ + c₁ξ + e^{βξ}(a cos kξ + b sin kξ) is fitted by least squares (c₀, c₁, a,
+       b eliminated: variable projection; k kept within one resolution of the peak, |β| ≤ 20/X), so
+       k is not limited to the grid and the decay line is refitted with the sinusoid.
+
+    Parameters
+    ----------
+    x : (n,) array
+        Positions (d_small), e.g. slab centres or grains' initial x; any order, not necessarily uniform.
+    amplitude : (n,) array
+        |Z| or complex Z at x (only the modulus is used); must be non-zero.
+    k_min, k_max : float, optional
+        Search band (rad per d_small).  Default: 2 resolutions (below, the line and the window take
+        the line apart) to the Nyquist wavenumber π/Δx of the median spacing.
+    pad : int
+        Grid refinement of the periodogram (it interpolates the line shape, it adds no resolution).
+    growth : bool
+        Fit the depth's exponential change β (a reflection's depth grows as e^{2α̂x}); False: β = 0.
+
+    Returns
+    -------
+    AmplitudeModulation
+    """
+    x = np.asarray(x, float)
+    z = np.abs(np.asarray(amplitude))
+    if x.shape != z.shape or x.ndim != 1:
+        raise ValueError("x and amplitude must be 1D arrays of the same length")
+    if len(x) < 16:
+        raise ValueError(f"need at least 16 points for a modulation, got {len(x)}")
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(z)) and np.all(z > 0)):
+        raise ValueError("x must be finite and |Z| finite and positive")
+    order = np.argsort(x)
+    x, y = x[order], np.log(z[order])
+    x_min, x_max = float(x[0]), float(x[-1])
+    length = x_max - x_min
+    resolution = 2.0 * math.pi / length
+    x_ref = 0.5 * (x_min + x_max)
+    xi = x - x_ref
+    k_lo = 2.0 * resolution if k_min is None else float(k_min)
+    k_hi = math.pi / float(np.median(np.diff(x))) if k_max is None else float(k_max)
+    if not 0 < k_lo < k_hi:
+        raise ValueError(f"empty search band [{k_lo:.4g}, {k_hi:.4g}] (resolution {resolution:.4g})")
+    slope, intercept, _, _ = line_fit(xi, y)
+    detrended = y - intercept - slope * xi
+    residual_rms = float(np.sqrt(np.mean(detrended**2)))
+    window = np.sin(math.pi * (x - x_min) / length) ** 2  # Hann over the window
+    ks = np.arange(k_lo, k_hi + 0.5 * resolution / pad, resolution / pad)
+    periodogram = 2.0 * np.abs(np.exp(-1j * np.outer(ks, xi)) @ (window * detrended)) / window.sum()
+    peak = float(ks[int(np.argmax(periodogram))])
+
+    def design(k, beta):
+        env = np.exp(beta * xi)
+        return np.column_stack([np.ones_like(xi), xi, env * np.cos(k * xi), env * np.sin(k * xi)])
+
+    def residual(p):
+        a = design(p[0], p[1] if growth else 0.0)
+        coef, *_ = np.linalg.lstsq(a, y, rcond=None)
+        return a @ coef - y
+
+    beta_max = 20.0 / length
+    lower = [max(peak - resolution, 0.5 * k_lo), -beta_max]
+    upper = [peak + resolution, beta_max]
+    start = [peak, 0.0]
+    n_par = 2 if growth else 1
+    sol = least_squares(residual, start[:n_par],
+                        bounds=(lower[:n_par], upper[:n_par]), x_scale=[resolution, 1.0 / length][:n_par],
+                        xtol=1e-14, ftol=1e-14, gtol=1e-14)
+    k_fit = float(sol.x[0])
+    beta = float(sol.x[1]) if growth else 0.0
+    coef, *_ = np.linalg.lstsq(design(k_fit, beta), y, rcond=None)
+    rss = float(sol.fun @ sol.fun)
+    dof = max(len(x) - 4 - n_par, 1)
+    try:
+        cov = np.linalg.inv(sol.jac.T @ sol.jac) * rss / dof
+        errs = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    except np.linalg.LinAlgError:
+        errs = np.full(n_par, math.nan)
+    # the variance the sinusoid removes, against the line alone
+    explained = 1.0 - rss / float(detrended @ detrended) if residual_rms > 0 else 0.0
+    return AmplitudeModulation(wavenumber=k_fit, wavenumber_err=float(errs[0]), resolution=resolution,
+                               depth=float(math.hypot(coef[2], coef[3])), growth=beta,
+                               growth_err=float(errs[1]) if growth else math.nan, slope=float(coef[1]),
+                               x_ref=x_ref, x_min=x_min, x_max=x_max, residual_rms=residual_rms,
+                               explained=float(explained), peak_wavenumber=peak, periodogram_k=ks,
+                               periodogram=periodogram, n_points=len(x))
+
+
+def wavenumber_spectrum(x, amplitude_complex, k, alpha_hat: float = 0.0, x_ref: float = 0.0) -> np.ndarray:
+    """|(1/n) Σ_j Z_j e^{α̂(x_j − x_ref)} e^{−ik(x_j − x_ref)}| on the wavenumbers ``k``: the spatial spectrum
+    of a complex field along x with its decay e^{−α̂x} taken out.
+
+    A forward wave Z = e^{i(k̂ + iα̂)x} peaks at k = k̂, a backward one (a reflection) at −k̂; grains
+    carry the field at their own x (non-uniform sampling, so this is a direct sum, not an FFT).
+    The peak's width is the window's resolution 2π/X.
+
+    Parameters
+    ----------
+    x : (n,) array
+        Positions (d_small).
+    amplitude_complex : (n,) complex array
+        Z at x, u ≈ Re(Z e^{−iω̂t̂}).
+    k : (m,) array
+        Wavenumbers (rad per d_small), of either sign.
+    alpha_hat, x_ref : float
+        Decay to compensate (per d_small) and the position where the compensation is 1.
+    """
+    xr = np.asarray(x, float) - x_ref
+    z = np.asarray(amplitude_complex, complex) * np.exp(alpha_hat * xr)
+    return np.abs(np.exp(-1j * np.outer(np.asarray(k, float), xr)) @ z) / len(xr)
