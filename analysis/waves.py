@@ -427,6 +427,15 @@ class AmplitudeModulation:
         Fraction of that detrended variance the sinusoid removes (1: a pure modulation; ~0: none).
     peak_wavenumber : float
         Maximum of the periodogram (the refinement's start, on the grid).
+    peak_to_median : float
+        ρ: that maximum over the periodogram's median in the band.
+    false_alarm : float
+        Probability that white noise gives a maximum this far above its median somewhere in the band:
+        1 − (1 − 2^{−ρ²})^M, M = band / resolution independent bins, each a Rayleigh-distributed
+        amplitude (median s√(2 ln 2)); on white noise 1.5 % of profiles fall below 0.01 and 10 % below
+        0.05 (the Hann window's correlated bins).  A red background (a scattered field correlated over
+        a few d) lifts the low-k end above the median, so a small value is necessary for a line, not
+        sufficient: the line's dependence on the physics (ω̂, an absorber) decides.
     periodogram_k, periodogram : arrays
         Grid of k (spacing resolution / ``pad``) and the Hann-windowed amplitude periodogram of the
         line-detrended y, scaled so that a sinusoid of amplitude a on a uniform grid peaks at ≈ a.
@@ -446,6 +455,8 @@ class AmplitudeModulation:
     residual_rms: float
     explained: float
     peak_wavenumber: float
+    peak_to_median: float
+    false_alarm: float
     periodogram_k: np.ndarray
     periodogram: np.ndarray
     n_points: int
@@ -517,6 +528,9 @@ def amplitude_modulation(x, amplitude, k_min: float | None = None, k_max: float 
     ks = np.arange(k_lo, k_hi + 0.5 * resolution / pad, resolution / pad)
     periodogram = 2.0 * np.abs(np.exp(-1j * np.outer(ks, xi)) @ (window * detrended)) / window.sum()
     peak = float(ks[int(np.argmax(periodogram))])
+    rho = float(periodogram.max() / np.median(periodogram))
+    n_bins = max((k_hi - k_lo) / resolution, 1.0)
+    false_alarm = float(-np.expm1(n_bins * np.log1p(-2.0 ** (-rho * rho))))
 
     def design(k, beta):
         env = np.exp(beta * xi)
@@ -551,7 +565,8 @@ def amplitude_modulation(x, amplitude, k_min: float | None = None, k_max: float 
                                depth=float(math.hypot(coef[2], coef[3])), growth=beta,
                                growth_err=float(errs[1]) if growth else math.nan, slope=float(coef[1]),
                                x_ref=x_ref, x_min=x_min, x_max=x_max, residual_rms=residual_rms,
-                               explained=float(explained), peak_wavenumber=peak, periodogram_k=ks,
+                               explained=float(explained), peak_wavenumber=peak, peak_to_median=rho,
+                               false_alarm=false_alarm, periodogram_k=ks,
                                periodogram=periodogram, n_points=len(x))
 
 
