@@ -37,6 +37,7 @@ def test_a_wave_and_its_reflection_modulate_at_twice_k():
         assert m.depth_at(m.x_max) == pytest.approx(abs(r) * math.exp(-2 * alpha * (length - m.x_max)), rel=0.1)
         assert m.explained > 0.95
         assert m.slope == pytest.approx(-alpha, rel=0.05)
+        assert m.false_alarm < 1e-12  # a line 5–100 × its periodogram's median
 
 
 def test_two_beating_waves_modulate_at_their_difference():
@@ -128,3 +129,16 @@ def test_wavenumber_spectrum_finds_forward_and_backward_waves():
     # the other wave's sidelobe at the peak is O(1/(2kX)) = 4e-3 of its height
     assert spec.max() == pytest.approx(1.0, abs=0.01)
     assert spec[np.argmin(np.abs(grid + k))] == pytest.approx(0.4, abs=0.01)
+
+
+def test_white_noise_is_not_taken_for_a_line():
+    """Negative control of the false-alarm probability: ln|Z| a straight decay plus white noise
+    (σ = 0.3, fixed seed).  Over 200 seeds 1.5 % of such profiles fall below 0.01 (the nominal 1 %,
+    the Hann window's correlated bins) and the median is 0.40; this seed's is 0.32, with its largest
+    bin 3.0 × the median and 3 % of the variance in the sinusoid (drawn values, so the test asks
+    only > 0.01, < 4 and < 0.1), against < 1e-12 and > 0.95 for the reflection above."""
+    rng = np.random.default_rng(0)
+    m = amplitude_modulation(X, np.exp(-0.03 * X + 0.3 * rng.standard_normal(len(X))))
+    assert m.false_alarm > 0.01
+    assert m.peak_to_median < 4.0  # over the 200 seeds 3.0 ± 0.35, 99th percentile 3.8
+    assert m.explained < 0.1
