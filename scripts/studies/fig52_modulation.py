@@ -165,12 +165,12 @@ def main() -> None:
 def _figure(args, curves, rows) -> None:
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(3, 2, figsize=(12, 11), gridspec_kw={"width_ratios": [2.2, 1]})
+    fig, axes = plt.subplots(3, 2, figsize=(10, 9.5), gridspec_kw={"width_ratios": [2.2, 1]})
     for ax, ax_p, key in zip(axes[:2, 0], axes[:2, 1], args.figure_cases):
         c, r = curves[key], rows[key]
         x, bulk = c["x"], c["bulk"]
         for name, z, colour in (("closed cavity", c["z_cav"], "C0"), ("absorbing layer", c["z_abs"], "C1")):
-            ax.semilogy(x[bulk], np.abs(z[bulk]), ".", ms=1.5, color=colour, alpha=0.25)
+            ax.semilogy(x[bulk], np.abs(z[bulk]), ".", ms=1.0, color=colour, alpha=0.25, rasterized=True)
         ax.semilogy(c["cav"]["x"] - c["x_left"], np.exp(c["cav"]["log_amplitude"]), "-", color="C0", lw=1.0,
                     label="closed cavity, slab |Z̄|/A")
         ax.semilogy(c["abs"]["x"] - c["x_left"], np.exp(c["abs"]["log_amplitude"]), "-", color="C1", lw=1.0,
@@ -204,6 +204,7 @@ def _figure(args, curves, rows) -> None:
         ax_p.axvline(r["beat_dk"], color="C3", ls=":", lw=0.9, label="Δk̂ (the two strongest forward peaks of Z)")
         ax_p.axvline(m.wavenumber, color="C0", ls="-", lw=0.5, alpha=0.6)
         ax_p.set_xlim(0, min(m.periodogram_k.max(), 3.0 * r["predicted_2k"]))
+        ax_p.set_ylim(0, 1.45 * m.periodogram.max())  # room for the legend above the lines
         ax_p.set_xlabel("k of ln|Z̄| (rad/d)")
         ax_p.set_ylabel("periodogram amplitude (Np)")
         ax_p.legend(fontsize=7)

@@ -96,6 +96,8 @@ PRODUCERS = {p.name: p for p in [
     _sweep("config/waves_fig51.yaml", "two 400-disc packings + 2 LAMMPS runs, 7 min at load 10 on 1 core "
            "(docs/waves.md)", cheap=True),
     _study("waves_envelope", cost="about 21 min wall on 2 shared cores (docs/waves.md)"),
+    _study("fig52_modulation", cost="about 20 s wall, no LAMMPS beyond one 2000-disc packing (docs/waves.md)",
+           cheap=True),
     _sweep("config/thesis_3d.yaml", "about 39 min wall, 0.65 core-hours (docs/waves.md)"),
     _sweep("config/thesis_2d.yaml", "15 packings of 10,000 discs (1.6 h wall) + 405 solves (docs/waves.md)",
            extra=("--config", "engine=linear"), name="thesis_2d_linear"),
@@ -149,6 +151,7 @@ FIGURES = {
     "waves_envelope_fig51.png": ("waves_envelope", "results/waves_envelope/waves_envelope_fig51.png"),
     "waves_envelope_spectrum.png": ("waves_envelope", "results/waves_envelope/waves_envelope_spectrum.png"),
     "waves_envelope.csv": ("waves_envelope", "results/waves_envelope/waves_envelope.csv"),
+    "fig52_modulation.png": ("fig52_modulation", "results/fig52_modulation/fig52_modulation.png"),
     "thesis_3d_waves_dispersion.png": ("thesis_3d", "results/thesis_3d/figures/waves_dispersion.png"),
     "thesis_3d_waves_displacement.png": ("thesis_3d", "results/thesis_3d/figures/waves_displacement.png"),
     "thesis_2d_waves_by_pressure.csv": ("thesis_2d_linear", "results/thesis_2d/waves_by_pressure.csv"),
