@@ -18,7 +18,13 @@
    reflection reaches, ‖Z_cavity − Z_absorbed‖/‖Z_absorbed‖ over the first and second half of that window.
 Channels: the thesis's (``--omegas``) and the packing replicated ``--copies`` times along x for the
 low frequencies (``--low-omegas``), where the wave crosses the channel before it has decayed.
-Writes ``fig52_modulation.csv`` and ``fig52_modulation.png`` under ``--work`` (``results/fig52_modulation``).
+5. With ``--time-domain``: the thesis's measurement, the peaks (max − min)/2 of each grain's x(t) over the
+   last 4 periods of a run from rest with the abrupt start (:func:`analysis.grain_motion.simulate_driven`,
+   the linearised packing stepped by the deck's velocity Verlet, Δt̂ = period/``spp`` ≤ 0.1), modulated
+   as in 4 against the time-discrete steady state; the thesis channel (300 periods) and the long
+   channel at its lowest ω̂ (``--round-trips`` round trips 2L/c_L; about 2 min).
+Writes ``fig52_modulation.csv`` (and ``fig52_time_domain.csv``) and ``fig52_modulation.png`` under
+``--work`` (``results/fig52_modulation``).
 """
 
 from __future__ import annotations
@@ -33,6 +39,7 @@ import numpy as np
 
 from analysis.elastic import longitudinal_modulus
 from analysis.figures import save_figure
+from analysis.grain_motion import simulate_driven
 from analysis.linear_response import AbsorbingLayer, LinearSystem, driven_response
 from analysis.results import load_packing
 from analysis.waves import amplitude_modulation, fit_slabs, slab_medians, wavenumber_spectrum
@@ -109,6 +116,44 @@ def _case(system, channel, omega, gamma, c_l, slab_width):
     return row, curves
 
 
+def _time_domain(system, channel, omega, gamma, n_periods, slab_width, predicted_2k, stride=1):
+    """Peaks of x(t) over the last 4 periods of an abrupt-start run from rest, and their modulation."""
+    x = system.positions[:, 0]
+    walls = system.walls
+    bulk = (walls == 0) & ~system.rattler & ~system.isolated
+    x_left, x_right = float(x[walls == -1].max()), float(x[walls == 1].min())
+    d_max = float(system.diameters.max())
+    spp = 16
+    while 2 * math.pi / omega / spp > 0.1:  # Δt̂ ≤ 0.1, half the plan's 0.14–0.20 at ω̂ = 0.3–0.7
+        spp *= 2
+    dt = 2 * math.pi / omega / spp
+    grains = np.flatnonzero(bulk)[::stride]
+    t0 = time.perf_counter()
+    motion = simulate_driven(system, omega, gamma, dt, n_periods * spp, ramp_periods=0, grains=grains,
+                             record_every=spp // 16)
+    wall = time.perf_counter() - t0
+    last = motion.time >= motion.time[-1] - 4 * 2 * math.pi / omega - 1e-9
+    u = motion.displacement[last]
+    peak = 0.5 * (u.max(axis=0) - u.min(axis=0))  # 16 samples a period: ≤ 2 % low, phase-dependent
+    steady = 1j * driven_response(system, omega, gamma, dt_hat=dt).x_amplitude
+    chosen = np.zeros(system.n_grains, bool)
+    chosen[grains] = True
+    field = np.zeros(system.n_grains, complex)
+    field[grains] = peak
+    lo, hi = x_left + 2 * d_max, x_right - 2 * d_max
+    out = {"channel": channel, "omega_hat": omega, "gamma_hat": gamma, "periods": n_periods, "dt_hat": dt,
+           "steps": n_periods * spp, "time": n_periods * spp * dt, "wall_seconds": wall, "predicted_2k": predicted_2k}
+    for name, amp, average in (("peaks", field, "median"), ("steady", steady, "coherent")):
+        slabs = slab_medians(x, amp, chosen, slab_width, lo, hi, average=average)
+        m = amplitude_modulation(slabs["x"], np.exp(slabs["log_amplitude"]))
+        out.update({f"k_{name}": m.wavenumber, f"k_{name}_err": m.wavenumber_err, f"depth_{name}": m.depth,
+                    f"explained_{name}": m.explained, f"slope_{name}": m.slope,
+                    f"rel_diff_2k_{name}": m.wavenumber / predicted_2k - 1})
+    out["resolution"] = m.resolution
+    out["peaks_vs_steady_median"] = float(np.median(np.abs(peak - np.abs(steady[grains])) / np.abs(steady[grains])))
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--work", type=Path, default=ROOT / "results" / "fig52_modulation")
@@ -121,6 +166,8 @@ def main() -> None:
     parser.add_argument("--copies", type=int, default=5, help="replicas along x of the long channel")
     parser.add_argument("--slab-width", type=float, default=1.0)
     parser.add_argument("--figure-cases", type=str, nargs=2, default=["thesis:0.5", "long:0.03"])
+    parser.add_argument("--time-domain", action="store_true", help="also the peaks of x(t) (about 2 min)")
+    parser.add_argument("--round-trips", type=float, default=8.0, help="long channel's time-domain run")
     args = parser.parse_args()
     start = time.perf_counter()
     spec = PackingRun(name="envelope", dimension=2, n_grains=args.n_grains, pressure_target=args.pressure,
@@ -132,7 +179,7 @@ def main() -> None:
                         templates(ROOT / "lammps_inputs"), progress=lambda message: None)
         print(f"packing {spec.run_id}: {time.perf_counter() - t0:.1f} s")
     pk = load_packing(pdir / "packing.h5")
-    rows, curves = [], {}
+    rows, curves, timed = [], {}, []
     for channel, copies, omegas in (("thesis", 1, args.omegas), ("long", args.copies, args.low_omegas)):
         system = LinearSystem.from_packing(pk, copies=copies)
         c_l = longitudinal_modulus(system).c_longitudinal
@@ -153,11 +200,30 @@ def main() -> None:
                   f"depth at 2k̂ in front of the layer {row['depth_2k_cavity_front']:.3f} → absorbed "
                   f"{row['depth_2k_absorbed_front']:.3f}; reflected share {row['reflected_share_first_half']:.1e} / "
                   f"{row['reflected_share_second_half']:.1e}", flush=True)
+            if args.time_domain and (channel == "thesis" or omega == min(omegas)):
+                if channel == "thesis":
+                    periods, stride = 300, 1
+                else:  # enough round trips 2L/c_L for the standing wave; every 2nd grain (memory)
+                    periods = int(math.ceil(args.round_trips * 2 * row["length"] / c_l * omega / (2 * math.pi)))
+                    stride = 2
+                td = _time_domain(system, channel, omega, args.gamma, periods, args.slab_width, row["predicted_2k"],
+                                  stride)
+                timed.append(td)
+                print(f"  time domain ({periods} periods, {td['steps']} steps, {td['wall_seconds']:.0f} s): peaks k_m = "
+                      f"{td['k_peaks']:.4f} ± {td['k_peaks_err']:.4f} ({100 * td['rel_diff_2k_peaks']:+.1f} % of 2k̂), "
+                      f"depth {td['depth_peaks']:.2f}, explained {td['explained_peaks']:.2f}, slope "
+                      f"{td['slope_peaks']:.4f}; steady k_m = {td['k_steady']:.4f} (slope {td['slope_steady']:.4f}); "
+                      f"peaks vs |Z| median {td['peaks_vs_steady_median']:.2g}", flush=True)
     args.work.mkdir(parents=True, exist_ok=True)
     with open(args.work / "fig52_modulation.csv", "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
+    if timed:
+        with open(args.work / "fig52_time_domain.csv", "w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=list(timed[0]))
+            writer.writeheader()
+            writer.writerows(timed)
     _figure(args, curves, {f"{r['channel']}:{r['omega_hat']:g}": r for r in rows})
     print(f"total {time.perf_counter() - start:.1f} s wall")
 
