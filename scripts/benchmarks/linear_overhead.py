@@ -15,6 +15,10 @@ a core); and the batch's own CPU in a fresh process (``time.process_time`` aroun
 importing :mod:`grainsound.waves.jobs`, timed here) and the per-run work outside the solve (the fit,
 the HDF5 write; :func:`grainsound.waves.jobs.solve_linear_batch` called in this process, timed).
 
+With ``--from-sweep NAME`` nothing is run: the ``solve_waves_linear`` jobs a finished sweep
+``results/NAME`` already ran are read (their benchmark files against their result files), e.g. a
+thesis-scale campaign whose jobs each solve 27 runs of a 10⁴-disc packing.
+
 Sweeps: ``demo`` is ``config/waves_demo.yaml`` (2 packings × 2 ω̂ × 1 γ̂); ``large`` one 2500-disc packing
 (W = 10, P̂ = 10⁻²) × the thesis's 9 ω̂ × 3 γ̂.  The load average is printed: the 2 cores are shared.
 """
@@ -189,7 +193,22 @@ def main() -> None:
                         "(needs --packings)")
     parser.add_argument("--packings", type=Path, help="a packings folder (results/<sweep>/packings) holding the "
                         "sweep's packings already: copied in, not built")
+    parser.add_argument("--from-sweep", metavar="NAME", help="read the solve jobs of the finished sweep "
+                        "results/NAME instead of running any (job wall against Σ solve, per job and in all)")
     args = parser.parse_args()
+    if args.from_sweep:
+        jobs = _solve_jobs(ROOT, args.from_sweep)
+        if not jobs:
+            raise SystemExit(f"no solve_waves_linear benchmark files under results/{args.from_sweep}")
+        wall, solve = sum(j["wall_s"] for j in jobs), sum(j["solve_s"] for j in jobs)
+        ratios = sorted((j["wall_s"] - j["solve_s"]) / j["solve_s"] for j in jobs)
+        print(f"{args.from_sweep}: {len(jobs)} solve_waves_linear jobs, {sum(j['runs'] for j in jobs)} runs; job wall "
+              f"{wall:.1f} s (CPU {sum(j['cpu_s'] for j in jobs):.1f} s), Σ driven solve {solve:.1f} s: overhead "
+              f"{100 * (wall - solve) / solve:.0f} % (per job: median {100 * ratios[len(ratios) // 2]:.0f} %, "
+              f"{100 * ratios[0]:.0f}–{100 * ratios[-1]:.0f} %; target ≤ 10 %)")
+        if args.json:
+            args.json.write_text(json.dumps({"sweep": args.from_sweep, "jobs": jobs}, indent=2))
+        return
     out = {"load_start": os.getloadavg(), "start_up_s": _start_up(), "sweeps": {}}
     print(f"load average: {out['load_start']}; job start-up (python -c 'import grainsound.waves.jobs', best of 3): "
           f"{out['start_up_s']:.2f} s")

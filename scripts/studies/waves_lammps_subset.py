@@ -1,6 +1,12 @@
 """A LAMMPS subset of the campaign, against the linear engine on the same packings.
 
     .venv/bin/python scripts/studies/waves_lammps_subset.py
+    .venv/bin/python scripts/studies/waves_lammps_subset.py --config config/thesis_2d_lammps.yaml \
+        --sweep results/thesis_2d_lammps --out results/waves_lammps_subset/thesis_2d_lammps.csv
+
+With ``--sweep`` the LAMMPS runs are those a Snakemake sweep of ``--config`` already made (its run
+files are read, nothing is run here; every point and seed of the config unless ``--points``/``--seed``
+narrow it), so the comparison and the measured cost are the workflow's own.
 
 For each pressure of ``--config`` (seed ``--seed``) and each (ω̂, γ̂) of ``--points``: one LAMMPS run
 through the real jobs (render → run → extract, :func:`grainsound.waves.jobs.run_point`) on the
@@ -31,13 +37,19 @@ from grainsound.waves.jobs import run_point
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def _linear_fit(run, packing, dt_hat=None):
+def _linear_fit(run, packing, plan=None):
+    """The linear steady state of ``run`` fitted like a run: continuous time, or with ``plan`` (a LAMMPS
+    run's plan) the time-discrete one at its Δt̂ with the coefficients its deck integrated (κ̂', γ̂' of the
+    corrected dashpot, ``grainsound.common.timestep``): the exact model of that run."""
     g = packing.grains
     walls, rattler = np.asarray(g["walls"]), np.asarray(g["rattler"], bool)
     x0 = np.asarray(g["positions"], float)[:, 0]
-    system = LinearSystem.from_packing(packing)
+    dt_hat = None if plan is None else float(plan["dt_hat"])
+    kappa = 1.0 if plan is None else float(plan.get("kappa_deck", 1.0))
+    gamma = run.gamma_hat if plan is None else float(plan.get("gamma_deck", run.gamma_hat))
+    system = LinearSystem.from_packing(packing, kappa=kappa)
     b = packing_bounds(packing)
-    resp = driven_response(system, run.omega_hat, run.gamma_hat, dt_hat=dt_hat, eta=absorber_damping(run, x0, walls))
+    resp = driven_response(system, run.omega_hat, gamma, dt_hat=dt_hat, eta=absorber_damping(run, x0, walls))
     z = 1j * run.amplitude * resp.x_amplitude
     return fit_field(z, x0, walls == 0, rattler, run.omega_hat, x_left=b.x_left, x_right=b.x_right, d_max=b.d_max,
                      slab_width=run.slab_width, wall_skip=WALL_SKIP, absorber_length=run.absorber_length,
@@ -47,24 +59,36 @@ def _linear_fit(run, packing, dt_hat=None):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--config", type=Path, default=ROOT / "config" / "thesis_2d_subset.yaml")
-    parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--points", type=str, nargs="+", default=["0.5:1", "1:0.3"], help="omega:gamma")
+    parser.add_argument("--seed", type=int, default=None, help="one seed (default 1; with --sweep every seed)")
+    parser.add_argument("--points", type=str, nargs="+", default=None,
+                        help="omega:gamma (default 0.5:1 1:0.3; with --sweep every point of the config)")
+    parser.add_argument("--sweep", type=Path, default=None,
+                        help="a Snakemake sweep folder of --config whose LAMMPS runs are read instead of run")
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "waves_lammps_subset" / "lammps_subset.csv")
     args = parser.parse_args()
     raw = yaml.safe_load(args.config.read_text())
     raw["engine"] = "lammps"
-    raw["sweep"]["seed"] = [args.seed]
+    # the packings are read from the sweep that built them; whether all of them exist is not this
+    # script's question (it compares what has run), so the config is validated without the reuse check
+    packings_source = raw.pop("packings_from", None) or raw["name"]
+    if args.seed is not None or args.sweep is None:
+        raw["sweep"]["seed"] = [1 if args.seed is None else args.seed]
     config = validate_config(raw)
-    points = {tuple(float(v) for v in p.split(":")) for p in args.points}
-    base = ROOT / "results" / config["name"]  # the campaign's packings (read only)
+    point_list = args.points if args.points is not None else (None if args.sweep is not None else ["0.5:1", "1:0.3"])
+    points = None if point_list is None else {tuple(float(v) for v in p.split(":")) for p in point_list}
+    # the campaign's packings (read only)
+    base = ROOT / "results" / packings_source
     runs = ROOT / "results" / "waves_lammps_subset" / config["name"] / "runs"
     rows = []
     for run in expand(config):
-        if (run.omega_hat, run.gamma_hat) not in points:
+        if points is not None and (run.omega_hat, run.gamma_hat) not in points:
             continue
         folder = base / "packings" / run.packing_id
         start = time.perf_counter()
-        done = runs / run.run_id / "result.h5"
+        done = (args.sweep / "waves" / run.run_id if args.sweep is not None else runs / run.run_id) / "result.h5"
+        if args.sweep is not None and not done.exists():
+            print(f"{run.run_id}: not in {args.sweep} (not run yet), left out", flush=True)
+            continue
         if done.exists():  # rerun the comparison only
             result = load_waves_run(done)
         else:
@@ -75,14 +99,14 @@ def main() -> None:
         packing = load_packing(folder / "packing.h5")
         run = resolve_run(run, packing_bounds(packing))  # the auto values as the run resolved them
         lin = _linear_fit(run, packing).fit
-        disc_field = _linear_fit(run, packing, dt_hat=result.plan["dt_hat"])
+        disc_field = _linear_fit(run, packing, plan=result.plan)
         disc = disc_field.fit
         f = result.fit
         # the time-discrete solve fitted over the LAMMPS run's own window (the engines' like-for-like test)
         g = result.grains()
         z_disc = disc_field.grains["amplitude_real"] + 1j * disc_field.grains["amplitude_imag"]
         same = fit_slabs(g["x0"], z_disc, (g["walls"] == 0) & ~g["rattler"].astype(bool), run.slab_width,
-                         f["fit_x_min"], f["fit_x_max"], omega_hat=run.omega_hat)
+                         f["fit_x_min"], f["fit_x_max"], omega_hat=run.omega_hat, average=run.slab_average)
         row = {"pressure": run.pressure, "seed": run.seed, "omega_hat": run.omega_hat, "gamma_hat": run.gamma_hat,
                "dt_hat": result.plan["dt_hat"], "n_steps": result.run["n_steps"], "wall_seconds": wall,
                "reliable": f["reliable"] and result.health["valid"], "contacts_changed_backbone":
