@@ -99,10 +99,11 @@ PRODUCERS = {p.name: p for p in [
     _study("fig52_modulation", cost="about 20 s wall, no LAMMPS beyond one 2000-disc packing (docs/waves.md)",
            cheap=True),
     _sweep("config/thesis_3d.yaml", "about 39 min wall, 0.65 core-hours (docs/waves.md)"),
-    _sweep("config/thesis_2d.yaml", "15 packings of 10,000 discs (1.6 h wall) + 405 solves (docs/waves.md)",
-           extra=("--config", "engine=linear"), name="thesis_2d_linear"),
-    _sweep("config/thesis_2d_coherent.yaml", "405 solves, 153 s, on thesis_2d's packings (docs/waves.md)",
-           needs=("thesis_2d_linear",)),
+    _sweep("config/thesis_2d.yaml", "60 packings of 10,000 discs + 1620 linear solves (docs/waves.md, "
+           "'The thesis-scale ensemble')"),
+    Producer("coherent_campaign_thesis_2d", ("python", "scripts/studies/coherent_campaign.py", "results/thesis_2d"),
+             "minutes: reads the 1620 run files, refits every point and its halves (docs/waves.md)",
+             needs=("thesis_2d",)),
     _sweep("config/periodic_packings.yaml", "three 10⁵-disc periodic boxes, ≈ 14 min of one core each "
            "(docs/performance.md, 'Fully periodic square boxes')"),
     Producer("periodic_dos",
@@ -154,11 +155,14 @@ FIGURES = {
     "fig52_modulation.png": ("fig52_modulation", "results/fig52_modulation/fig52_modulation.png"),
     "thesis_3d_waves_dispersion.png": ("thesis_3d", "results/thesis_3d/figures/waves_dispersion.png"),
     "thesis_3d_waves_displacement.png": ("thesis_3d", "results/thesis_3d/figures/waves_displacement.png"),
-    "thesis_2d_waves_by_pressure.csv": ("thesis_2d_linear", "results/thesis_2d/waves_by_pressure.csv"),
-    "thesis_2d_coherent_waves_dispersion.png": ("thesis_2d_coherent",
-                                                "results/thesis_2d_coherent/figures/waves_dispersion.png"),
-    "thesis_2d_coherent_waves_by_pressure.csv": ("thesis_2d_coherent",
-                                                 "results/thesis_2d_coherent/waves_by_pressure.csv"),
+    "thesis_2d_coherent_attenuation.png": (
+        "coherent_campaign_thesis_2d", "results/coherent_campaign/thesis_2d/coherent_attenuation.png"),
+    "thesis_2d_coherent_speed.png": (
+        "coherent_campaign_thesis_2d", "results/coherent_campaign/thesis_2d/coherent_speed.png"),
+    "thesis_2d_coherent_fraction.png": (
+        "coherent_campaign_thesis_2d", "results/coherent_campaign/thesis_2d/coherent_fraction.png"),
+    "thesis_2d_coherent_must_show.md": (
+        "coherent_campaign_thesis_2d", "results/coherent_campaign/thesis_2d/must_show.md"),
 }
 
 
