@@ -99,10 +99,10 @@ PRODUCERS = {p.name: p for p in [
     _study("fig52_modulation", cost="about 20 s wall, no LAMMPS beyond one 2000-disc packing (docs/waves.md)",
            cheap=True),
     _sweep("config/thesis_3d.yaml", "about 39 min wall, 0.65 core-hours (docs/waves.md)"),
-    _sweep("config/thesis_2d.yaml", "75 packings of 10,000 discs + 2025 linear solves (docs/waves.md, "
+    _sweep("config/thesis_2d.yaml", "90 packings of 10,000 discs + 2430 linear solves (docs/waves.md, "
            "'The thesis-scale ensemble')"),
     Producer("coherent_campaign_thesis_2d", ("python", "scripts/studies/coherent_campaign.py", "results/thesis_2d"),
-             "minutes: reads the 2025 run files, refits every point and its halves (docs/waves.md)",
+             "minutes: reads the 2430 run files, refits every point and its halves (docs/waves.md)",
              needs=("thesis_2d",)),
     _sweep("config/periodic_packings.yaml", "three 10⁵-disc periodic boxes, ≈ 14 min of one core each "
            "(docs/performance.md, 'Fully periodic square boxes')"),
