@@ -64,7 +64,8 @@ from analysis.waves import WavesFit
 __all__ = ["ABSORBER_WAVELENGTHS", "DESIGN_REFLECTION", "MAX_REFLECTION", "SLABS_PER_WAVELENGTH", "MIN_SLABS",
            "MAX_SLABS", "FINE_SLAB_BELOW", "FINE_SLAB_WIDTH", "SPEED_BAND", "slab_damping", "staircase_reflection", "AbsorberDesign", "design_absorber",
            "REFERENCE_COPIES", "REFERENCE_SLABS", "ReflectionEstimate", "reflection_against_reference", "smooth_layer_damping",
-           "absorber_reflection", "with_reflection"]
+           "MAX_ECHO_AT_WINDOW", "echo_at_window", "absorber_reflection", "with_reflection",
+           "EnsembleReflection", "ensemble_reflection"]
 
 #: The designed layer is at least this many wavelengths long (unless the wave has decayed before).
 ABSORBER_WAVELENGTHS = 2.0
@@ -245,6 +246,33 @@ REFERENCE_COPIES = 3
 REFERENCE_SLABS = 200
 #: Fewest slabs in the window of :func:`reflection_against_reference`.
 MIN_REFLECTION_SLABS = 4
+#: The largest echo a layer could send back to the fit window's end, relative to the forward wave
+#: there, below which its reflection is not measured: a tenth of :data:`MAX_REFLECTION`, so even a
+#: totally reflecting layer would bias the fit by less than the flag allows (:func:`echo_at_window`).
+MAX_ECHO_AT_WINDOW = 1.0e-3
+
+
+def echo_at_window(alpha_hat: float, x_entrance: float, x_window_end: float) -> float:
+    """Bound of the layer's echo at the fit window's end, relative to the forward wave there.
+
+    The wave decays as e^{−α̂x}: it reaches the layer at e^{−α̂(x_e − x_end)} of its amplitude at the
+    window's end and, reflected with |R| ≤ 1, returns there at most e^{−2α̂(x_e − x_end)} of it.
+
+    Parameters
+    ----------
+    alpha_hat : float
+        The fitted decay rate α̂ (per d_small).
+    x_entrance, x_window_end : float
+        The layer's entrance x_e and the fit window's end (d_small, the same origin).
+
+    Returns
+    -------
+    float
+        The bound, in (0, 1]; 1 (no bound) when α̂ is not positive and finite.
+    """
+    if not (math.isfinite(alpha_hat) and alpha_hat > 0):
+        return 1.0
+    return float(math.exp(-2.0 * alpha_hat * max(x_entrance - x_window_end, 0.0)))
 
 
 @dataclass(frozen=True)
@@ -354,7 +382,8 @@ def smooth_layer_damping(x0: np.ndarray, bulk: np.ndarray, x_entrance: float, le
 
 def absorber_reflection(packing, omega_hat: float, gamma_hat: float, eta: np.ndarray, x_entrance: float,
                         q: complex, c_hat: float, mean_mass: float, x_min: float, slab_width: float = 1.0,
-                        z: np.ndarray | None = None, network: str = "contacts", copies: int = 1) -> ReflectionEstimate:
+                        z: np.ndarray | None = None, network: str = "contacts", copies: int = 1,
+                        system: LinearSystem | None = None, reference: LinearSystem | None = None) -> ReflectionEstimate:
     """The reflection of a run's layer on its packing, from two exact steady-state solves.
 
     The run's field Z (given, or solved here with the run's per-grain ``eta``) against the field of
@@ -388,11 +417,16 @@ def absorber_reflection(packing, omega_hat: float, gamma_hat: float, eta: np.nda
     copies : int
         The run's channel is the packing replicated this many times along x (1: the packing itself;
         more for a channel long enough for low frequencies, as ``scripts/studies/waves_low_frequency.py``).
+    system, reference : LinearSystem, optional
+        The run's channel and the reference channel (``REFERENCE_COPIES`` × ``copies`` copies) on
+        ``network``, when the caller keeps them for several runs of the packing; built here otherwise.
     """
-    system = LinearSystem.from_packing(packing, network=network, copies=copies)
+    if system is None:
+        system = LinearSystem.from_packing(packing, network=network, copies=copies)
     if z is None:
         z = driven_response(system, omega_hat, gamma_hat, eta=eta).x_amplitude
-    long = LinearSystem.from_packing(packing, copies=REFERENCE_COPIES * copies, network=network)
+    long = reference if reference is not None else LinearSystem.from_packing(
+        packing, copies=REFERENCE_COPIES * copies, network=network)
     x_long = long.positions[:, 0]
     far_wall = float(x_long[long.walls == 1].min())
     length = far_wall - x_entrance
@@ -423,3 +457,73 @@ def with_reflection(fit: WavesFit, estimate: ReflectionEstimate) -> WavesFit:
                 "it auto")
         reliable, reason = False, note if fit.reliable else f"{fit.reason}; {note}"
     return WavesFit(fit.fit, reliable, reason, fit.window_limits, fit.grains, estimate.as_record())
+
+
+@dataclass(frozen=True)
+class EnsembleReflection:
+    """The layer's reflection measured on an ensemble of packings (:func:`ensemble_reflection`).
+
+    Attributes
+    ----------
+    reflection : float
+        |⟨B_s/A_s⟩|, the coherent reflection; NaN when not measured (``status`` says why).
+    reflection_err : float
+        Its jackknife standard error over the seeds.
+    per_seed_median : float
+        The median of |B_s/A_s|: one packing's reading, the layer's plus the disorder's back-scattering.
+    n_seeds : int
+        Seeds measured.
+    status : str
+        ``ok`` or the reason.
+    """
+
+    reflection: float
+    reflection_err: float
+    per_seed_median: float
+    n_seeds: int
+    status: str
+
+
+def ensemble_reflection(fields: list[tuple[np.ndarray, np.ndarray, np.ndarray]], q: complex,
+                        slab_width: float = 1.0) -> EnsembleReflection:
+    """The coherent reflection of a layer from the steady fields of several packings in front of it.
+
+    Per packing s, the grains' Z over the last wavelength 2π/Re q before its layer's entrance (at
+    least ``MIN_REFLECTION_SLABS`` slabs; x measured from that entrance, ξ = x − x_e < 0) are fitted
+    as A_s e^{iqξ} + B_s e^{−iqξ} (least squares, q given; grain by grain, since a slab mean of
+    e^{iqξ} is not e^{iq ξ̄}); r_s = B_s/A_s is the layer's reflection plus what the disorder behind and in
+    front of the window back-scatters, whose phase is random from packing to packing.  Its mean over
+    the seeds keeps the layer's: R = |⟨r_s⟩| with its jackknife error over seeds.  The median of
+    |r_s| is what one packing reads.
+
+    Parameters
+    ----------
+    fields : list of (ξ, Z, mask)
+        Per packing: grain x from its layer's entrance (d_small; the layer at ξ ≥ 0), the complex
+        x-amplitudes and the grains to use (bulk, not rattlers).
+    q : complex
+        The coherent wave's k̂ + iα̂ (per d_small).
+    slab_width : float
+        d_small: a packing needs grains in ``MIN_REFLECTION_SLABS`` slabs of it.
+    """
+    if not (np.isfinite(q) and q.real > 0):
+        return EnsembleReflection(math.nan, math.nan, math.nan, 0, f"no wavenumber (q = {q})")
+    length = max(2.0 * math.pi / q.real, MIN_REFLECTION_SLABS * slab_width)
+    ratios = []
+    for xi, z, mask in fields:
+        xi, z = np.asarray(xi, float), np.asarray(z, complex)
+        use = np.asarray(mask, bool) & np.isfinite(z) & (xi >= -length) & (xi < 0.0)
+        if len(np.unique(np.floor(xi[use] / slab_width))) < MIN_REFLECTION_SLABS:
+            continue
+        design = np.column_stack([np.exp(1j * q * xi[use]), np.exp(-1j * q * xi[use])])
+        (a, b), *_ = np.linalg.lstsq(design, z[use], rcond=None)
+        if a != 0:
+            ratios.append(b / a)
+    if len(ratios) < 2:
+        return EnsembleReflection(math.nan, math.nan, math.nan, len(ratios),
+                                  f"{len(ratios)} packings with {MIN_REFLECTION_SLABS} slabs before the layer")
+    r = np.asarray(ratios)
+    n = len(r)
+    leave_one_out = np.abs((n * r.mean() - r) / (n - 1))
+    error = math.sqrt((n - 1) / n * float(np.sum((leave_one_out - leave_one_out.mean()) ** 2)))
+    return EnsembleReflection(float(abs(r.mean())), error, float(np.median(np.abs(r))), n, "ok")

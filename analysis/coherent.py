@@ -19,6 +19,7 @@ not the typical decay of one realisation (docs/waves.md, "The ensemble-coherent 
 * :func:`coherent_wave`: all of it for one (P̂, ω̂, γ̂): window, α̂, k̂, ĉ with jackknife errors (no
   floor), the typical decay rate and ξ̂, and the reliability of :func:`analysis.waves.reliability`;
 * :func:`extinction`: the γ̂ → 0 limit of the coherent α̂ per (P̂, ω̂), the extinction length ℓ̂;
+* :func:`point_reflection`: the absorbers' reflection, estimated per run and measured on the ensemble;
 * :func:`coherent_table`: a sweep's ``waves_coherent.csv`` and its slab profiles from its runs' fields
   (:class:`Realisation`, made by ``grainsound.waves.summary``).
 
@@ -33,12 +34,13 @@ from typing import NamedTuple
 
 import numpy as np
 
+from analysis.absorber import MAX_ECHO_AT_WINDOW, echo_at_window, ensemble_reflection
 from analysis.chain_fit import line_fit
 from analysis.waves import MAX_PHASE_STEP, SlabFit, fit_slabs, reliability
 
 __all__ = ["SlabProfile", "slab_profile", "ensemble_profile", "coherent_extent", "ensemble_fit",
            "jackknife_ensemble_fit", "leave_one_out_fits", "jackknife", "CoherentWave", "coherent_wave",
-           "extinction", "Realisation", "coherent_table", "common_edges", "tracked_phase", "phase_extent", "POINT_KEYS",
+           "extinction", "Realisation", "point_reflection", "coherent_table", "common_edges", "tracked_phase", "phase_extent", "POINT_KEYS",
            "COHERENT_DOMINANCE", "COHERENT_POOL_SLABS", "PHASE_MEMORY_SLABS", "MIN_JACKKNIFE_SEEDS", "WAVES_COHERENT_COLUMNS", "WAVES_COHERENT_PROFILE_COLUMNS"]
 
 #: The window ends before the first slab from which the coherent intensity |⟨Z⟩|² of the next
@@ -473,6 +475,7 @@ WAVES_COHERENT_COLUMNS = [
     "alpha_hat", "alpha_hat_err", "k_hat", "k_hat_err", "c_hat", "c_hat_err", "alpha_hat_fit_err", "k_hat_fit_err",
     "fit_x_min", "fit_x_max", "n_slabs", "coherent_slabs", "slabs_available", "window_end", "reliable", "reason",
     "alpha_typical", "alpha_typical_err", "xi_hat", "alpha_scattering", "alpha_scattering_err", "ell_hat", "k_ell",
+    "reflection_layer", "reflection_coherent", "reflection_coherent_err", "reflection_per_seed", "reflection_status",
 ]
 #: Columns of waves_coherent_profiles.csv, one row per slab of every point.
 WAVES_COHERENT_PROFILE_COLUMNS = [
@@ -505,6 +508,10 @@ class Realisation:
         wall, the absorber, the reflection and the unsteady or noisy far field).
     slab_width : float
         d_small.
+    x_entrance : float
+        The absorber's entrance from the same origin (NaN: no layer).
+    layer_reflection : float
+        The run's estimate of its layer's reflection (the exact effective-medium |R|).
     """
 
     point: tuple
@@ -515,6 +522,32 @@ class Realisation:
     x_start: float
     x_end: float
     slab_width: float
+    x_entrance: float = math.nan
+    layer_reflection: float = math.nan
+
+
+def point_reflection(runs: list[Realisation], wave: CoherentWave) -> dict:
+    """The layer's reflection at one point: the runs' own estimate (the largest, ``reflection_layer``)
+    and, measured, the coherent reflection of the ensemble in front of the layers
+    (:func:`analysis.absorber.ensemble_reflection` at the coherent q = k̂ + iα̂, with its jackknife
+    error and one packing's median reading, ``reflection_per_seed``).  Not measured where the
+    coherent wave reaches the nearest entrance so weak that even total reflection would return less
+    than ``MAX_ECHO_AT_WINDOW`` of it to the window's end (:func:`analysis.absorber.echo_at_window`)."""
+    out = {"reflection_layer": max((r.layer_reflection for r in runs), default=math.nan),
+           "reflection_coherent": math.nan, "reflection_coherent_err": math.nan, "reflection_per_seed": math.nan}
+    entrances = [r.x_entrance for r in runs if math.isfinite(r.x_entrance)]
+    if not entrances:
+        return {**out, "reflection_status": "no layer"}
+    if not (math.isfinite(wave.k_hat) and wave.k_hat > 0):
+        return {**out, "reflection_status": "no coherent wave"}
+    echo = echo_at_window(wave.alpha_hat, min(entrances), wave.fit_x_max)
+    if echo < MAX_ECHO_AT_WINDOW:
+        return {**out, "reflection_status": f"not measured: echo bound {echo:.1e} at the window's end"}
+    measured = ensemble_reflection([(r.x - r.x_entrance, r.amplitude, r.mask) for r in runs
+                                    if math.isfinite(r.x_entrance)],
+                                   complex(wave.k_hat, max(wave.alpha_hat, 0.0)), runs[0].slab_width)
+    return {**out, "reflection_coherent": measured.reflection, "reflection_coherent_err": measured.reflection_err,
+            "reflection_per_seed": measured.per_seed_median, "reflection_status": measured.status}
 
 
 def common_edges(runs: list[Realisation]) -> np.ndarray:
@@ -554,7 +587,7 @@ def coherent_table(realisations: list[Realisation]):
             profiles = [slab_profile(r.x, r.amplitude, r.mask, edges) for r in runs]
             wave = coherent_wave(profiles, edges, point[3])
         rows.append({**key, "omega_gamma": point[3] * point[4], "seeds": " ".join(str(r.seed) for r in runs),
-                     **wave.scalars()})
+                     **wave.scalars(), **point_reflection(runs, wave)})
         p = wave.profile
         for i in range(len(p.get("x", ()))):
             profile_rows.append({**key, "x_lo": p["edges_lo"][i], "x": p["x"][i], "count": p["count"][i],

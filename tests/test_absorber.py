@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from tests.conftest import PACKING_TEMPLATES, TEMPLATES
-from analysis.absorber import (MAX_REFLECTION, REFERENCE_SLABS, absorber_reflection, design_absorber, reflection_against_reference,
+from analysis.absorber import (MAX_ECHO_AT_WINDOW, MAX_REFLECTION, REFERENCE_SLABS, absorber_reflection, design_absorber,
+                               echo_at_window, ensemble_reflection, reflection_against_reference,
                                slab_damping, smooth_layer_damping, staircase_reflection)
 from analysis.effective_medium import effective_q
 from analysis.linear_response import LinearSystem, chain_system, driven_response, standing_wave_fit
@@ -255,3 +256,99 @@ def test_auto_absorber_at_the_lowest_shipped_frequency(demo_packing):
               f"measured {estimate.reflection:.2e} (reference layer {estimate.reference_reflection:.1e})")
     assert measured["old 60 d"] == pytest.approx(old.reflection, rel=0.25)
     assert measured["auto"] < 0.5 * measured["old 60 d"]
+
+
+def test_echo_bound_is_the_round_trip_decay():
+    """e^{−2α̂(x_e − x_end)}: the wave's round trip from the window's end to the layer and back; no bound
+    (1) for a wave that does not decay, or a window that reaches the layer."""
+    assert echo_at_window(0.1, 130.0, 100.0) == pytest.approx(math.exp(-6.0), rel=1e-14)
+    assert echo_at_window(math.nan, 130.0, 100.0) == 1.0
+    assert echo_at_window(0.0, 130.0, 100.0) == 1.0
+    assert echo_at_window(0.1, 90.0, 100.0) == 1.0
+
+
+def test_reference_solve_is_skipped_only_where_no_echo_can_reach_the_window(demo_packing, tmp_path):
+    """A strongly decaying run (ω̂ = 1.4, γ̂ = 0.3: bound 7e-6) reaches the layer so weak that its
+    reference solve is skipped: the measured reflection is NaN with the bound as its status, the
+    layer's own reflection still reported and below 1 %.  The bound is checked against the worst case
+    it claims to cover: the same run with no layer at all (the right wall reflects totally) changes
+    no slab mean of the window by more than the bound, relative to the field there (measured 5e-9;
+    over 15 (ω̂, γ̂) of this packing the largest change is 0.53 of the bound).  A weakly decaying run
+    (ω̂ = 0.5, γ̂ = 0.1: bound 0.7) is still measured."""
+    spec, folder = demo_packing
+    packing = load_packing(folder / "packing.h5")
+    bounds = packing_bounds(packing)
+    rows = {}
+    for omega, gamma in ((1.4, 0.3), (0.5, 0.1)):
+        requested = _default_runs(spec, "linear", omega_hat=omega, gamma_hat=gamma)
+        out = tmp_path / f"w{omega}_g{gamma}" / "linear.h5"
+        out.parent.mkdir(parents=True)
+        solve_linear_run(requested.as_dict(), folder / "packing.h5", out)
+        result = load_waves_run(out)
+        rows[omega] = (requested, result)
+    requested, strong = rows[1.4]
+    fit = strong.fit
+    x_entrance = bounds.x_right - float(strong.parameters["absorber_length"])
+    echo = echo_at_window(fit["alpha_hat"], x_entrance, fit["fit_x_max"])
+    assert echo < MAX_ECHO_AT_WINDOW
+    assert math.isnan(fit["absorber_reflection"]) and fit["absorber_reflection_status"].startswith("not measured")
+    assert fit["absorber_reflection_layer"] < MAX_REFLECTION
+    weak = rows[0.5][1].fit
+    assert weak["absorber_reflection_status"] == "ok" and math.isfinite(weak["absorber_reflection"])
+
+    run = resolve_run(requested, bounds)
+    system = LinearSystem.from_packing(packing)
+    g = packing.grains
+    x0, walls = np.asarray(g["positions"], float)[:, 0], np.asarray(g["walls"])
+    with_layer = driven_response(system, run.omega_hat, run.gamma_hat, eta=absorber_damping(run, x0, walls))
+    bare_wall = driven_response(system, run.omega_hat, run.gamma_hat, eta=np.zeros(len(x0)))
+    inside = (walls == 0) & (x0 >= fit["fit_x_min"]) & (x0 < fit["fit_x_max"])
+    edges = np.arange(fit["fit_x_min"], fit["fit_x_max"] + 1e-9, float(run.slab_width))
+    worst = 0.0
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        members = inside & (x0 >= lo) & (x0 < hi)
+        if members.any():
+            z = with_layer.x_amplitude[members].mean()
+            worst = max(worst, abs(bare_wall.x_amplitude[members].mean() - z) / abs(z))
+    print(f"ω̂ = 1.4, γ̂ = 0.3: echo bound {echo:.2e}; no layer changes the window's slab means by at most {worst:.2e}")
+    assert 0.0 < worst <= echo
+
+
+# ---------------------------------------------------------------- the ensemble's coherent reflection
+def _fields_in_front(q, reflection, scatter, seeds, rng, grains_per_slab=12, length=60.0):
+    """Packings as slabs of grains with the field A_s(e^{iqξ} + (R + r_s) e^{−iqξ}) in front of a layer
+    at ξ = 0: a random A_s per packing (its own distance from the drive), the layer's R the same in
+    all, r_s of random phase and modulus ``scatter`` (the disorder's back-scattering)."""
+    fields = []
+    for _ in range(seeds):
+        xi = -length * rng.random(int(length) * grains_per_slab)
+        a = rng.uniform(0.5, 2.0) * np.exp(2j * math.pi * rng.random())
+        r_s = scatter * np.exp(2j * math.pi * rng.random())
+        z = a * (np.exp(1j * q * xi) + (reflection + r_s) * np.exp(-1j * q * xi))
+        fields.append((xi, z, np.ones(len(xi), bool)))
+    return fields
+
+
+def test_ensemble_reflection_of_identical_packings_is_each_ones():
+    """No disorder: every packing reads the layer's R exactly (to the fit's round-off), the mean too,
+    and the jackknife error is zero."""
+    q, rng = complex(0.4, 0.01), np.random.default_rng(3)
+    r = 0.02 * np.exp(0.7j)
+    out = ensemble_reflection(_fields_in_front(q, r, 0.0, 6, rng), q)
+    assert out.status == "ok" and out.n_seeds == 6
+    assert out.reflection == pytest.approx(abs(r), rel=1e-10)
+    assert out.per_seed_median == pytest.approx(abs(r), rel=1e-10)
+    assert out.reflection_err < 1e-12
+
+
+def test_ensemble_reflection_averages_the_disorder_out_at_the_jackknife_rate():
+    """Each packing back-scatters 5 % at a random phase on top of a 0.5 % layer: one packing reads
+    ≈ 5 %, the mean of 400 reads the layer within its jackknife error ×3 (a 3σ bound for a Gaussian
+    mean), and that error is the spread's 0.05/√(2·400) = 1.8e-3 within 20 % (the jackknife of a mean
+    of random-phase terms; 400 seeds make its own scatter 1/√(2·400) = 3.5 %, far inside 20 %)."""
+    q, rng = complex(0.3, 0.02), np.random.default_rng(11)
+    r = 0.005
+    out = ensemble_reflection(_fields_in_front(q, r, 0.05, 400, rng), q)
+    assert out.per_seed_median == pytest.approx(0.05, rel=0.2)
+    assert abs(out.reflection - r) <= 3 * out.reflection_err
+    assert out.reflection_err == pytest.approx(0.05 / math.sqrt(2 * 400), rel=0.2)

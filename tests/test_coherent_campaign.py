@@ -6,6 +6,7 @@ spread (and its negative control), and the crossover's jackknife error against a
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -212,3 +213,22 @@ def test_campaign_figures_draw_the_data_and_the_crossover():
     x, y = ax.lines[0].get_data()
     point = profiles[profiles["omega_hat"] == 0.5]
     np.testing.assert_allclose(np.asarray(y, float), point["coherent_intensity"] / point["total_intensity"], rtol=1e-12)
+
+
+def test_point_reflection_is_measured_only_where_an_echo_could_reach_the_window():
+    """Packings with a layer 10 d past the window (x_e = 40 d, window [0, 30)): totally reflected, a
+    wave decaying at α̂ = 0.3 would return e^{−2·0.3·10} = 2.5e-3 of itself to the window's end
+    (above 1e-3: measured), at α̂ = 0.5 e^{−10} = 4.5e-5 (not measured).  No reflection in the fields:
+    the measured coherent reflection is zero to round-off; the runs' own estimate is carried (the largest)."""
+    point = (2, "linear", 0.01, 0.5, 0.3)
+    for alpha, measured in ((0.3, True), (0.5, False)):
+        runs = [replace(r, x=np.arange(40) + 0.5, amplitude=np.exp((1j * 0.4 - alpha) * (np.arange(40) + 0.5)),
+                        mask=np.ones(40, bool), x_end=30.0, x_entrance=40.0, layer_reflection=1e-3 * r.seed)
+                for r in _realisations(point, [alpha] * 6, 0.4, slabs=40)]
+        table, _ = coherent_table(runs)
+        row = table.iloc[0]
+        assert row["reflection_layer"] == pytest.approx(6e-3)
+        if measured:
+            assert row["reflection_status"] == "ok" and row["reflection_coherent"] < 1e-10
+        else:
+            assert row["reflection_status"].startswith("not measured") and math.isnan(row["reflection_coherent"])

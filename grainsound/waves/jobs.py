@@ -10,6 +10,7 @@ folder, under :mod:`analysis.layout`'s file names).
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import asdict, replace
 import logging
 import os
@@ -23,7 +24,8 @@ from analysis.elastic import longitudinal_modulus
 from analysis.health import WAVES_ENERGY_RTOL, read_wall_force, waves_energy_balance
 from analysis.linear_response import LinearSystem, driven_response, energy_balance
 from analysis.figures import save_figure_files, waves_dispersion_figure, waves_field_figure, waves_grain_motion_figure
-from analysis.absorber import absorber_reflection, with_reflection
+from analysis.absorber import (MAX_ECHO_AT_WINDOW, REFERENCE_COPIES, ReflectionEstimate, absorber_reflection,
+                               echo_at_window, with_reflection)
 from analysis.atomic import atomic_write_csv, atomic_write_text
 from analysis.results import load_packing, load_waves_run, provenance, provenance_time, write_waves_run
 from analysis.signals import read_dump_positions
@@ -231,22 +233,39 @@ def extract_run(params: Path, run_json: Path, deck: Path, initial: Path, signal:
              changed_backbone)
 
 
-def _with_absorber_reflection(fit, run: dict, plan: dict, packing, eta: np.ndarray, z: np.ndarray | None = None):
+def _with_absorber_reflection(fit, run: dict, plan: dict, packing, eta: np.ndarray, z: np.ndarray | None = None,
+                              system: LinearSystem | None = None, reference_of=None):
     """A continuous run's fit with its layer's reflection (:func:`analysis.absorber.absorber_reflection`,
-    the same two exact solves for both engines; ``z`` the run's own solve when it has one) and the
-    flag above 1 %; unchanged without a layer.  The wave's q is the run's fitted k̂ + iα̂ when its
-    fit succeeded, else the design's plane-wave estimate."""
+    the same two exact solves for both engines; ``z`` the run's own solve when it has one, ``system``
+    its channel's linear system and ``reference_of(network)`` the reference channel's, when the caller
+    keeps them for several runs) and the flag above
+    1 %; unchanged without a layer.  The wave's q is the run's fitted k̂ + iα̂ when its fit succeeded,
+    else the design's plane-wave estimate.  Where the fitted wave reaches the layer so weak that even
+    total reflection would return less than ``MAX_ECHO_AT_WINDOW`` of it to the window's end
+    (:func:`analysis.absorber.echo_at_window`), the reference solve is skipped: the measured
+    reflection is NaN and its status gives that bound."""
     if not float(run["absorber_length"]) > 0:
         return fit
     f = fit.fit
+    x_entrance = plan["packing_x_right"] - float(run["absorber_length"])
+    layer = float(plan["absorber_design_reflection"])
+    echo = echo_at_window(f.alpha_hat, x_entrance, f.fit_x_max) if f.status == "ok" else 1.0
+    if echo < MAX_ECHO_AT_WINDOW:
+        estimate = ReflectionEstimate(math.nan, f"not measured: a total reflection would return {echo:.1e} of the "
+                                      "forward wave to the window's end", math.nan, math.nan, 0,
+                                      layer_reflection=layer)
+        log.info("run %s: absorber reflection not measured (echo bound %.1e at the window's end), %.3g the "
+                 "layer's own", run["run_id"], echo, layer)
+        return with_reflection(fit, estimate)
     q = (complex(f.k_hat, max(f.alpha_hat, 0.0)) if f.status == "ok" and f.k_hat > 0 else
          complex(plan["absorber_design_q_estimate_real"], plan["absorber_design_q_estimate_imag"]))
-    estimate = absorber_reflection(packing, run["omega_hat"], run["gamma_hat"], eta,
-                                   x_entrance=plan["packing_x_right"] - float(run["absorber_length"]), q=q,
+    reference = reference_of(run.get("network", "contacts")) if reference_of is not None else None
+    estimate = absorber_reflection(packing, run["omega_hat"], run["gamma_hat"], eta, x_entrance=x_entrance, q=q,
                                    c_hat=plan["packing_c_longitudinal"], mean_mass=plan["packing_mean_mass"],
                                    x_min=plan["packing_x_left"] + WALL_SKIP * plan["packing_d_max"],
-                                   slab_width=float(run["slab_width"]), z=z, network=run.get("network", "contacts"))
-    estimate = replace(estimate, layer_reflection=float(plan["absorber_design_reflection"]))
+                                   slab_width=float(run["slab_width"]), z=z, network=run.get("network", "contacts"),
+                                   system=system, reference=reference)
+    estimate = replace(estimate, layer_reflection=layer)
     log.info("run %s: absorber reflection %.3g measured (%s), %.3g the layer's own; reference layer %.2g",
              run["run_id"], estimate.reflection, estimate.status, estimate.layer_reflection,
              estimate.reference_reflection)
@@ -314,6 +333,13 @@ class _LinearPacking:
             self._systems[network] = LinearSystem.from_packing(self.packing, network=network)
         return self._systems[network]
 
+    def reference_system(self, network: str) -> LinearSystem:
+        """The absorber reflection's reference channel (``REFERENCE_COPIES`` copies) on ``network``."""
+        key = f"reference {network}"
+        if key not in self._systems:
+            self._systems[key] = LinearSystem.from_packing(self.packing, network=network, copies=REFERENCE_COPIES)
+        return self._systems[key]
+
     def info(self, packing_id: str, network: str) -> dict:
         """:func:`_packing_info` of the packing ``packing_id`` on ``network``."""
         if (packing_id, network) not in self._info:
@@ -342,7 +368,8 @@ class _LinearPacking:
                         absorber_length=run.absorber_length, snr=snr, average=run.slab_average)
         plan = {"dt_hat": float("nan"), "integrator_error": 0.0, "duration": float("nan"),
                 **{f"packing_{k}": v for k, v in asdict(bounds).items()}, **absorber_record(design)}
-        fit = _with_absorber_reflection(fit, run.as_dict(), plan, packing, eta, z=response.x_amplitude)
+        fit = _with_absorber_reflection(fit, run.as_dict(), plan, packing, eta, z=response.x_amplitude,
+                                        system=system, reference_of=self.reference_system)
         energy_ok = abs(balance.relative_residual) < LINEAR_ENERGY_TOLERANCE
         health = {"finite_ok": finite_ok, "contacts_changed": 0, "contacts_changed_backbone": 0,
                   "contacts_closed_backbone": 0, "contacts_closed": 0, "contacts_ok": True,  # the linear model's contact network is fixed by construction

@@ -77,4 +77,7 @@ def realisation(result: WavesResult) -> Realisation:
                               float(p["gamma_hat"])),
                        seed=int(p["seed"]), x=np.asarray(grains["x0"], float) - x_left, amplitude=z,
                        mask=mask if result.health.get("finite_ok", False) else np.zeros(len(z), bool),
-                       x_start=WALL_SKIP * d_max, x_end=end - x_left, slab_width=float(p["slab_width"]))
+                       x_start=WALL_SKIP * d_max, x_end=end - x_left, slab_width=float(p["slab_width"]),
+                       x_entrance=(float(plan["packing_x_right"]) - float(p["absorber_length"]) - x_left
+                                   if float(p.get("absorber_length", 0.0)) > 0 else math.nan),
+                       layer_reflection=float(fit.get("absorber_reflection_layer", math.nan)))

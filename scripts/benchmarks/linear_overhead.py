@@ -20,7 +20,8 @@ With ``--from-sweep NAME`` nothing is run: the ``solve_waves_linear`` jobs a fin
 thesis-scale campaign whose jobs each solve 27 runs of a 10⁴-disc packing.
 
 Sweeps: ``demo`` is ``config/waves_demo.yaml`` (2 packings × 2 ω̂ × 1 γ̂); ``large`` one 2500-disc packing
-(W = 10, P̂ = 10⁻²) × the thesis's 9 ω̂ × 3 γ̂.  The load average is printed: the 2 cores are shared.
+(W = 10, P̂ = 10⁻²) × the thesis's 9 ω̂ × 3 γ̂; ``thesis`` one packing of ``config/thesis_2d.yaml`` (10⁴ discs,
+P̂ = 0.0058, seed 1, its 27 runs; ``--packings results/thesis_2d/packings``).  The load average is printed: the 2 cores are shared.
 """
 
 from __future__ import annotations
@@ -55,6 +56,16 @@ SWEEPS = {
               "sweep": {"pressure": [0.01], "seed": [1], "omega_hat": [0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.4, 2.0],
                         "gamma_hat": [0.1, 0.3, 1.0]}},
 }
+#: ``thesis``: one packing of config/thesis_2d.yaml (10⁴ discs, P̂ = 0.0058, seed 1) with its 27 runs and
+#: its settings (auto amplitude and absorber, coherent slabs); its packing from ``--packings``.
+SWEEPS["thesis"] = {**yaml.safe_load((ROOT / "config" / "thesis_2d.yaml").read_text()), "name": "linear_thesis"}
+SWEEPS["thesis"]["sweep"] = {**SWEEPS["thesis"]["sweep"], "pressure": [0.0058], "seed": [1]}
+
+
+def _sweep_packings(config: dict) -> set[str]:
+    """The packing folder names a sweep uses (``d<dim>_p<P̂>_s<seed>``)."""
+    sweep = config["sweep"]
+    return {f"d{config['dimension']}_p{p:g}_s{s}" for p in sweep["pressure"] for s in sweep["seed"]}
 
 
 def _snakemake(folder: Path, extra: list[str], checkout: Path = ROOT) -> float:
@@ -218,7 +229,7 @@ def main() -> None:
             folder = Path(tmp)
             (folder / "sweep.yaml").write_text(yaml.safe_dump(config))
             if args.packings:
-                for packing in args.packings.iterdir():
+                for packing in (p for p in args.packings.iterdir() if p.name in _sweep_packings(config)):
                     shutil.copytree(packing, folder / "results" / config["name"] / "packings" / packing.name)
             if args.in_process_only:
                 in_process = _in_process(folder, config, args.checkout)
