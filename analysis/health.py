@@ -413,3 +413,76 @@ def waves_energy_balance(time: np.ndarray, displacement: np.ndarray, force_steps
     return {"power_in": power_in, "dashpot_loss": dashpot, "absorber_loss": absorber, "energy_rate": d_energy,
             "energy_mean": 0.5 * (e1 + e2), "energy_residual": relative, "energy_tolerance": WAVES_ENERGY_RTOL,
             "energy_ok": ok}
+
+
+#: A waves run whose contacts changed is still valid while its field departs from the linear one by at
+#: most this, per slab of the fit window (:func:`linear_departure`): a relative departure δ moves ln|Z|
+#: and the phase of a slab by ≲ δ, so the fitted α̂ and k̂ of a window of length L by ≲ 2δ/L, which for
+#: the shortest window the reliability rule admits (α̂L ≥ 1 or k̂L ≥ 2π) is ≤ 2δ of α̂ and ≤ δ/π of k̂:
+#: 5e-3 keeps it at 1 % of α̂, a tenth of the 10 % the reliability rule allows.
+MAX_LINEAR_DEPARTURE = 5.0e-3
+
+
+def linear_departure(z: np.ndarray, z_linear: np.ndarray, x0: np.ndarray, use: np.ndarray, x_min: float,
+                     x_max: float, slab_width: float = 1.0) -> float:
+    """The largest relative departure of a run's field from the linear model's, per slab of its window.
+
+    Per slab of width ``slab_width`` in [x_min, x_max): the rms over its grains of |Z − Z_lin| over the
+    rms of |Z_lin| (so each slab is judged at its own amplitude, however far the wave has decayed); the
+    largest over the slabs.  Z_lin is the steady state of the linearised packing as the run integrates
+    it (the time-discrete solve at the run's Δt̂ with the deck's coefficients): a run whose contacts
+    open, close or slide but whose field stays this close to Z_lin measures what the linear model of
+    its packing predicts, and the contact changes do not matter to its fit.
+
+    Parameters
+    ----------
+    z, z_linear : (N,) complex
+        The run's lock-in amplitudes and the linear model's, same convention.
+    x0 : (N,) float
+        Initial x (d_small).
+    use : (N,) bool
+        Grains that count (bulk, not rattlers).
+    x_min, x_max : float
+        The fit window (d_small).
+    slab_width : float
+        d_small.
+
+    Returns
+    -------
+    float
+        The departure; NaN when no slab of the window has grains or the window is not finite.
+    """
+    if not (math.isfinite(x_min) and math.isfinite(x_max) and x_max > x_min):
+        return math.nan
+    z, z_linear, x0 = np.asarray(z, complex), np.asarray(z_linear, complex), np.asarray(x0, float)
+    inside = np.asarray(use, bool) & (x0 >= x_min) & (x0 < x_max) & np.isfinite(z) & np.isfinite(z_linear)
+    if not inside.any():
+        return math.nan
+    index = np.floor((x0[inside] - x_min) / slab_width).astype(int)
+    n = int(index.max()) + 1
+    diff = np.bincount(index, np.abs(z[inside] - z_linear[inside]) ** 2, n)
+    norm = np.bincount(index, np.abs(z_linear[inside]) ** 2, n)
+    ok = norm > 0
+    return float(np.sqrt(diff[ok] / norm[ok]).max()) if ok.any() else math.nan
+
+
+def changed_force_share(pairs: np.ndarray, force: np.ndarray, changed: np.ndarray) -> float:
+    """The share of the packing's contact force that grains whose contact count changed carry.
+
+    Σ over the contacts touching a changed grain of |f_c| over Σ_c |f_c| (the static network's normal
+    forces κδ): how much of the load-bearing network the changes touch.
+
+    Parameters
+    ----------
+    pairs : (n_c, 2) int
+        Contact pairs (grain indices).
+    force : (n_c,) float
+        Normal force of each contact.
+    changed : (N,) bool
+        Grains whose contact count changed during the run.
+    """
+    pairs, force, changed = np.asarray(pairs, int), np.abs(np.asarray(force, float)), np.asarray(changed, bool)
+    total = float(force.sum())
+    if total <= 0 or len(pairs) == 0:
+        return math.nan
+    return float(force[changed[pairs[:, 0]] | changed[pairs[:, 1]]].sum() / total)

@@ -642,6 +642,7 @@ WAVES_COLUMNS = [
     "absorber_reflection", "absorber_reflection_layer", "k_hat", "k_hat_err", "alpha_hat", "alpha_hat_err", "c_hat", "c_hat_err", "c_L_hat", "fit_x_min", "fit_x_max",
     "n_fit", "n_slabs", "k_residual", "alpha_residual", "reliable", "reliability", "dt_hat", "integrator_error",
     "duration", "finite_ok", "contacts_changed", "contacts_changed_backbone", "contacts_closed_backbone",
+    "linear_departure", "changed_force_share",
     "contacts_ok", "power_in", "energy_residual", "energy_ok", "valid", "grainsound_version", "git_commit", "lammps_version",
 ]
 
@@ -745,6 +746,10 @@ def waves_row(result: WavesResult) -> dict:
         "contacts_changed": int(h.get("contacts_changed", -1)),
         "contacts_changed_backbone": int(h.get("contacts_changed_backbone", -1)),
         "contacts_closed_backbone": int(h.get("contacts_closed_backbone", 0)),
+        # the field's largest departure from the linear model per slab of the window, and the share of
+        # the contact force the changed grains carry (analysis.health); NaN for the linear engine
+        "linear_departure": h.get("linear_departure", math.nan),
+        "changed_force_share": h.get("changed_force_share", math.nan),
         "power_in": h.get("power_in", math.nan), "energy_residual": h.get("energy_residual", math.nan),
         "energy_ok": bool(h.get("energy_ok", False)),
         "contacts_ok": bool(h.get("contacts_ok", False)), "valid": bool(h.get("valid", False)),

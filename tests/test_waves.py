@@ -307,3 +307,40 @@ def test_square_lattice_pulse_is_the_time_discrete_chain_over_its_band(tmp_path)
     q = q_hat_lattice_verlet(w, 1.0, result.plan["dt_hat"]) / SPACING
     assert np.abs(slabs["spectral_k_hat"][band] / q.real - 1).max() < 1e-3
     assert np.abs(slabs["spectral_alpha_hat"][band] / q.imag - 1).max() < 1e-2
+
+
+@pytest.mark.lammps
+def test_weak_contact_changes_keep_a_run_valid_while_its_field_stays_linear(tmp_path):
+    """P̂ = 1e-3, 400 discs, ω̂ = 0.5, γ̂ = 1.  At A = 2e-5 two backbone grains change their contact count
+    (weak contacts, 0.5 % of the contact force) but the field stays within 8e-4 of the time-discrete
+    linear solve per slab of the window (measured): valid, as its fit is the linear model's.  At
+    A = 5e-5 the same two grains change and the field departs 0.06 (measured): invalid, the reason
+    naming both.  The tolerance (``MAX_LINEAR_DEPARTURE`` = 5e-3) sits between them by a factor 6 and
+    12 (docs/waves.md, 'Checks')."""
+    from dataclasses import replace
+
+    from analysis.health import MAX_LINEAR_DEPARTURE
+    from grainsound.waves.plan import expand
+
+    spec = PackingRun(name="weak", dimension=2, n_grains=400, pressure_target=1e-3, seed=1, width_factor=5.0)
+    folder = tmp_path / spec.run_id
+    run_packing_job(spec.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
+                    PACKING_TEMPLATES, progress=lambda message: None)
+    config = validate_config({"name": "weak", "system": "waves", "engine": "lammps", "dimension": 2,
+                              "n_grains": spec.n_grains, "packing": {"width_factor": spec.width_factor},
+                              "timestep": {"tolerance": 1e-2}, "drive": {"ramp_periods": 2},
+                              "sweep": {"pressure": [spec.pressure_target], "seed": [spec.seed],
+                                        "omega_hat": [0.5], "gamma_hat": [1.0]}})
+    (auto,) = expand(config)
+    health = {}
+    for amplitude in (2e-5, 5e-5):
+        run = replace(auto, amplitude=amplitude)
+        result = load_waves_run(run_point(run, tmp_path / f"A{amplitude:g}", TEMPLATES / "waves.lmp",
+                                          folder / "packing.h5", folder / "packing.data"))
+        health[amplitude] = h = result.health
+        print(f"A = {amplitude:g}: {h['contacts_changed_backbone']} backbone grains changed (force share "
+              f"{h['changed_force_share']:.2g}), departure {h['linear_departure']:.2g}, valid {h['valid']}")
+        assert h["contacts_changed_backbone"] > 0 and not h["contacts_ok"] and 0 < h["changed_force_share"] < 0.05
+    assert health[2e-5]["valid"] and health[2e-5]["linear_departure"] < MAX_LINEAR_DEPARTURE / 2
+    assert not health[5e-5]["valid"] and health[5e-5]["linear_departure"] > 2 * MAX_LINEAR_DEPARTURE
+    assert "departs" in health[5e-5]["reason"] and "contact count" in health[5e-5]["reason"]

@@ -16,7 +16,7 @@ import pytest
 
 from tests.conftest import PACKING_TEMPLATES, TEMPLATES, run_waves_point
 
-from analysis.health import WAVES_ENERGY_RTOL
+from analysis.health import MAX_LINEAR_DEPARTURE, WAVES_ENERGY_RTOL
 from analysis.linear_response import LinearSystem, bonded_pairs, driven_response, stiffness_matrix
 from analysis.results import load_packing, load_waves_run
 from analysis.waves import fit_slabs
@@ -145,7 +145,8 @@ def test_low_pressure_contact_opens_in_the_contact_network_but_the_bond_holds(tm
     """P̂ = 1e-3 (mean overlap 1.1e-3, smallest 6e-6), A = 5e-5 (the largest the amplitude check allows),
     γ̂ = 0.1 so the wave reaches the weak contacts, a slow 40-period ramp.  Contact network: a
     load-bearing contact opens (two backbone grains end with one contact fewer; flagged, the run
-    invalid, its energy balance off by 7e-2).  Bonded network: the same pair crosses r_i + r_j (counted
+    invalid, its energy balance off by 7e-2: with no steady window the field departs from the linear
+    one over the channel by 1.8, measured, far above the tolerance).  Bonded network: the same pair crosses r_i + r_j (counted
     as a change) but the bond holds, so their counts are back at the initial ones and nothing unbonded
     touched them (closed flag 0), and the bonds' budget closes.
 
@@ -181,6 +182,11 @@ def test_low_pressure_contact_opens_in_the_contact_network_but_the_bond_holds(tm
     print(f"energy residual: contacts {energy['contacts']:.3g}, bonds {energy['bonds']:.3g}")
     assert abs(energy["contacts"]) > 10 * WAVES_ENERGY_RTOL and abs(energy["bonds"]) < WAVES_ENERGY_RTOL
     assert not health["contacts"]["valid"] and health["contacts"]["contacts_closed"] == 0
+    # the run is invalid because the field departs from the linear one, not because a contact changed
+    print(f"departure from the linear field: contacts {health['contacts']['linear_departure']:.3g} (changed grains "
+          f"carry {health['contacts']['changed_force_share']:.2g} of the contact force), bonds "
+          f"{health['bonds']['linear_departure']:.3g}")
+    assert health["contacts"]["linear_departure"] > MAX_LINEAR_DEPARTURE
     c, b = final["contacts"], final["bonds"]
     assert health["bonds"]["contacts_closed"] == int((b[:, 8] > 0).sum())  # closings reported, rattlers included
     opened = (c[:, 6] < c[:, 5]) & ~rattler  # backbone grains that end with fewer contacts

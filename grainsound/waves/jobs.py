@@ -21,7 +21,8 @@ import numpy as np
 
 from analysis import layout
 from analysis.elastic import longitudinal_modulus
-from analysis.health import WAVES_ENERGY_RTOL, read_wall_force, waves_energy_balance
+from analysis.health import (MAX_LINEAR_DEPARTURE, WAVES_ENERGY_RTOL, changed_force_share, linear_departure,
+                             read_wall_force, waves_energy_balance)
 from analysis.linear_response import LinearSystem, driven_response, energy_balance
 from analysis.figures import save_figure_files, waves_dispersion_figure, waves_field_figure, waves_grain_motion_figure
 from analysis.absorber import (MAX_ECHO_AT_WINDOW, REFERENCE_COPIES, ReflectionEstimate, absorber_reflection,
@@ -188,17 +189,27 @@ def extract_run(params: Path, run_json: Path, deck: Path, initial: Path, signal:
     closed = (final_rows[:, 8] > 0) if final_rows.shape[1] > 8 else np.zeros(len(final_rows), bool)
     closed_backbone = int((closed & ~rattler).sum())
     bonded = run.get("network", "contacts") == "bonds"
-    # contacts: any change of a non-rattler's contact count breaks the linear model.  bonds: the bonded
-    # pairs stay linear springs whatever their distance (their crossings of r_i + r_j are counted and
-    # flagged, not fatal); only a pair that was not bonded and closed (pair granular acts) breaks it.
+    # contacts: a change of a non-rattler's contact count departs from the linear model.  bonds: the
+    # bonded pairs stay linear springs whatever their distance (their crossings of r_i + r_j are counted
+    # and flagged, not fatal); only a pair that was not bonded and closed (pair granular acts) departs.
     health = {"finite_ok": finite_ok, "contacts_changed": int(changed.sum()),
               "contacts_changed_backbone": changed_backbone, "contacts_closed_backbone": closed_backbone,
               "contacts_closed": int(closed.sum()),
               "contacts_ok": (closed_backbone == 0) if bonded else changed_backbone == 0}
-    health["valid"] = bool(finite_ok and health["contacts_ok"])
+    # whether such a change matters is measured: the field against the linear model's in the fit window
+    departure, share = (_linear_departure(fit, run, plan, packing, x0, walls, rattler, changed & ~rattler)
+                        if run["mode"] != "pulse" else (math.nan, math.nan))
+    health["linear_departure"], health["changed_force_share"] = departure, share
+    linear_ok = bool(departure <= MAX_LINEAR_DEPARTURE)  # NaN (no window): the contact rule alone
+    health["valid"] = bool(finite_ok and (health["contacts_ok"] or linear_ok))
+    changes = (f"{closed_backbone} non-rattler grains touched a grain they are not bonded to" if bonded
+               else f"{changed_backbone} non-rattler grains changed their contact count")
     health["reason"] = ("ok" if health["valid"] else "non-finite signal" if not finite_ok else
-                        f"{closed_backbone} non-rattler grains touched a grain they are not bonded to" if bonded
-                        else f"{changed_backbone} non-rattler grains changed their contact count")
+                        f"{changes} and the field departs {departure:.2g} from the linear one "
+                        f"(allowed {MAX_LINEAR_DEPARTURE:g})" if math.isfinite(departure) else changes)
+    if health["valid"] and not health["contacts_ok"]:
+        log.info("extract %s: %s (carrying %.2g of the contact force), but the field departs only %.2g from "
+                 "the linear one (allowed %g): valid", run["run_id"], changes, share, departure, MAX_LINEAR_DEPARTURE)
     # its own flag (energy_ok), not part of valid: the lock-in balance holds for a window steady to
     # first order; an unsteady far field fails it even where the near-field fit is good (docs/waves.md)
     health.update(_energy_balance(initial, signal, wall_force, run, plan, packing, steps, time, x0))
@@ -231,6 +242,30 @@ def extract_run(params: Path, run_json: Path, deck: Path, initial: Path, signal:
              "contacts changed %d (backbone %d)", run["run_id"], f.k_hat, f.k_hat_err, f.alpha_hat, f.alpha_hat_err,
              f.fit_x_min, f.fit_x_max, f.n_slabs, f.n_fit, fit.reliable, fit.reason, health["contacts_changed"],
              changed_backbone)
+
+
+def _linear_departure(fit, run: dict, plan: dict, packing, x0: np.ndarray, walls: np.ndarray, rattler: np.ndarray,
+                      changed: np.ndarray) -> tuple[float, float]:
+    """(:func:`analysis.health.linear_departure` of the run's field from the time-discrete linear steady
+    state of its packing in its fit window (without one, the channel the window could have used: from
+    the driven wall's skip to the absorber, the right wall or the reflection), :func:`analysis.health.changed_force_share` of the grains
+    in ``changed``).  The linear model is the one the deck integrates: the run's network, κ̂' and γ̂'
+    (``kappa_deck``, ``gamma_deck``: the corrected dashpot), Δt̂, absorber and drive (lock-in iA)."""
+    system = LinearSystem.from_packing(packing, network=run.get("network", "contacts"),
+                                       kappa=float(plan.get("kappa_deck", 1.0)))
+    share = changed_force_share(system.network.pairs, system.network.force, changed)
+    f = fit.fit
+    # no fitted window (e.g. unsteady from the first slab): the channel the window could have used
+    x_min, x_max = ((f.fit_x_min, f.fit_x_max) if f.status == "ok" else
+                    (plan["packing_x_left"] + WALL_SKIP * plan["packing_d_max"],
+                     min(v for k, v in fit.window_limits.items() if k != "steady")))
+    eta = absorber_damping(spec_from_dict(WavesRun, run), x0, walls)
+    response = driven_response(system, run["omega_hat"], float(plan.get("gamma_deck", run["gamma_hat"])),
+                               dt_hat=float(plan["dt_hat"]), eta=eta)
+    z = np.asarray(fit.grains["amplitude_real"]) + 1j * np.asarray(fit.grains["amplitude_imag"])
+    departure = linear_departure(z, 1j * run["amplitude"] * response.x_amplitude, x0, (walls == 0) & ~rattler,
+                                 x_min, x_max, float(run["slab_width"]))
+    return departure, share
 
 
 def _with_absorber_reflection(fit, run: dict, plan: dict, packing, eta: np.ndarray, z: np.ndarray | None = None,
