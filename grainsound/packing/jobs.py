@@ -14,7 +14,7 @@ from analysis import layout
 from analysis.figures import plot_packing, plot_packing_sweep, save_figure_files
 from analysis.packing import net_forces, packing_stats
 from analysis.atomic import atomic_write_csv
-from analysis.results import load_packing, provenance, write_packing
+from analysis.results import is_complete, load_packing, provenance, write_packing
 from grainsound.packing.plan import check as check_packing
 from grainsound.packing.protocol import (CHECK_DT, MAX_ITERATIONS, STATIC_KE_PER_GRAIN, PackingFailed,
                                          build_packing)
@@ -89,6 +89,26 @@ def run_packing_job(params: dict, h5_out: Path, data_out: Path, lammps_log: Path
             lammps_log.parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(scratch / layout.LAMMPS_LOG, lammps_log)
         shutil.rmtree(scratch, ignore_errors=True)
+
+
+def cached_packing(run: PackingRun, folder: Path, templates: dict[str, Path], progress=print,
+                   mpi_ranks: int = 1) -> Path:
+    """The packing of ``run`` in ``folder`` (``packing.h5``, ``packing.data``, ``log.lammps``): built there by
+    :func:`run_packing_job` unless a complete one is already there.  For studies and benchmarks that
+    keep their own packing outside a sweep; ``progress`` hears whether it was built (and how long it
+    took) or reused.  Returns the ``packing.h5`` path."""
+    import time
+
+    folder = Path(folder)
+    h5 = folder / layout.PACKING_H5
+    if is_complete(h5):
+        progress(f"packing {run.run_id}: reused from {folder}")
+        return h5
+    start = time.perf_counter()
+    run_packing_job(run.as_dict(), h5, folder / layout.PACKING_DATA, folder / layout.LAMMPS_LOG, templates,
+                    progress=lambda message: None, mpi_ranks=mpi_ranks)
+    progress(f"packing {run.run_id}: built in {time.perf_counter() - start:.1f} s on {mpi_ranks} rank(s)")
+    return h5
 
 
 def plot_packing_file(packing_h5: Path, png: Path, pdf: Path) -> None:

@@ -54,19 +54,15 @@ def _status_kib(key: str) -> int:
 
 def tile_packing(dimension: int) -> Path:
     """The small packing that is tiled (built once, kept under results/benchmarks/linear_scale/)."""
-    from grainsound.packing.jobs import run_packing_job
+    from grainsound.packing.jobs import cached_packing
     from grainsound.packing.protocol import templates
     from grainsound.packing.spec import PackingRun
 
-    folder = OUT.parent / "linear_scale" / f"tile_d{dimension}"
-    if not (folder / "packing.h5").exists():
-        n_grains, width = TILES[dimension]
-        folder.mkdir(parents=True, exist_ok=True)
-        run = PackingRun(name="tile", dimension=dimension, n_grains=n_grains, pressure_target=1e-2, seed=1,
-                         width_factor=width, wall_thickness=1.5)
-        run_packing_job(run.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
-                        templates(ROOT / "lammps_inputs"), progress=lambda message: None)
-    return folder / "packing.h5"
+    n_grains, width = TILES[dimension]
+    run = PackingRun(name="tile", dimension=dimension, n_grains=n_grains, pressure_target=1e-2, seed=1,
+                     width_factor=width, wall_thickness=1.5)
+    return cached_packing(run, OUT.parent / "linear_scale" / f"tile_d{dimension}", templates(ROOT / "lammps_inputs"),
+                          progress=lambda message: None)
 
 
 def worker(packing_h5: str, copies: int, solver: str, trace: bool) -> dict:

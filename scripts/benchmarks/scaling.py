@@ -23,7 +23,7 @@ import time
 from pathlib import Path
 
 from analysis.results import load_waves_run
-from grainsound.packing.jobs import run_packing_job
+from grainsound.packing.jobs import cached_packing
 from grainsound.packing.protocol import templates
 from grainsound.packing.spec import PackingRun
 from grainsound.waves.spec import WavesRun
@@ -50,13 +50,7 @@ def main() -> None:
     packing = PackingRun(name="benchmark_scaling", dimension=2, n_grains=n_grains, pressure_target=args.pressure,
                          seed=1, width_factor=args.width)
     folder = args.packings / f"n{n_grains}_w{args.width:g}" / packing.run_id
-    if not (folder / "packing.h5").exists():
-        start = time.perf_counter()
-        run_packing_job(packing.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
-                        TEMPLATES, progress=lambda message: None, mpi_ranks=args.packing_ranks)
-        print(f"packing {folder}: built in {time.perf_counter() - start:.1f} s on {args.packing_ranks} rank(s)")
-    else:
-        print(f"packing {folder}: reused")
+    cached_packing(packing, folder, TEMPLATES, mpi_ranks=args.packing_ranks)
     run = WavesRun(name="benchmark_scaling", packing_id=packing.run_id, dimension=2, pressure=args.pressure, seed=1,
                    omega_hat=args.omega, gamma_hat=args.gamma, amplitude=1e-6, tolerance=1e-2, ramp_periods=2,
                    absorber_length=15.0, absorber_strength=1.0)

@@ -43,7 +43,7 @@ from analysis.grain_motion import simulate_driven
 from analysis.linear_response import AbsorbingLayer, LinearSystem, driven_response
 from analysis.results import load_packing
 from analysis.waves import amplitude_modulation, fit_slabs, slab_medians, wavenumber_spectrum
-from grainsound.packing.jobs import run_packing_job
+from grainsound.packing.jobs import cached_packing
 from grainsound.packing.protocol import templates
 from grainsound.packing.spec import PackingRun
 
@@ -172,13 +172,7 @@ def main() -> None:
     start = time.perf_counter()
     spec = PackingRun(name="envelope", dimension=2, n_grains=args.n_grains, pressure_target=args.pressure,
                       seed=args.seed, width_factor=10.0)
-    pdir = args.work / "packings" / spec.run_id
-    if not (pdir / "packing.h5").exists():
-        t0 = time.perf_counter()
-        run_packing_job(spec.as_dict(), pdir / "packing.h5", pdir / "packing.data", pdir / "log.lammps",
-                        templates(ROOT / "lammps_inputs"), progress=lambda message: None)
-        print(f"packing {spec.run_id}: {time.perf_counter() - t0:.1f} s")
-    pk = load_packing(pdir / "packing.h5")
+    pk = load_packing(cached_packing(spec, args.work / "packings" / spec.run_id, templates(ROOT / "lammps_inputs")))
     rows, curves, timed = [], {}, []
     for channel, copies, omegas in (("thesis", 1, args.omegas), ("long", args.copies, args.low_omegas)):
         system = LinearSystem.from_packing(pk, copies=copies)

@@ -37,7 +37,7 @@ from analysis.linear_response import LinearSystem, driven_response
 from analysis.results import load_packing
 from analysis.signals import lockin, read_dump_positions
 from grainsound.common.decks import render_deck
-from grainsound.packing.jobs import run_packing_job
+from grainsound.packing.jobs import cached_packing
 from grainsound.packing.protocol import templates
 from grainsound.common.runner import run_and_record
 from grainsound.packing.spec import PackingRun
@@ -133,13 +133,7 @@ def main() -> None:
     spec = PackingRun(name="envelope", dimension=2, n_grains=args.n_grains, pressure_target=args.pressure,
                       seed=args.seed, width_factor=10.0)
     pdir = args.work / "packings" / spec.run_id
-    if not (pdir / "packing.h5").exists():
-        t0 = time.perf_counter()
-        run_packing_job(spec.as_dict(), pdir / "packing.h5", pdir / "packing.data", pdir / "log.lammps",
-                        templates(TEMPLATES),
-                        progress=lambda message: None)
-        print(f"packing {spec.run_id}: {time.perf_counter() - t0:.1f} s")
-    pk = load_packing(pdir / "packing.h5")
+    pk = load_packing(cached_packing(spec, pdir, templates(TEMPLATES)))
     system = LinearSystem.from_packing(pk)
     probes = _probes(system, DEPTHS)
     x = system.positions[:, 0]
