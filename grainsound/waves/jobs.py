@@ -10,6 +10,7 @@ folder, under :mod:`analysis.layout`'s file names).
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import asdict, replace
 import logging
 import os
@@ -20,10 +21,12 @@ import numpy as np
 
 from analysis import layout
 from analysis.elastic import longitudinal_modulus
-from analysis.health import WAVES_ENERGY_RTOL, read_wall_force, waves_energy_balance
+from analysis.health import (MAX_LINEAR_DEPARTURE, WAVES_ENERGY_RTOL, changed_force_share, linear_departure,
+                             read_wall_force, waves_energy_balance)
 from analysis.linear_response import LinearSystem, driven_response, energy_balance
 from analysis.figures import save_figure_files, waves_dispersion_figure, waves_field_figure, waves_grain_motion_figure
-from analysis.absorber import absorber_reflection, with_reflection
+from analysis.absorber import (MAX_ECHO_AT_WINDOW, REFERENCE_COPIES, ReflectionEstimate, absorber_reflection,
+                               echo_at_window, with_reflection)
 from analysis.atomic import atomic_write_csv, atomic_write_text
 from analysis.results import load_packing, load_waves_run, provenance, provenance_time, write_waves_run
 from analysis.signals import read_dump_positions
@@ -186,17 +189,27 @@ def extract_run(params: Path, run_json: Path, deck: Path, initial: Path, signal:
     closed = (final_rows[:, 8] > 0) if final_rows.shape[1] > 8 else np.zeros(len(final_rows), bool)
     closed_backbone = int((closed & ~rattler).sum())
     bonded = run.get("network", "contacts") == "bonds"
-    # contacts: any change of a non-rattler's contact count breaks the linear model.  bonds: the bonded
-    # pairs stay linear springs whatever their distance (their crossings of r_i + r_j are counted and
-    # flagged, not fatal); only a pair that was not bonded and closed (pair granular acts) breaks it.
+    # contacts: a change of a non-rattler's contact count departs from the linear model.  bonds: the
+    # bonded pairs stay linear springs whatever their distance (their crossings of r_i + r_j are counted
+    # and flagged, not fatal); only a pair that was not bonded and closed (pair granular acts) departs.
     health = {"finite_ok": finite_ok, "contacts_changed": int(changed.sum()),
               "contacts_changed_backbone": changed_backbone, "contacts_closed_backbone": closed_backbone,
               "contacts_closed": int(closed.sum()),
               "contacts_ok": (closed_backbone == 0) if bonded else changed_backbone == 0}
-    health["valid"] = bool(finite_ok and health["contacts_ok"])
+    # whether such a change matters is measured: the field against the linear model's in the fit window
+    departure, share = (_linear_departure(fit, run, plan, packing, x0, walls, rattler, changed & ~rattler)
+                        if run["mode"] != "pulse" else (math.nan, math.nan))
+    health["linear_departure"], health["changed_force_share"] = departure, share
+    linear_ok = bool(departure <= MAX_LINEAR_DEPARTURE)  # NaN (no window): the contact rule alone
+    health["valid"] = bool(finite_ok and (health["contacts_ok"] or linear_ok))
+    changes = (f"{closed_backbone} non-rattler grains touched a grain they are not bonded to" if bonded
+               else f"{changed_backbone} non-rattler grains changed their contact count")
     health["reason"] = ("ok" if health["valid"] else "non-finite signal" if not finite_ok else
-                        f"{closed_backbone} non-rattler grains touched a grain they are not bonded to" if bonded
-                        else f"{changed_backbone} non-rattler grains changed their contact count")
+                        f"{changes} and the field departs {departure:.2g} from the linear one "
+                        f"(allowed {MAX_LINEAR_DEPARTURE:g})" if math.isfinite(departure) else changes)
+    if health["valid"] and not health["contacts_ok"]:
+        log.info("extract %s: %s (carrying %.2g of the contact force), but the field departs only %.2g from "
+                 "the linear one (allowed %g): valid", run["run_id"], changes, share, departure, MAX_LINEAR_DEPARTURE)
     # its own flag (energy_ok), not part of valid: the lock-in balance holds for a window steady to
     # first order; an unsteady far field fails it even where the near-field fit is good (docs/waves.md)
     health.update(_energy_balance(initial, signal, wall_force, run, plan, packing, steps, time, x0))
@@ -231,22 +244,63 @@ def extract_run(params: Path, run_json: Path, deck: Path, initial: Path, signal:
              changed_backbone)
 
 
-def _with_absorber_reflection(fit, run: dict, plan: dict, packing, eta: np.ndarray, z: np.ndarray | None = None):
+def _linear_departure(fit, run: dict, plan: dict, packing, x0: np.ndarray, walls: np.ndarray, rattler: np.ndarray,
+                      changed: np.ndarray) -> tuple[float, float]:
+    """(:func:`analysis.health.linear_departure` of the run's field from the time-discrete linear steady
+    state of its packing in its fit window (without one, the channel the window could have used: from
+    the driven wall's skip to the absorber, the right wall or the reflection), :func:`analysis.health.changed_force_share` of the grains
+    in ``changed``).  The linear model is the one the deck integrates: the run's network, κ̂' and γ̂'
+    (``kappa_deck``, ``gamma_deck``: the corrected dashpot), Δt̂, absorber and drive (lock-in iA)."""
+    system = LinearSystem.from_packing(packing, network=run.get("network", "contacts"),
+                                       kappa=float(plan.get("kappa_deck", 1.0)))
+    share = changed_force_share(system.network.pairs, system.network.force, changed)
+    f = fit.fit
+    # no fitted window (e.g. unsteady from the first slab): the channel the window could have used
+    x_min, x_max = ((f.fit_x_min, f.fit_x_max) if f.status == "ok" else
+                    (plan["packing_x_left"] + WALL_SKIP * plan["packing_d_max"],
+                     min(v for k, v in fit.window_limits.items() if k != "steady")))
+    eta = absorber_damping(spec_from_dict(WavesRun, run), x0, walls)
+    response = driven_response(system, run["omega_hat"], float(plan.get("gamma_deck", run["gamma_hat"])),
+                               dt_hat=float(plan["dt_hat"]), eta=eta)
+    z = np.asarray(fit.grains["amplitude_real"]) + 1j * np.asarray(fit.grains["amplitude_imag"])
+    departure = linear_departure(z, 1j * run["amplitude"] * response.x_amplitude, x0, (walls == 0) & ~rattler,
+                                 x_min, x_max, float(run["slab_width"]))
+    return departure, share
+
+
+def _with_absorber_reflection(fit, run: dict, plan: dict, packing, eta: np.ndarray, z: np.ndarray | None = None,
+                              system: LinearSystem | None = None, reference_of=None):
     """A continuous run's fit with its layer's reflection (:func:`analysis.absorber.absorber_reflection`,
-    the same two exact solves for both engines; ``z`` the run's own solve when it has one) and the
-    flag above 1 %; unchanged without a layer.  The wave's q is the run's fitted k̂ + iα̂ when its
-    fit succeeded, else the design's plane-wave estimate."""
+    the same two exact solves for both engines; ``z`` the run's own solve when it has one, ``system``
+    its channel's linear system and ``reference_of(network)`` the reference channel's, when the caller
+    keeps them for several runs) and the flag above
+    1 %; unchanged without a layer.  The wave's q is the run's fitted k̂ + iα̂ when its fit succeeded,
+    else the design's plane-wave estimate.  Where the fitted wave reaches the layer so weak that even
+    total reflection would return less than ``MAX_ECHO_AT_WINDOW`` of it to the window's end
+    (:func:`analysis.absorber.echo_at_window`), the reference solve is skipped: the measured
+    reflection is NaN and its status gives that bound."""
     if not float(run["absorber_length"]) > 0:
         return fit
     f = fit.fit
+    x_entrance = plan["packing_x_right"] - float(run["absorber_length"])
+    layer = float(plan["absorber_design_reflection"])
+    echo = echo_at_window(f.alpha_hat, x_entrance, f.fit_x_max) if f.status == "ok" else 1.0
+    if echo < MAX_ECHO_AT_WINDOW:
+        estimate = ReflectionEstimate(math.nan, f"not measured: a total reflection would return {echo:.1e} of the "
+                                      "forward wave to the window's end", math.nan, math.nan, 0,
+                                      layer_reflection=layer)
+        log.info("run %s: absorber reflection not measured (echo bound %.1e at the window's end), %.3g the "
+                 "layer's own", run["run_id"], echo, layer)
+        return with_reflection(fit, estimate)
     q = (complex(f.k_hat, max(f.alpha_hat, 0.0)) if f.status == "ok" and f.k_hat > 0 else
          complex(plan["absorber_design_q_estimate_real"], plan["absorber_design_q_estimate_imag"]))
-    estimate = absorber_reflection(packing, run["omega_hat"], run["gamma_hat"], eta,
-                                   x_entrance=plan["packing_x_right"] - float(run["absorber_length"]), q=q,
+    reference = reference_of(run.get("network", "contacts")) if reference_of is not None else None
+    estimate = absorber_reflection(packing, run["omega_hat"], run["gamma_hat"], eta, x_entrance=x_entrance, q=q,
                                    c_hat=plan["packing_c_longitudinal"], mean_mass=plan["packing_mean_mass"],
                                    x_min=plan["packing_x_left"] + WALL_SKIP * plan["packing_d_max"],
-                                   slab_width=float(run["slab_width"]), z=z, network=run.get("network", "contacts"))
-    estimate = replace(estimate, layer_reflection=float(plan["absorber_design_reflection"]))
+                                   slab_width=float(run["slab_width"]), z=z, network=run.get("network", "contacts"),
+                                   system=system, reference=reference)
+    estimate = replace(estimate, layer_reflection=layer)
     log.info("run %s: absorber reflection %.3g measured (%s), %.3g the layer's own; reference layer %.2g",
              run["run_id"], estimate.reflection, estimate.status, estimate.layer_reflection,
              estimate.reference_reflection)
@@ -314,6 +368,13 @@ class _LinearPacking:
             self._systems[network] = LinearSystem.from_packing(self.packing, network=network)
         return self._systems[network]
 
+    def reference_system(self, network: str) -> LinearSystem:
+        """The absorber reflection's reference channel (``REFERENCE_COPIES`` copies) on ``network``."""
+        key = f"reference {network}"
+        if key not in self._systems:
+            self._systems[key] = LinearSystem.from_packing(self.packing, network=network, copies=REFERENCE_COPIES)
+        return self._systems[key]
+
     def info(self, packing_id: str, network: str) -> dict:
         """:func:`_packing_info` of the packing ``packing_id`` on ``network``."""
         if (packing_id, network) not in self._info:
@@ -342,7 +403,8 @@ class _LinearPacking:
                         absorber_length=run.absorber_length, snr=snr, average=run.slab_average)
         plan = {"dt_hat": float("nan"), "integrator_error": 0.0, "duration": float("nan"),
                 **{f"packing_{k}": v for k, v in asdict(bounds).items()}, **absorber_record(design)}
-        fit = _with_absorber_reflection(fit, run.as_dict(), plan, packing, eta, z=response.x_amplitude)
+        fit = _with_absorber_reflection(fit, run.as_dict(), plan, packing, eta, z=response.x_amplitude,
+                                        system=system, reference_of=self.reference_system)
         energy_ok = abs(balance.relative_residual) < LINEAR_ENERGY_TOLERANCE
         health = {"finite_ok": finite_ok, "contacts_changed": 0, "contacts_changed_backbone": 0,
                   "contacts_closed_backbone": 0, "contacts_closed": 0, "contacts_ok": True,  # the linear model's contact network is fixed by construction
