@@ -113,13 +113,15 @@ def _solve_cpu(packing_h5: Path, runs) -> float:
 
     from analysis.linear_response import LinearSystem, driven_response
     from analysis.results import load_packing
-    from grainsound.waves.plan import absorber_damping
+    from grainsound.waves.plan import absorber_damping, packing_bounds, resolve_run
 
     packing = load_packing(packing_h5)
+    bounds = packing_bounds(packing)
     walls, x0 = np.asarray(packing.grains["walls"]), np.asarray(packing.grains["positions"], float)[:, 0]
     systems: dict[str, LinearSystem] = {}
     total = 0.0
     for run in runs:
+        run = resolve_run(run, bounds)  # auto absorber and amplitude on the packing, as the solve job does
         system = systems.setdefault(run.network, LinearSystem.from_packing(packing, network=run.network))
         eta = absorber_damping(run, x0, walls)
         start = time.process_time()
