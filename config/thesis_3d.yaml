@@ -1,9 +1,10 @@
-# The 3D campaign sized for a workstation (docs/waves.md, "3D campaign"): 3200 spheres in a
-# W = 4 channel (about 200 d long, 4.9 d square cross-section; packing.DIMENSION_DEFAULTS),
-# three pressures x two seeds, 8 frequencies x 3 dashpots, engine: linear (LAMMPS cross-check
-# points: scripts/studies/waves_lammps_subset.py).  Packings build in minutes on one core.
-#   snakemake --cores 1 --configfile config/thesis_3d.yaml
-#   scripts/studies/waves_campaign_report.py results/thesis_3d
+# The 3D ensemble sized for a workstation (docs/waves.md, "3D campaign"): 3200 spheres in a W = 4
+# channel (about 200 d long, 4.9 d square cross-section; packing.DIMENSION_DEFAULTS), three pressures x
+# ten seeds, 8 frequencies x 3 dashpots, coherent slabs: the ensemble-coherent wave of waves_coherent.csv
+# (analysis.coherent) with jackknife errors over the seeds; engine: linear (LAMMPS cross-check points:
+# scripts/studies/waves_lammps_subset.py).  Packings build in one to three minutes each on one core.
+#   snakemake --cores 2 --configfile config/thesis_3d.yaml
+#   .venv/bin/python scripts/studies/coherent_campaign.py results/thesis_3d
 name: thesis_3d
 system: waves
 engine: linear
@@ -22,8 +23,11 @@ timestep:
 waves:
   absorber_length: auto   # two wavelengths at each run's ω̂, strength and slabs designed (docs/waves.md, 'The absorber')
   slab_width: 1.0
+  slab_average: coherent  # the cross-section mean per slab (docs/waves.md)
+resources:
+  mpi_ranks: 1            # two packings at once on two cores
 sweep:
   pressure: [0.1, 0.01, 0.001]
-  seed: [1, 2]
+  seed: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]
   omega_hat: [0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.4, 2.0]
   gamma_hat: [0.1, 0.3, 1.0]
