@@ -98,7 +98,12 @@ PRODUCERS = {p.name: p for p in [
     _study("waves_envelope", cost="about 21 min wall on 2 shared cores (docs/waves.md)"),
     _study("fig52_modulation", cost="about 20 s wall, no LAMMPS beyond one 2000-disc packing (docs/waves.md)",
            cheap=True),
-    _sweep("config/thesis_3d.yaml", "about 39 min wall, 0.65 core-hours (docs/waves.md)"),
+    _sweep("config/thesis_3d.yaml", "about 15 min wall on 2 cores: 30 packings of 3200 spheres + 720 solves "
+           "(docs/waves.md, '3D campaign')"),
+    Producer("coherent_campaign_thesis_3d", ("python", "scripts/studies/coherent_campaign.py", "results/thesis_3d"),
+             "under a minute: reads the 720 run files (docs/waves.md, '3D campaign')", needs=("thesis_3d",)),
+    _study("channel_width", cost="24 min wall: 30 packings of 3000–12,000 discs + 360 solves (docs/waves.md, "
+           "'Channel width')"),
     _sweep("config/thesis_2d.yaml", "90 packings of 10,000 discs + 2430 linear solves (docs/waves.md, "
            "'The thesis-scale ensemble')"),
     Producer("coherent_campaign_thesis_2d", ("python", "scripts/studies/coherent_campaign.py", "results/thesis_2d"),
@@ -163,6 +168,11 @@ FIGURES = {
         "coherent_campaign_thesis_2d", "results/coherent_campaign/thesis_2d/coherent_fraction.png"),
     "thesis_2d_coherent_must_show.md": (
         "coherent_campaign_thesis_2d", "results/coherent_campaign/thesis_2d/must_show.md"),
+    "thesis_3d_coherent_attenuation.png": (
+        "coherent_campaign_thesis_3d", "results/coherent_campaign/thesis_3d/coherent_attenuation.png"),
+    "thesis_3d_coherent_must_show.md": (
+        "coherent_campaign_thesis_3d", "results/coherent_campaign/thesis_3d/must_show.md"),
+    "channel_width.png": ("channel_width", "results/channel_width/channel_width.png"),
 }
 
 
