@@ -105,12 +105,19 @@ def main() -> None:
         # the time-discrete solve fitted over the LAMMPS run's own window (the engines' like-for-like test)
         g = result.grains()
         z_disc = disc_field.grains["amplitude_real"] + 1j * disc_field.grains["amplitude_imag"]
+        if not (np.isfinite(f["fit_x_min"]) and np.isfinite(f["fit_x_max"])):
+            # no steady window (e.g. the start-up transient still in the first slabs): nothing to compare
+            print(f"P̂={run.pressure:g} ω̂={run.omega_hat:g} γ̂={run.gamma_hat:g}: LAMMPS run has no fit window "
+                  f"({f['reliability']}); health: {result.health['reason']} (departure from the linear field "
+                  f"{result.health.get('linear_departure', float('nan')):.2g})", flush=True)
+            continue
         same = fit_slabs(g["x0"], z_disc, (g["walls"] == 0) & ~g["rattler"].astype(bool), run.slab_width,
                          f["fit_x_min"], f["fit_x_max"], omega_hat=run.omega_hat, average=run.slab_average)
         row = {"pressure": run.pressure, "seed": run.seed, "omega_hat": run.omega_hat, "gamma_hat": run.gamma_hat,
                "dt_hat": result.plan["dt_hat"], "n_steps": result.run["n_steps"], "wall_seconds": wall,
                "reliable": f["reliable"] and result.health["valid"], "contacts_changed_backbone":
-               result.health["contacts_changed_backbone"], "fit_x_max": f["fit_x_max"],
+               result.health["contacts_changed_backbone"],
+               "linear_departure": result.health.get("linear_departure", float("nan")), "fit_x_max": f["fit_x_max"],
                "k_lammps": f["k_hat"], "k_lammps_err": f["k_hat_err"], "alpha_lammps": f["alpha_hat"],
                "alpha_lammps_err": f["alpha_hat_err"], "k_linear": lin.k_hat, "alpha_linear": lin.alpha_hat,
                "k_discrete": disc.k_hat, "alpha_discrete": disc.alpha_hat, "linear_fit_x_max": lin.fit_x_max,
