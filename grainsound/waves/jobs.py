@@ -246,11 +246,12 @@ def extract_run(params: Path, run_json: Path, deck: Path, initial: Path, signal:
 
 def _linear_departure(fit, run: dict, plan: dict, packing, x0: np.ndarray, walls: np.ndarray, rattler: np.ndarray,
                       changed: np.ndarray) -> tuple[float, float]:
-    """(:func:`analysis.health.linear_departure` of the run's field from the time-discrete linear steady
-    state of its packing in its fit window (without one, the channel the window could have used: from
-    the driven wall's skip to the absorber, the right wall or the reflection), :func:`analysis.health.changed_force_share` of the grains
-    in ``changed``).  The linear model is the one the deck integrates: the run's network, κ̂' and γ̂'
-    (``kappa_deck``, ``gamma_deck``: the corrected dashpot), Δt̂, absorber and drive (lock-in iA)."""
+    """``(departure, share)``: :func:`analysis.health.linear_departure` of the run's field from the
+    time-discrete linear steady state of its packing over its fit window (without one, over the
+    channel the window could have used: from the driven wall's skip to the absorber, the right wall or
+    the reflection), and :func:`analysis.health.changed_force_share` of the grains in ``changed``.
+    The linear model is the one the deck integrates: the run's network, κ̂' and γ̂' (``kappa_deck``,
+    ``gamma_deck``: the corrected dashpot), Δt̂, absorber and drive (lock-in amplitude iA)."""
     system = LinearSystem.from_packing(packing, network=run.get("network", "contacts"),
                                        kappa=float(plan.get("kappa_deck", 1.0)))
     share = changed_force_share(system.network.pairs, system.network.force, changed)
@@ -271,11 +272,11 @@ def _linear_departure(fit, run: dict, plan: dict, packing, x0: np.ndarray, walls
 def _with_absorber_reflection(fit, run: dict, plan: dict, packing, eta: np.ndarray, z: np.ndarray | None = None,
                               system: LinearSystem | None = None, reference_of=None):
     """A continuous run's fit with its layer's reflection (:func:`analysis.absorber.absorber_reflection`,
-    the same two exact solves for both engines; ``z`` the run's own solve when it has one, ``system``
-    its channel's linear system and ``reference_of(network)`` the reference channel's, when the caller
-    keeps them for several runs) and the flag above
-    1 %; unchanged without a layer.  The wave's q is the run's fitted k̂ + iα̂ when its fit succeeded,
-    else the design's plane-wave estimate.  Where the fitted wave reaches the layer so weak that even
+    the same two exact solves for both engines) and the flag above 1 %; unchanged without a layer.
+    ``z`` is the run's own solve when it has one; ``system`` its channel's linear system and
+    ``reference_of(network)`` the reference channel's, when the caller keeps them for several runs.
+    The wave's q is the run's fitted k̂ + iα̂ when its fit succeeded, else the design's plane-wave
+    estimate.  Where the fitted wave reaches the layer so weak that even
     total reflection would return less than ``MAX_ECHO_AT_WINDOW`` of it to the window's end
     (:func:`analysis.absorber.echo_at_window`), the reference solve is skipped: the measured
     reflection is NaN and its status gives that bound."""
