@@ -53,6 +53,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 from scipy.optimize import minimize_scalar
@@ -177,6 +178,7 @@ def _band_reflection(q0: complex, omega_hat: float, rates: np.ndarray, width: fl
     return float(np.abs(staircase_reflection(q0 / factors, omega_hat, rates, width)).max())
 
 
+@lru_cache(maxsize=4096)  # pure; every run of a packing designs its layer twice (plan and solve)
 def design_absorber(omega_hat: float, gamma_hat: float, c_hat: float, mean_mass: float, max_length: float,
                     length: float | None = None, strength: float | None = None,
                     slabs: int | None = None) -> AbsorberDesign:

@@ -303,6 +303,28 @@ def fit_waves(time: np.ndarray, displacement: np.ndarray, x0: np.ndarray, bulk: 
                      average=average)
 
 
+def _first_bad_slab(x0: np.ndarray, use: np.ndarray, unsteady: np.ndarray, snr: np.ndarray, x_min: float,
+                    x_hi: float, slab_width: float) -> int:
+    """Index of the first slab [x_min + b w, x_min + (b+1) w) below ``x_hi`` whose grains' median
+    unsteadiness is not below ``MAX_UNSTEADINESS`` or median SNR not above ``MIN_SNR`` (a NaN in the
+    slab counts as bad: ``np.median`` would return NaN); slabs without grains pass; the slab count
+    when none fails.  One sort for all slabs (:func:`_slab_medians`)."""
+    n_bins = max(int(math.floor((x_hi - x_min) / slab_width)), 0)
+    index = np.floor((x0 - x_min) / slab_width).astype(int)
+    inside = use & (index >= 0) & (index < n_bins)
+    slab = index[inside]
+    if not len(slab):
+        return n_bins
+    present, counts = np.unique(slab, return_counts=True)
+    starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
+    u, r = unsteady[inside], snr[inside]
+    good = (_slab_medians(u, slab, starts, counts) < MAX_UNSTEADINESS) & (_slab_medians(r, slab, starts, counts) > MIN_SNR)
+    not_finite = np.bincount(slab, weights=(np.isnan(u) | np.isnan(r)).astype(float), minlength=n_bins)
+    good &= not_finite[present] == 0
+    bad = present[~good]
+    return int(bad[0]) if len(bad) else n_bins
+
+
 def fit_field(z: np.ndarray, x0: np.ndarray, bulk: np.ndarray, rattler: np.ndarray, omega_hat: float, *,
               x_left: float, x_right: float, d_max: float, slab_width: float = 1.0, wall_skip: float = 2.0,
               absorber_length: float = 0.0, reflection_free_length: float = math.inf,
@@ -328,20 +350,8 @@ def fit_field(z: np.ndarray, x0: np.ndarray, bulk: np.ndarray, rattler: np.ndarr
               "reflection": x_left + reflection_free_length}
     x_hi = min(limits.values())
     # steadiness and the noise floor, slab by slab from the driven side: the window ends before the first bad slab
-    n_bins = max(int(math.floor((x_hi - x_min) / slab_width)), 0)
-    index = np.floor((x0 - x_min) / slab_width).astype(int)
-    x_steady = x_min
-    for b in range(n_bins):
-        members = base & (index == b)
-        if not members.any():
-            x_steady = x_min + (b + 1) * slab_width
-            continue
-        if np.median(unsteady[members]) < MAX_UNSTEADINESS and np.median(snr[members]) > MIN_SNR:
-            x_steady = x_min + (b + 1) * slab_width
-        else:
-            break
-    limits["steady"] = x_steady
-    x_max = min(x_hi, x_steady)
+    limits["steady"] = x_min + _first_bad_slab(x0, base, unsteady, snr, x_min, x_hi, slab_width) * slab_width
+    x_max = min(x_hi, limits["steady"])
     grains = {"amplitude_real": z.real, "amplitude_imag": z.imag, "unsteadiness": unsteady, "snr": snr,
               "x0": x0, "used": base & (x0 >= x_min) & (x0 < x_max)}
     fit = fit_slabs(x0, z, base, slab_width, x_min, x_max, omega_hat=omega_hat, average=average)

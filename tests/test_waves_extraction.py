@@ -41,3 +41,43 @@ def test_fit_field_passes_the_average_to_the_slabs():
     for f in (med, coh):
         assert f.reliable
         assert f.fit.k_hat == pytest.approx(0.4, rel=0.02) and f.fit.alpha_hat == pytest.approx(0.05, rel=0.02)
+
+
+def _steady_end_by_loop(x0, use, unsteady, snr, x_min, x_hi, width):
+    """The window's steady end as the slab-by-slab loop takes it: the first slab whose median
+    unsteadiness or SNR fails ends it; empty slabs pass."""
+    from analysis.waves import MAX_UNSTEADINESS, MIN_SNR
+
+    n_bins = max(int(np.floor((x_hi - x_min) / width)), 0)
+    index = np.floor((x0 - x_min) / width).astype(int)
+    end = x_min
+    for b in range(n_bins):
+        members = use & (index == b)
+        if members.any() and not (np.median(unsteady[members]) < MAX_UNSTEADINESS
+                                  and np.median(snr[members]) > MIN_SNR):
+            break
+        end = x_min + (b + 1) * width
+    return end
+
+
+def test_the_steady_window_end_is_the_slab_loops_to_the_bit():
+    """The one-sort steadiness test (``analysis.waves._first_bad_slab``) against the slab-by-slab loop
+    with ``np.median`` on 300 random channels: unsteadiness and SNR drawn around their limits, some
+    grains NaN, infinite SNR (a steady-state solve), empty slabs, odd and even slab counts."""
+    from analysis.waves import MAX_UNSTEADINESS, MIN_SNR, _first_bad_slab
+
+    rng = np.random.default_rng(5)
+    for case in range(300):
+        n = int(rng.integers(1, 400))
+        x0 = rng.uniform(0.0, 60.0, n)
+        use = rng.random(n) > 0.1
+        unsteady = MAX_UNSTEADINESS * rng.lognormal(-1.0, 1.0, n)
+        snr = MIN_SNR * rng.lognormal(1.0, 1.0, n)
+        if case % 3 == 0:
+            snr[rng.random(n) < 0.5] = np.inf
+        if case % 5 == 0:
+            unsteady[rng.integers(0, n)] = np.nan
+        x_min, x_hi, width = 2.0, float(rng.uniform(10.0, 62.0)), float(rng.choice([0.5, 1.0, 2.0]))
+        expected = _steady_end_by_loop(x0, use, unsteady, snr, x_min, x_hi, width)
+        got = x_min + _first_bad_slab(x0, use, unsteady, snr, x_min, x_hi, width) * width
+        assert got == expected, case
