@@ -197,7 +197,11 @@ def extract_run(params: Path, run_json: Path, deck: Path, initial: Path, signal:
               "contacts_closed": int(closed.sum()),
               "contacts_ok": (closed_backbone == 0) if bonded else changed_backbone == 0}
     # whether such a change matters is measured: the field against the linear model's in the fit window
-    departure, share = (_linear_departure(fit, run, plan, packing, x0, walls, rattler, changed & ~rattler)
+    # the linear model the deck integrates (its network, κ̂' of the corrected dashpot): for the
+    # departure below and the energy balance
+    deck_system = LinearSystem.from_packing(packing, network=run.get("network", "contacts"),
+                                            kappa=float(plan.get("kappa_deck", 1.0)))
+    departure, share = (_linear_departure(fit, run, plan, deck_system, x0, walls, rattler, changed & ~rattler)
                         if run["mode"] != "pulse" else (math.nan, math.nan))
     health["linear_departure"], health["changed_force_share"] = departure, share
     linear_ok = bool(departure <= MAX_LINEAR_DEPARTURE)  # NaN (no window): the contact rule alone
@@ -212,7 +216,7 @@ def extract_run(params: Path, run_json: Path, deck: Path, initial: Path, signal:
                  "the linear one (allowed %g): valid", run["run_id"], changes, share, departure, MAX_LINEAR_DEPARTURE)
     # its own flag (energy_ok), not part of valid: the lock-in balance holds for a window steady to
     # first order; an unsteady far field fails it even where the near-field fit is good (docs/waves.md)
-    health.update(_energy_balance(initial, signal, wall_force, run, plan, packing, steps, time, x0))
+    health.update(_energy_balance(initial, signal, wall_force, run, plan, packing, deck_system, steps, time, x0))
     if not health["energy_ok"]:
         # bonds: the budget counts the bonds' springs and dashpots only.  A pair no bond joins that touches
         # (a rattler hitting its cage, rattlers included here) acts through pair granular, outside it, and
@@ -244,16 +248,14 @@ def extract_run(params: Path, run_json: Path, deck: Path, initial: Path, signal:
              changed_backbone)
 
 
-def _linear_departure(fit, run: dict, plan: dict, packing, x0: np.ndarray, walls: np.ndarray, rattler: np.ndarray,
-                      changed: np.ndarray) -> tuple[float, float]:
+def _linear_departure(fit, run: dict, plan: dict, system: LinearSystem, x0: np.ndarray, walls: np.ndarray,
+                      rattler: np.ndarray, changed: np.ndarray) -> tuple[float, float]:
     """``(departure, share)``: :func:`analysis.health.linear_departure` of the run's field from the
     time-discrete linear steady state of its packing over its fit window (without one, over the
     channel the window could have used: from the driven wall's skip to the absorber, the right wall or
     the reflection), and :func:`analysis.health.changed_force_share` of the grains in ``changed``.
-    The linear model is the one the deck integrates: the run's network, κ̂' and γ̂' (``kappa_deck``,
-    ``gamma_deck``: the corrected dashpot), Δt̂, absorber and drive (lock-in amplitude iA)."""
-    system = LinearSystem.from_packing(packing, network=run.get("network", "contacts"),
-                                       kappa=float(plan.get("kappa_deck", 1.0)))
+    The linear model is the one the deck integrates: ``system`` (the run's network with κ̂'), γ̂'
+    (``gamma_deck``: the corrected dashpot), Δt̂, absorber and drive (lock-in amplitude iA)."""
     share = changed_force_share(system.network.pairs, system.network.force, changed)
     f = fit.fit
     # no fitted window (e.g. unsteady from the first slab): the channel the window could have used
@@ -308,10 +310,11 @@ def _with_absorber_reflection(fit, run: dict, plan: dict, packing, eta: np.ndarr
     return with_reflection(fit, estimate)
 
 
-def _energy_balance(initial: Path, signal: Path, wall_force: Path, run: dict, plan: dict, packing, steps, time,
-                    x0) -> dict:
+def _energy_balance(initial: Path, signal: Path, wall_force: Path, run: dict, plan: dict, packing,
+                    system: LinearSystem, steps, time, x0) -> dict:
     """The run's power budget over the recorded window (:func:`analysis.health.waves_energy_balance`)
-    from the ``signal`` dump (all components), the ``initial`` dump and the ``wall_force`` table."""
+    from the ``signal`` dump (all components), the ``initial`` dump and the ``wall_force`` table;
+    ``system`` is the run's network with the deck's κ̂' (its stiffness)."""
     dim = packing.dimension
     axes = "xyz"[:dim]
     _, _, xyz0 = read_dump_positions(initial, axes=axes)
@@ -325,8 +328,8 @@ def _energy_balance(initial: Path, signal: Path, wall_force: Path, run: dict, pl
     # the balance is an identity of the simulated system: the coefficients the deck integrated
     # (κ̂', γ̂' when the dashpot is corrected, grainsound.common.timestep), not the physical ones
     kappa_deck = float(plan.get("kappa_deck", 1.0))
-    touching = LinearSystem.from_packing(packing, network="bonds", kappa=kappa_deck)  # every pair with δ > 0
-    system = touching if network == "bonds" else LinearSystem.from_packing(packing, kappa=kappa_deck)
+    touching = (system if network == "bonds" else
+                LinearSystem.from_packing(packing, network="bonds", kappa=kappa_deck))  # every pair with δ > 0
     eta = absorber_damping(spec_from_dict(WavesRun, run), x0, walls)
     force_steps, wall_forces = read_wall_force(wall_force)
     return waves_energy_balance(time, disp, force_steps, wall_forces, steps, omega_hat=run["omega_hat"],
