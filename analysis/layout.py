@@ -55,6 +55,8 @@ PACKING_H5 = "packing.h5"
 PACKING_DATA = "packing.data"
 #: The packing with a bond at every contact (waves ``network: bonds``; written per run, in scratch).
 BONDED_DATA = "bonded.data"
+#: A waves run's start on the linear steady state (``start: linear``; written per run, in scratch).
+START_DUMP = "start.dump"
 #: The packing protocol's files in its scratch folder: the seeded start, the compressed packing,
 #: and what a compression that did not converge leaves behind.
 INITIAL_DATA = "initial.data"
@@ -91,7 +93,7 @@ DECK_WRITES = {
 #: The files each template reads from its working folder (``read_data``): the job copies them in.
 DECK_READS = {
     "chain.lmp": (),
-    "waves.lmp": (PACKING_DATA, BONDED_DATA),
+    "waves.lmp": (PACKING_DATA, BONDED_DATA, START_DUMP),
     "packing.lmp": (INITIAL_DATA,),
     "packing_check.lmp": (),
     "plane_wave.lmp": (BACKBONE_DATA,),

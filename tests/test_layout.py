@@ -38,8 +38,8 @@ def files_written(text: str) -> set[str]:
 
 
 def files_read(text: str) -> set[str]:
-    """What a deck reads from its folder (``read_data``, also inside ``if ... then "..."``)."""
-    return set(re.findall(r"\bread_data\s+([^\s\"']+)", _commands(text)))
+    """What a deck reads from its folder (``read_data``, ``read_dump``, also inside ``if ... then "..."``)."""
+    return set(re.findall(r"\bread_(?:data|dump)\s+([^\s\"']+)", _commands(text)))
 
 
 def test_every_template_is_in_the_layout():

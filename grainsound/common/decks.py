@@ -26,6 +26,7 @@ WORD_VALUES = {
     "geometry": frozenset({"channel", "periodic"}),  # packing.lmp: the initial box, long in x or square
     "network": frozenset({"contacts", "bonds"}),  # waves.lmp: pair granular contacts, or the fixed bonded network
     "contact_model": frozenset({"granular", "gran/hooke"}),  # chain.lmp: the same law for equal masses
+    "start": frozenset({"rest", "linear"}),  # waves.lmp: from rest, or on the linear steady state (start.dump)
 }
 
 _INDEX_LINE = re.compile(r"^(variable\s+)([A-Za-z_][A-Za-z0-9_]*)(\s+index\s+)(\S+)(.*)$")

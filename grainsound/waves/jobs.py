@@ -42,7 +42,7 @@ from grainsound.waves.plan import (WALL_SKIP, absorber_damping, absorber_design,
                                    check_against_packing, deck_variables, packing_bounds, plan_waves_run,
                                    resolve_run)
 
-__all__ = ["DECK_WRITES", "render_run", "execute_run", "extract_run", "solve_linear_run", "solve_linear_batch", "make_figures",
+__all__ = ["DECK_WRITES", "render_run", "execute_run", "extract_run", "linear_start_state", "write_linear_start", "solve_linear_run", "solve_linear_batch", "make_figures",
            "run_point", "LINEAR_ROUNDOFF", "LINEAR_ENERGY_TOLERANCE"]
 
 log = logging.getLogger("grainsound")
@@ -112,10 +112,62 @@ def execute_run(deck: Path, params: Path, packing_data: Path, outputs: dict[str,
             n_bonds = write_bonded_data(Path(packing_h5), Path(packing_data), bonded)
             log.info("run %s: %d bonds (the fixed network)", payload["run"]["run_id"], n_bonds)
             inputs = {layout.BONDED_DATA: bonded}
+        if payload["run"].get("start", "rest") == "linear":
+            if packing_h5 is None:
+                raise ValueError("start: linear needs the packing's packing.h5 (its linear steady state)")
+            start = Path(scratch) / layout.START_DUMP
+            write_linear_start(payload, Path(packing_h5), start)
+            inputs[layout.START_DUMP] = start
         info = run_and_record(Path(deck), outputs, Path(run_json), Path(lammps_log), mpi_ranks=mpi_ranks,
                               inputs=inputs)
     log.info("run %s: %.1f s wall on %d rank(s), %.3g atom-steps/s", payload["run"]["run_id"],
              info.wall_seconds, mpi_ranks, info.atom_steps_per_second)
+
+
+def linear_start_state(payload: dict, packing) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(positions, velocities, û)`` of a run at step 0 on the time-discrete linear steady state.
+
+    The steady state is that of the model the deck integrates (``payload``: the rendered params,
+    :func:`render_run`): the run's network with κ̂' and γ̂' of the corrected dashpot, its Δt̂, its
+    absorber and the wall drive A sin ω̂t̂ (lock-in amplitude iA; :func:`analysis.linear_response.driven_response`).
+    With u_n = Re(û e^{−iω̂nΔt̂}) the positions are x⁰ = x_rest + Re û and the velocities the half
+    step before, v^(−1/2) = (u_0 − u_{−1})/Δt̂ = Re[û (1 − e^{iω̂Δt̂})]/Δt̂: what the dashpot sees when
+    step 0's forces are computed (``lammps_inputs/waves.lmp``, ``start = linear``).  The walls get
+    their prescribed motion (the driven wall's backward-difference velocity A sin(ω̂Δt̂)/Δt̂).
+
+    Returns
+    -------
+    positions, velocities : (N, D) arrays
+        x⁰ (d_small) and v^(−1/2) (d_small per time unit), in grain order (LAMMPS id − 1).
+    amplitude : (N, D) complex array
+        û of every grain (d_small).
+    """
+    run, plan = payload["run"], payload["plan"]
+    g = packing.grains
+    x_rest = np.asarray(g["positions"], float)
+    walls = np.asarray(g["walls"])
+    system = LinearSystem.from_packing(packing, network=run.get("network", "contacts"),
+                                       kappa=float(plan.get("kappa_deck", 1.0)))
+    dt = float(plan["dt_hat"])
+    response = driven_response(system, float(run["omega_hat"]), float(plan.get("gamma_deck", run["gamma_hat"])),
+                               dt_hat=dt, eta=absorber_damping(spec_from_dict(WavesRun, run), x_rest[:, 0], walls))
+    amplitude = 1j * float(run["amplitude"]) * response.displacement
+    back = amplitude * (1.0 - np.exp(1j * float(run["omega_hat"]) * dt))
+    return x_rest + amplitude.real, back.real / dt, amplitude
+
+
+def write_linear_start(payload: dict, packing_h5: Path, path: Path) -> None:
+    """Write :func:`linear_start_state` as the LAMMPS dump ``path`` that ``waves.lmp`` reads
+    (``read_dump … box no replace yes``; ids 1…N in grain order, ``%.17g``)."""
+    positions, velocities, _ = linear_start_state(payload, load_packing(packing_h5))
+    n, dim = positions.shape
+    pad = np.zeros((n, 3 - dim))
+    columns = np.column_stack([np.arange(1, n + 1), positions, pad, velocities, pad])
+    header = ("ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS pp pp pp\n"
+              "0 1\n0 1\n0 1\nITEM: ATOMS id x y z vx vy vz\n").format(n=n)
+    with open(path, "w", encoding="utf-8") as handle:
+        handle.write(header)
+        np.savetxt(handle, columns, fmt=["%d"] + ["%.17g"] * 6)
 
 
 def _read_final(path: Path) -> np.ndarray:

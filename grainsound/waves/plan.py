@@ -58,6 +58,9 @@ ENGINES = ("lammps", "linear")
 #: Drive modes of waves.lmp: the ramped sine (lock-in extraction) or a Gaussian-enveloped carrier
 #: (one broadband record, :mod:`analysis.spectral`).
 MODES = ("continuous", "pulse")
+#: How a continuous LAMMPS run starts: from rest with the ramped drive, or on the packing's time-discrete
+#: linear steady state with the drive at full amplitude (``WavesRun.start``).
+STARTS = ("rest", "linear")
 #: Pulse width τ in carrier periods: 1 is broadband (σ_ω/ω̂ ≈ 0.27, about two decades of band on the
 #: chain); above 10 the band is narrower than a continuous sweep's spacing and a pulse saves nothing.
 PULSE_CYCLES_RANGE = (1.0, 10.0)
@@ -116,7 +119,7 @@ def _sweep_points(config: dict):
             absorber_strength=_number_or_auto(block["absorber_strength"], float),
             absorber_slabs=_number_or_auto(block["absorber_slabs"], int), slab_width=float(block["slab_width"]),
             slab_average=str(block["slab_average"]), record=str(block["record"]),
-            engine=config["engine"], network=str(block["network"]),
+            engine=config["engine"], network=str(block["network"]), start=str(drive.get("start", "rest")),
         )
 
 
@@ -142,6 +145,14 @@ def check_config(config: dict) -> None:
             if not lo <= float(drive[key]) <= hi:
                 raise ConfigError(f"drive.{key} = {drive[key]}: outside the range of a waves pulse. "
                                   f"Allowed: {lo} <= {key} <= {hi}")
+    start = drive.get("start", "rest")
+    if start not in STARTS:
+        raise ConfigError(f"drive.start = {start!r} is not available for system waves. Allowed: {', '.join(STARTS)}")
+    if start == "linear" and (drive["mode"] != "continuous" or config["engine"] != "lammps"):
+        raise ConfigError(f"drive.start = 'linear' with drive.mode = {drive['mode']!r} and engine = "
+                          f"{config['engine']!r}: the start on the linear steady state is for a continuous drive "
+                          "run by LAMMPS (the linear engine is that steady state). Allowed: drive.start = 'rest', "
+                          "or drive.mode = 'continuous' with engine = 'lammps'")
     if config["engine"] not in ENGINES:
         raise ConfigError(f"engine = {config['engine']!r} is not available for system waves. "
                           f"Allowed: {', '.join(ENGINES)}")
@@ -156,6 +167,12 @@ def check_config(config: dict) -> None:
             f"waves.absorber_strength = {block['absorber_strength']}: the steady state of a channel with a "
             "reflecting far wall is a standing wave, not the outgoing wave the fit measures. Allowed: "
             "waves.absorber_length auto (the default) or > 0 with engine linear")
+    if start == "linear" and not has_layer:
+        # the linear steady state of a closed channel holds the far wall's reflection everywhere
+        raise ConfigError(
+            f"drive.start = 'linear' with waves.absorber_length = {block['absorber_length']}: the steady state of a "
+            "channel with a reflecting far wall is a standing wave, and a run started on it would fit that. "
+            "Allowed: waves.absorber_length auto (the default) or > 0 with drive.start = 'linear'")
     if has_layer and strength != AUTO and not strength > 0:
         raise ConfigError(f"waves.absorber_strength = {strength}: must be > 0 (or auto) when waves.absorber_length "
                           f"= {length} (or set absorber_length: 0 to disable the absorber)")
@@ -620,6 +637,10 @@ def plan_waves_run(run: WavesRun, bounds: PackingBounds) -> WavesPlan:
     A pulse (``mode: pulse``) has t_settle = 2·t_max (the pulse has left the wall) instead of the
     ramp, settling and lock-in, and is recorded from step 0 (:mod:`analysis.spectral` needs the
     record from rest).
+
+    A run started on the linear steady state (``start: linear``) keeps the transit x_fit/c_low: a
+    departure from the linear model (a contact that changes near the wall) reaches the whole window
+    before the lock-in; only the ramp is dropped.
     """
     design = absorber_design(run, bounds)
     run = resolve_run(run, bounds)
@@ -631,7 +652,8 @@ def plan_waves_run(run: WavesRun, bounds: PackingBounds) -> WavesPlan:
         # the record starts at rest (step 0) and must hold the pulse's passage of the window
         settle = 2.0 * run.pulse_peak_factor * run.pulse_cycles * period
     else:
-        settle = (run.ramp_periods + SETTLE_PERIODS + run.lockin_periods) * period
+        # a start on the linear steady state has no ramp: the drive is at full amplitude from t̂ = 0
+        settle = (_ramp_periods(run) + SETTLE_PERIODS + run.lockin_periods) * period
     length = bounds.length
     skip = WALL_SKIP * bounds.d_max
     if run.mode == "pulse":
@@ -675,6 +697,11 @@ def plan_waves_run(run: WavesRun, bounds: PackingBounds) -> WavesPlan:
                      reflection_free_length=reflection_free, bounds=bounds, run=run, absorber=design)
 
 
+def _ramp_periods(run: WavesRun) -> int:
+    """The drive's ramp in periods: none for a start on the linear steady state."""
+    return 0 if run.start == "linear" else run.ramp_periods
+
+
 def deck_variables(run: WavesRun, plan: WavesPlan) -> dict:
     """The value of every ``index`` variable of ``lammps_inputs/waves.lmp`` for this run (its
     ``auto`` values as resolved in ``plan``, whose ``plan.run`` is this run resolved on the packing)."""
@@ -688,7 +715,8 @@ def deck_variables(run: WavesRun, plan: WavesPlan) -> dict:
         "omega": run.omega_hat,
         "amplitude": run.amplitude,
         "drive_mode": run.mode,
-        "ramp_periods": run.ramp_periods,
+        "ramp_periods": _ramp_periods(run),
+        "start": run.start,
         "pulse_cycles": run.pulse_cycles,
         "pulse_peak_factor": run.pulse_peak_factor,
         "absorber_length": run.absorber_length,

@@ -71,6 +71,11 @@ class WavesRun:
     dashpot_correction : bool
         Render the corrected κ̂', γ̂' (``grainsound.common.timestep``; exact at ω̂ up to the pre-stress
         residual of docs/timestep.md).
+    start : str
+        Continuous LAMMPS runs: ``rest`` (the packing at rest, the drive ramped up) or ``linear`` (every
+        grain started on the time-discrete linear steady state of its packing, the drive at full
+        amplitude from t̂ = 0: the run then measures the departure from the linear model, with no
+        start-up transient to wait out; docs/waves.md, 'Starting from the linear steady state').
     """
 
     name: str
@@ -97,16 +102,20 @@ class WavesRun:
     record: str = "lockin"
     network: str = "contacts"
     dashpot_correction: bool = True
+    start: str = "rest"
 
     @property
     def run_id(self) -> str:
         """Stable folder name, e.g. ``d2_p0.01_s1_w0.5_g1`` (``_bonds`` appended for the bonded network,
-        ``_pulse`` for a pulse, then ``_<engine>`` unless lammps)."""
+        ``_pulse`` for a pulse, ``_linstart`` for a start from the linear steady state, then ``_<engine>``
+        unless lammps)."""
         base = f"{self.packing_id}_w{self.omega_hat:.6g}_g{self.gamma_hat:.6g}"
         if self.network != "contacts":
             base = f"{base}_{self.network}"
         if self.mode != "continuous":
             base = f"{base}_{self.mode}"
+        if self.start != "rest":
+            base = f"{base}_linstart"
         return base if self.engine == "lammps" else f"{base}_{self.engine}"
 
     def as_dict(self) -> dict:
@@ -114,5 +123,7 @@ class WavesRun:
         if out["record"] == "lockin":
             # the default is left out, so that runs made before the key existed keep their params
             del out["record"]
+        if out["start"] == "rest":
+            del out["start"]
         out["run_id"] = self.run_id
         return out

@@ -64,10 +64,14 @@ def main() -> None:
                         help="omega:gamma (default 0.5:1 1:0.3; with --sweep every point of the config)")
     parser.add_argument("--sweep", type=Path, default=None,
                         help="a Snakemake sweep folder of --config whose LAMMPS runs are read instead of run")
+    parser.add_argument("--start", choices=("rest", "linear"), default=None,
+                        help="override the config's drive.start (rest: ramped from rest; linear: on the linear steady state)")
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "waves_lammps_subset" / "lammps_subset.csv")
     args = parser.parse_args()
     raw = yaml.safe_load(args.config.read_text())
     raw["engine"] = "lammps"
+    if args.start is not None:
+        raw.setdefault("drive", {})["start"] = args.start
     # the packings are read from the sweep that built them; whether all of them exist is not this
     # script's question (it compares what has run), so the config is validated without the reuse check
     packings_source = raw.pop("packings_from", None) or raw["name"]
@@ -117,7 +121,9 @@ def main() -> None:
                "dt_hat": result.plan["dt_hat"], "n_steps": result.run["n_steps"], "wall_seconds": wall,
                "reliable": f["reliable"] and result.health["valid"], "contacts_changed_backbone":
                result.health["contacts_changed_backbone"],
-               "linear_departure": result.health.get("linear_departure", float("nan")), "fit_x_max": f["fit_x_max"],
+               "linear_departure": result.health.get("linear_departure", float("nan")), "fit_x_min": f["fit_x_min"],
+               "fit_x_max": f["fit_x_max"],
+               "window_wavelengths": (f["fit_x_max"] - f["fit_x_min"]) * f["k_hat"] / (2 * np.pi),
                "k_lammps": f["k_hat"], "k_lammps_err": f["k_hat_err"], "alpha_lammps": f["alpha_hat"],
                "alpha_lammps_err": f["alpha_hat_err"], "k_linear": lin.k_hat, "alpha_linear": lin.alpha_hat,
                "k_discrete": disc.k_hat, "alpha_discrete": disc.alpha_hat, "linear_fit_x_max": lin.fit_x_max,
@@ -126,11 +132,15 @@ def main() -> None:
                "alpha_rel_diff_same_window": f["alpha_hat"] / same.alpha_hat - 1}
         rows.append(row)
         print(f"P̂={run.pressure:g} ω̂={run.omega_hat:g} γ̂={run.gamma_hat:g}: LAMMPS k̂={f['k_hat']:.5g}±{f['k_hat_err']:.2g} "
-              f"α̂={f['alpha_hat']:.5g}±{f['alpha_hat_err']:.2g} window to {f['fit_x_max']:.4g} (reliable "
+              f"α̂={f['alpha_hat']:.5g}±{f['alpha_hat_err']:.2g} window {f['fit_x_min']:.4g}–{f['fit_x_max']:.4g} "
+              f"({row['window_wavelengths']:.2f} wavelengths; reliable "
               f"{row['reliable']}); linear k̂={lin.k_hat:.5g} α̂={lin.alpha_hat:.5g} (to {lin.fit_x_max:.4g}); "
               f"time-discrete k̂={disc.k_hat:.5g} α̂={disc.alpha_hat:.5g}; same window: k̂ {row['k_rel_diff_same_window']:+.2e}, "
               f"α̂ {row['alpha_rel_diff_same_window']:+.2e}; {wall:.0f} s, {row['n_steps']} steps",
               flush=True)
+    if not rows:
+        print(f"no run had a fit window: nothing written to {args.out}")
+        return
     args.out.parent.mkdir(parents=True, exist_ok=True)
     with open(args.out, "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))

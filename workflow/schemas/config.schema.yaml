@@ -116,6 +116,15 @@ properties:
         minimum: 2
         maximum: 10
         default: 4
+      start:
+        type: string
+        enum: [rest, linear]
+        description: >
+          Waves, continuous, engine lammps: rest (the packing at rest, the drive ramped up over ramp_periods)
+          or linear (every grain started on its packing's time-discrete linear steady state, the drive at
+          full amplitude from t = 0, no ramp; needs an absorber). A run from the linear start measures the
+          departure from the linear model without a start-up transient (docs/waves.md).
+        default: rest
       samples_per_period:
         type: integer
         description: Recorded frames per drive period.

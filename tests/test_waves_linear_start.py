@@ -1,0 +1,178 @@
+"""LAMMPS waves runs started on the packing's time-discrete linear steady state (``drive.start: linear``,
+``lammps_inputs/waves.lmp``, :func:`grainsound.waves.jobs.linear_start_state`).
+
+The start is exact when the deck integrates a linear system: the bonded network (no pre-stress, no
+contact that opens) then stays on the linear trajectory u_n = Re(û e^{−iω̂nΔt̂}) frame by frame, up to
+its geometric nonlinearity, which is O(A/d).  A departure from the linear model (weak contacts that
+open) is still measured and still invalidates the run, and where a run from rest is steady both starts
+give the same fit."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.conftest import PACKING_TEMPLATES, TEMPLATES
+
+from analysis.health import MAX_LINEAR_DEPARTURE
+from analysis.results import load_packing, load_waves_run
+from analysis.signals import read_dump_positions
+from grainsound.common.config import validate_config
+from grainsound.common.specs import ConfigError
+from grainsound.packing.jobs import run_packing_job
+from grainsound.packing.spec import PackingRun
+from grainsound.waves.jobs import linear_start_state, render_run, run_point
+from grainsound.waves.plan import expand
+from grainsound.waves.spec import WavesRun
+
+WAVES_TEMPLATE = TEMPLATES / "waves.lmp"
+
+
+@pytest.fixture(scope="module")
+def packing(tmp_path_factory):
+    spec = PackingRun(name="t", dimension=2, n_grains=600, pressure_target=1e-2, seed=3)
+    folder = tmp_path_factory.mktemp("linstart") / spec.run_id
+    run_packing_job(spec.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
+                    PACKING_TEMPLATES, progress=lambda message: None)
+    return spec, folder
+
+
+def _run(spec, **kw) -> WavesRun:
+    values = dict(name="t", packing_id=spec.run_id, dimension=2, pressure=spec.pressure_target, seed=spec.seed,
+                  omega_hat=0.5, gamma_hat=1.0, amplitude=1e-6, absorber_length=20.0, absorber_strength=1.0)
+    values.update(kw)
+    return WavesRun(**values)
+
+
+def _frame_departure(folder: Path, packing) -> float:
+    """Largest |u − Re(û e^{−iω̂t̂})| over the bulk grains and every recorded frame, over max |û_x|."""
+    payload = json.loads((folder / "params.json").read_text())
+    _, _, amplitude = linear_start_state(payload, packing)
+    steps, _, x = read_dump_positions(folder / "signal.dump")
+    _, _, x_rest = read_dump_positions(folder / "initial.dump")
+    t = steps * payload["plan"]["dt_hat"]
+    linear = (amplitude[:, 0][None, :] * np.exp(-1j * payload["run"]["omega_hat"] * t)[:, None]).real
+    bulk = np.asarray(packing.grains["walls"]) == 0
+    return float(np.abs(x - x_rest[0] - linear)[:, bulk].max() / np.abs(amplitude[bulk, 0]).max())
+
+
+@pytest.mark.lammps
+def test_bonded_network_stays_on_its_linear_steady_state(packing, tmp_path):
+    """Every frame of the whole run (record: run, from t̂ = 0) within 2e-5 of the linear trajectory.
+    What is left is the bonds' geometric nonlinearity, ∝ A (measured on this packing at ω̂ = 0.5:
+    3.1e-7 at A = 1e-7, 2.9e-5 at A = 1e-5, 4.5e-6 at the A = 1e-6 here); a kick at the start (the
+    step-0 dashpot on the wrong velocity) would be linear in A and would not shrink with it.  The
+    bound leaves a factor 4.5."""
+    spec, folder = packing
+    pk = load_packing(folder / "packing.h5")
+    run = _run(spec, network="bonds", start="linear", record="run")
+    result = load_waves_run(run_point(run, tmp_path / "bonds", WAVES_TEMPLATE, folder / "packing.h5",
+                                      folder / "packing.data"))
+    departure = _frame_departure(tmp_path / "bonds", pk)
+    print(f"bonds from the linear start: largest frame departure {departure:.2e} of max |û|; "
+          f"lock-in departure {result.health['linear_departure']:.2e}")
+    assert departure < 2e-5
+    assert result.health["valid"] and result.fit["status"] == "ok"
+    assert result.health["linear_departure"] < 1e-4
+
+
+@pytest.mark.lammps
+def test_both_starts_agree_where_the_run_from_rest_is_steady(packing, tmp_path):
+    """Contacts network, ω̂ = 1, γ̂ = 0.3, A = 1e-5 (the run from rest is steady over its window here,
+    tests/test_waves_vs_linear.py).  Over the rest run's window the two starts' α̂ and k̂ agree within
+    2e-3: each departs from the time-discrete solve by ≤ 1e-3 (the ramp's transient the extraction
+    admits in the rest run, the contacts' O(A/δ̄) ≈ 1e-3 nonlinearity in both).  The linear start needs
+    no ramp: fewer steps for the same window target."""
+    from analysis.waves import fit_slabs
+
+    spec, folder = packing
+    results = {}
+    for start in ("rest", "linear"):
+        run = _run(spec, omega_hat=1.0, gamma_hat=0.3, amplitude=1e-5, start=start)
+        results[start] = load_waves_run(run_point(run, tmp_path / start, WAVES_TEMPLATE, folder / "packing.h5",
+                                                  folder / "packing.data"))
+    rest, linear = results["rest"], results["linear"]
+    assert rest.fit["status"] == "ok" and linear.fit["status"] == "ok"
+    assert linear.plan["n_steps"] < rest.plan["n_steps"]
+    assert linear.fit["fit_x_max"] >= rest.fit["fit_x_max"] - 1.0
+    g = linear.grains()
+    z = g["amplitude_real"] + 1j * g["amplitude_imag"]
+    same = fit_slabs(g["x0"], z, (g["walls"] == 0) & ~g["rattler"].astype(bool), 1.0, rest.fit["fit_x_min"],
+                     rest.fit["fit_x_max"], omega_hat=1.0)
+    dk = same.k_hat / rest.fit["k_hat"] - 1
+    da = same.alpha_hat / rest.fit["alpha_hat"] - 1
+    print(f"linear start against rest start over the rest window: k̂ {dk:+.2e}, α̂ {da:+.2e}; steps "
+          f"{linear.plan['n_steps']} against {rest.plan['n_steps']}; departures {linear.health['linear_departure']:.2e}"
+          f" and {rest.health['linear_departure']:.2e}")
+    assert abs(dk) < 2e-3 and abs(da) < 2e-3
+    assert linear.health["linear_departure"] <= rest.health["linear_departure"]
+
+
+@pytest.mark.lammps
+def test_a_departure_from_the_linear_model_still_invalidates_the_run(tmp_path):
+    """The weak-contact case of tests/test_waves.py (400 discs, P̂ = 1e-3, ω̂ = 0.5, γ̂ = 1, A = 5e-5,
+    contacts that open): started on the linear steady state the field still departs from it by more
+    than twice the tolerance, and the run is invalid with the reason naming both."""
+    spec = PackingRun(name="weak", dimension=2, n_grains=400, pressure_target=1e-3, seed=1, width_factor=5.0)
+    folder = tmp_path / spec.run_id
+    run_packing_job(spec.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
+                    PACKING_TEMPLATES, progress=lambda message: None)
+    config = validate_config({"name": "weak", "system": "waves", "engine": "lammps", "dimension": 2,
+                              "n_grains": spec.n_grains, "packing": {"width_factor": spec.width_factor},
+                              "timestep": {"tolerance": 1e-2}, "drive": {"start": "linear"},
+                              "sweep": {"pressure": [spec.pressure_target], "seed": [spec.seed],
+                                        "omega_hat": [0.5], "gamma_hat": [1.0]}})
+    (auto,) = expand(config)
+    assert auto.start == "linear" and auto.run_id.endswith("_linstart")
+    result = load_waves_run(run_point(replace(auto, amplitude=5e-5), tmp_path / "run", WAVES_TEMPLATE,
+                                      folder / "packing.h5", folder / "packing.data"))
+    h = result.health
+    print(f"linear start, A = 5e-5: {h['contacts_changed_backbone']} backbone grains changed, departure "
+          f"{h['linear_departure']:.2g}, valid {h['valid']}")
+    assert h["contacts_changed_backbone"] > 0 and not h["valid"]
+    assert h["linear_departure"] > 2 * MAX_LINEAR_DEPARTURE and "departs" in h["reason"]
+
+
+def test_linear_start_config_checks_name_the_key():
+    base = {"name": "w", "system": "waves", "n_grains": 200, "sweep": {"pressure": [0.01], "seed": [1]}}
+    with pytest.raises(ConfigError, match="drive.start = 'linear' with drive.mode = 'pulse'"):
+        validate_config({**base, "drive": {"mode": "pulse", "pulse_cycles": 1, "pulse_peak_factor": 3,
+                                           "start": "linear"}})
+    with pytest.raises(ConfigError, match="drive.start = 'linear' with drive.mode = 'continuous' and engine = 'linear'"):
+        validate_config({**base, "engine": "linear", "drive": {"start": "linear"}})
+    with pytest.raises(ConfigError, match="drive.start = 'linear' with waves.absorber_length = 0"):
+        validate_config({**base, "drive": {"start": "linear"}, "waves": {"absorber_length": 0.0}})
+    with pytest.raises(ConfigError, match=r"drive\.start"):
+        validate_config({**base, "drive": {"start": "steady"}})
+    assert validate_config({**base, "drive": {"start": "linear"}})["drive"]["start"] == "linear"
+    assert validate_config(base)["drive"]["start"] == "rest"
+
+
+def test_linear_start_renders_no_ramp_and_the_state_the_deck_reads(packing, tmp_path):
+    """The rendered deck: start = linear with no ramp; the start state: walls at rest position with the
+    drive's backward-difference velocity A sin(ω̂Δt̂)/Δt̂, bulk grains at x_rest + Re û."""
+    spec, folder = packing
+    run = _run(spec, start="linear")
+    deck, params = tmp_path / "in.waves.lmp", tmp_path / "params.json"
+    render_run(run.as_dict(), WAVES_TEMPLATE, folder / "packing.h5", deck, params)
+    text = deck.read_text()
+    assert "variable start             index linear" in text
+    assert "variable ramp_periods      index 0" in text
+    payload = json.loads(params.read_text())
+    pk = load_packing(folder / "packing.h5")
+    positions, velocities, amplitude = linear_start_state(payload, pk)
+    walls = np.asarray(pk.grains["walls"])
+    rest = np.asarray(pk.grains["positions"], float)
+    dt, w, a = payload["plan"]["dt_hat"], run.omega_hat, run.amplitude
+    assert np.array_equal(positions[walls != 0], rest[walls != 0])
+    np.testing.assert_allclose(velocities[walls == -1, 0], a * np.sin(w * dt) / dt, rtol=1e-12)
+    assert np.all(velocities[walls == 1] == 0) and np.all(velocities[walls == -1, 1:] == 0)
+    bulk = walls == 0
+    # x_rest + Re û rounds to the positions' last bit (|x| up to the channel's length)
+    np.testing.assert_allclose(positions[bulk] - rest[bulk], amplitude[bulk].real, rtol=0,
+                               atol=2 * np.finfo(float).eps * np.abs(rest).max())
+    assert np.abs(amplitude[bulk]).max() > 0.1 * a
