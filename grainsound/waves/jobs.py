@@ -38,9 +38,10 @@ from grainsound.packing.data import write_bonded_data
 from grainsound.common.runner import run_and_record
 from grainsound.waves.spec import WavesRun
 from grainsound.common.specs import spec_from_dict
+from grainsound.waves.crop import CROP_AMPLITUDE_FLOOR, packing_for_run, write_cropped_data
 from grainsound.waves.plan import (WALL_SKIP, absorber_damping, absorber_design, absorber_record,
-                                   check_against_packing, deck_variables, packing_bounds, plan_waves_run,
-                                   resolve_run)
+                                   check_against_packing, deck_variables, packing_bounds, plan_on_packing,
+                                   plan_waves_run, resolve_run)
 
 __all__ = ["DECK_WRITES", "render_run", "execute_run", "extract_run", "linear_start_state", "write_linear_start", "solve_linear_run", "solve_linear_batch", "make_figures",
            "run_point", "LINEAR_ROUNDOFF", "LINEAR_ENERGY_TOLERANCE"]
@@ -68,8 +69,8 @@ def render_run(run_params: dict, template: Path, packing_h5: Path, deck_out: Pat
     """
     requested = spec_from_dict(WavesRun, run_params)
     packing = load_packing(packing_h5)
-    bounds = packing_bounds(packing)
-    plan = plan_waves_run(requested, bounds)  # resolves the auto values, runs check_against_packing first
+    # resolves the auto values, runs check_against_packing first; crops the channel where it saves
+    plan = plan_on_packing(requested, packing)
     run = plan.run
     text = render_deck(Path(template).read_text(encoding="utf-8"), deck_variables(run, plan),
                        source=f"lammps_inputs/{Path(template).name}")
@@ -81,6 +82,18 @@ def render_run(run_params: dict, template: Path, packing_h5: Path, deck_out: Pat
              "A = %.3g, absorber %.4g d (%s)", run.run_id, plan.timestep.dt_hat, plan.timestep.limited_by,
              plan.n_steps, plan.duration, plan.fit_length_target, plan.reflection_free_length, run.amplitude,
              run.absorber_length, _absorber_note(plan.absorber))
+    if plan.crop is not None:
+        c = plan.crop
+        log.info("render %s: cropped at x = %.4g d (the wave at ½ its estimated α̂ = %.3g falls to %g over %.4g d): "
+                 "%d of %d grains simulated, %.3g× fewer atom-steps than the whole channel would take",
+                 run.run_id, c.x_cut, c.alpha_estimate, CROP_AMPLITUDE_FLOOR, c.reach, c.n_kept, c.n_grains,
+                 _crop_saving(requested, packing, plan))
+
+
+def _crop_saving(requested: WavesRun, packing, plan) -> float:
+    """Atom-steps of the whole channel's plan over the cropped plan's."""
+    whole = plan_on_packing(replace(requested, crop="none"), packing)
+    return (len(packing.grains["diameters"]) * whole.n_steps) / (plan.crop.n_kept * plan.n_steps)
 
 
 def _absorber_note(design) -> str:
@@ -103,8 +116,15 @@ def execute_run(deck: Path, params: Path, packing_data: Path, outputs: dict[str,
     if set(outputs) != expected:
         raise ValueError(f"outputs of a waves run: {sorted(outputs)}; the deck writes exactly {sorted(expected)}")
     payload = json.loads(Path(params).read_text())
+    cropped = math.isfinite(float(payload["plan"].get("crop_x_cut", math.nan)))
+    if cropped and packing_h5 is None:
+        raise ValueError("a cropped run needs the packing's packing.h5 (which grains it keeps)")
     with tempfile.TemporaryDirectory() as scratch:
         inputs = {layout.PACKING_DATA: Path(packing_data)}
+        if cropped:
+            data = Path(scratch) / layout.PACKING_DATA
+            write_cropped_data(Path(packing_data), packing_for_run(load_packing(packing_h5), payload["plan"]), data)
+            inputs = {layout.PACKING_DATA: data}
         if payload["run"].get("network", "contacts") == "bonds":
             if packing_h5 is None:
                 raise ValueError("network: bonds needs the packing's packing.h5 (its contact network)")
@@ -158,11 +178,14 @@ def linear_start_state(payload: dict, packing) -> tuple[np.ndarray, np.ndarray, 
 
 def write_linear_start(payload: dict, packing_h5: Path, path: Path) -> None:
     """Write :func:`linear_start_state` as the LAMMPS dump ``path`` that ``waves.lmp`` reads
-    (``read_dump … box no replace yes``; ids 1…N in grain order, ``%.17g``)."""
-    positions, velocities, _ = linear_start_state(payload, load_packing(packing_h5))
+    (``read_dump … box no replace yes``; the LAMMPS ids of the run's grains, cropped where its plan says,
+    ``%.17g``)."""
+    packing = packing_for_run(load_packing(packing_h5), payload["plan"])
+    positions, velocities, _ = linear_start_state(payload, packing)
     n, dim = positions.shape
     pad = np.zeros((n, 3 - dim))
-    columns = np.column_stack([np.arange(1, n + 1), positions, pad, velocities, pad])
+    ids = np.asarray(packing.grains.get("ids", np.arange(1, n + 1)))
+    columns = np.column_stack([ids, positions, pad, velocities, pad])
     header = ("ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS pp pp pp\n"
               "0 1\n0 1\n0 1\nITEM: ATOMS id x y z vx vy vz\n").format(n=n)
     with open(path, "w", encoding="utf-8") as handle:
@@ -207,13 +230,14 @@ def extract_run(params: Path, run_json: Path, deck: Path, initial: Path, signal:
     payload = json.loads(Path(params).read_text())
     run, plan = payload["run"], payload["plan"]
     info = json.loads(Path(run_json).read_text())
-    packing = load_packing(packing_h5)
+    whole = load_packing(packing_h5)
+    packing = packing_for_run(whole, plan)  # the grains the run simulated (cropped where its plan says)
     g = packing.grains
     _, ids0, x_initial = read_dump_positions(initial)
     steps, ids, x = read_dump_positions(signal)
     n = len(g["diameters"])
-    if not (np.array_equal(ids0, np.arange(1, n + 1)) and np.array_equal(ids, ids0)):
-        raise ValueError(f"{signal}: dump ids do not match the packing's {n} grains")
+    if not (np.array_equal(ids0, np.asarray(g.get("ids", np.arange(1, n + 1)))) and np.array_equal(ids, ids0)):
+        raise ValueError(f"{signal}: dump ids do not match the run's {n} grains of the packing")
     x0 = x_initial[0]
     time = steps * plan["dt_hat"]
     displacement = x - x0
@@ -287,7 +311,7 @@ def extract_run(params: Path, run_json: Path, deck: Path, initial: Path, signal:
         ql = complex(q_hat_lattice(run["omega_hat"], run["gamma_hat"]))
         theory = {"spacing": a, "k_hat_verlet": qv.real / a, "alpha_hat_verlet": qv.imag / a,
                   "k_hat_lattice": ql.real / a, "alpha_hat_lattice": ql.imag / a}
-    packing_info = _packing_info(run["packing_id"], packing, packing_h5, result)
+    packing_info = _packing_info(run["packing_id"], whole, packing_h5, result)
     slabs = dict(fit.fit.slabs)
     grains = {**fit.grains, "walls": walls, "rattler": rattler}
     write_waves_run(result, parameters=run, plan=plan, deck_text=Path(deck).read_text(), packing=packing_info,

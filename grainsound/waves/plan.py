@@ -36,6 +36,7 @@ from grainsound.packing.plan import check as check_packing
 from grainsound.packing.plan import initial_configuration, packing_sweep, packings_of, reuses_packings
 from grainsound.common.specs import ConfigError, unique_runs
 from grainsound.packing.spec import PackingRun
+from grainsound.waves.crop import CropPlan, plan_crop
 from grainsound.waves.spec import WavesRun
 from grainsound.common.timestep import (DT_HAT_CEILING, DT_HAT_CEILING_CORRECTED, STABILITY_SAFETY, TimestepPlan, deck_coefficients, integrator_error,
                                  jury_limit, timestep_from_limit)
@@ -46,7 +47,7 @@ __all__ = ["SYSTEM", "CONSUMES", "consumed_runs", "cost_jobs", "estimate_inputs"
            "linear_batch_outputs",
            "PackingBounds", "packing_bounds", "AUTO", "is_resolved", "resolve_run", "absorber_design",
            "absorber_record", "WavesPlan",
-           "plan_waves_run", "deck_variables", "prestress_residual", "AMPLITUDE_OVERLAP_FRACTION",
+           "plan_waves_run", "plan_on_packing", "deck_variables", "prestress_residual", "AMPLITUDE_OVERLAP_FRACTION",
            "AUTO_AMPLITUDE_FRACTION", "ABSORBER_MAX_FRACTION", "MIN_FIT_LENGTH", "WALL_SKIP"]
 
 SYSTEM = "waves"
@@ -120,6 +121,7 @@ def _sweep_points(config: dict):
             absorber_slabs=_number_or_auto(block["absorber_slabs"], int), slab_width=float(block["slab_width"]),
             slab_average=str(block["slab_average"]), record=str(block["record"]),
             engine=config["engine"], network=str(block["network"]), start=str(drive.get("start", "rest")),
+            crop=str(block.get("crop", "auto")),
         )
 
 
@@ -543,6 +545,7 @@ class WavesPlan:
     bounds: PackingBounds
     run: WavesRun
     absorber: AbsorberDesign | None
+    crop: CropPlan | None = None
 
     @property
     def duration(self) -> float:
@@ -561,6 +564,8 @@ class WavesPlan:
                "reflection_free_length": self.reflection_free_length}
         out.update({f"packing_{k}": v for k, v in asdict(self.bounds).items()})
         out.update(absorber_record(self.absorber))
+        if self.crop is not None:
+            out.update({f"crop_{k}": v for k, v in self.crop.as_dict().items()})
         return out
 
 
@@ -702,6 +707,29 @@ def _ramp_periods(run: WavesRun) -> int:
     return 0 if run.start == "linear" else run.ramp_periods
 
 
+def plan_on_packing(run: WavesRun, packing: PackingResult, bounds: PackingBounds | None = None) -> WavesPlan:
+    """:func:`plan_waves_run` on the packing itself, cropped where ``run.crop`` and the packing allow
+    (:func:`grainsound.waves.crop.plan_crop`; LAMMPS continuous runs on the contact network only).
+
+    The run's ``auto`` values are resolved on the whole packing; a cropped plan is then planned on the
+    bounds of the cropped channel (the same bounds with the new right wall's inner face: the kept bulk
+    grains are a subset, so the stiffness bound and the speeds stay valid) and records the cut
+    (``plan.crop``; ``crop_*`` in its dict)."""
+    bounds = packing_bounds(packing) if bounds is None else bounds
+    plan = plan_waves_run(run, bounds)
+    applies = (run.engine == "lammps" and run.mode == "continuous" and run.network == "contacts"
+               and plan.absorber is not None)
+    g = packing.grains
+    crop = plan_crop(run.crop if applies else "none",
+                     alpha_estimate=plan.absorber.q_estimate_imag if plan.absorber is not None else math.nan,
+                     absorber_length=float(plan.run.absorber_length), x_left=bounds.x_left, x_right=bounds.x_right,
+                     d_max=bounds.d_max, wall_thickness=float(packing.parameters.get("wall_thickness", 3.0)),
+                     positions_x=np.asarray(g["positions"], float)[:, 0], walls=np.asarray(g["walls"]))
+    if crop is None:
+        return plan
+    return replace(plan_waves_run(plan.run, replace(bounds, x_right=crop.x_right)), crop=crop)
+
+
 def deck_variables(run: WavesRun, plan: WavesPlan) -> dict:
     """The value of every ``index`` variable of ``lammps_inputs/waves.lmp`` for this run (its
     ``auto`` values as resolved in ``plan``, whose ``plan.run`` is this run resolved on the packing)."""
@@ -783,14 +811,15 @@ def cost_jobs(runs: list[WavesRun], config: dict, results_root) -> list[tuple[st
                 raise FileNotFoundError(f"{h5}: a waves estimate needs the sweep's packings (build them first: "
                                         f"snakemake --configfile ... estimate does)")
             result = load_packing(h5)
-            loaded[packing_id] = (packing_bounds(result), len(result.grains["diameters"]))
+            loaded[packing_id] = (packing_bounds(result), len(result.grains["diameters"]), result)
         return loaded[packing_id]
 
     for run in runs:
         if run.engine == "linear":
             continue
-        bounds, atoms = packing_of(run.packing_id)
-        plan = plan_waves_run(run, bounds)
+        bounds, atoms, packing = packing_of(run.packing_id)
+        plan = plan_on_packing(run, packing, bounds)
+        atoms = plan.crop.n_kept if plan.crop is not None else atoms
         frames = (plan.n_steps - plan.sample_start) // plan.timestep.sample_every + 1
         out += [("render_waves_deck", run.run_id, 0.0, {}),
                 ("run_waves", run.run_id, float(atoms * plan.n_steps),

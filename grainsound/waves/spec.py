@@ -76,6 +76,9 @@ class WavesRun:
         grain started on the time-discrete linear steady state of its packing, the drive at full
         amplitude from t̂ = 0: the run then measures the departure from the linear model, with no
         start-up transient to wait out; docs/waves.md, 'Starting from the linear steady state').
+    crop : str
+        LAMMPS continuous runs on the contact network: ``auto`` (simulate only the part of the channel the
+        fit window and the absorber need, :mod:`grainsound.waves.crop`) or ``none`` (the whole channel).
     """
 
     name: str
@@ -103,6 +106,7 @@ class WavesRun:
     network: str = "contacts"
     dashpot_correction: bool = True
     start: str = "rest"
+    crop: str = "auto"
 
     @property
     def run_id(self) -> str:
@@ -125,5 +129,7 @@ class WavesRun:
             del out["record"]
         if out["start"] == "rest":
             del out["start"]
+        if out["crop"] == "auto":
+            del out["crop"]
         out["run_id"] = self.run_id
         return out

@@ -310,6 +310,15 @@ properties:
         maximum: 24
         pattern: "^auto$"
         default: auto
+      crop:
+        type: string
+        enum: [auto, none]
+        description: >
+          LAMMPS continuous runs on the contact network: auto simulates only the part of the channel that the
+          fit window and the absorber need (from the absorber's plane-wave estimate of the decay, the wave
+          reaching the absorber below 1e-6 of its wall amplitude at half the estimated attenuation; the
+          schedule follows the shorter window), none the whole channel (docs/waves.md, 'Cropped runs').
+        default: auto
       slab_width:
         type: number
         description: >
