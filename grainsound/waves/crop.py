@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.results import PackingResult
+from grainsound.packing.spec import PackingRun
 
 __all__ = ["CROP_AMPLITUDE_FLOOR", "CROP_ALPHA_FRACTION", "CROP_MAX_KEPT", "CROPS", "CropPlan", "plan_crop",
            "crop_packing", "packing_for_run", "write_cropped_data"]
@@ -150,8 +151,6 @@ def crop_packing(packing: PackingResult, x_cut: float) -> PackingResult:
 
 def _n_species(packing: PackingResult) -> int:
     """S, the packing's number of bulk types (walls S+1..2S and 2S+1..3S)."""
-    from grainsound.packing.spec import PackingRun
-
     return PackingRun(**{k: v for k, v in packing.parameters.items() if k != "run_id"}).n_species_types
 
 
