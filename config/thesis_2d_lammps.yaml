@@ -15,6 +15,7 @@ packing:
   width_factor: 10
 drive:
   mode: continuous
+  start: linear        # on the linear steady state: no start-up transient (docs/waves.md, 'Starting from the linear steady state')
   amplitude: auto      # 2A = 1e-3 of each packing's mean overlap (docs/waves.md, 'The absorber and the drive amplitude')
   ramp_periods: 2
   lockin_periods: 4
@@ -25,6 +26,7 @@ waves:
   absorber_length: auto   # two wavelengths at each run's ω̂ (docs/waves.md, 'The absorber')
   slab_width: 1.0
   slab_average: coherent  # as the linear ensemble's
+  crop: auto              # the default: only the channel the window and the absorber need (docs/waves.md, 'Cropped runs')
 resources:
   mpi_ranks: 1            # two runs at once on two cores (docs/performance.md, strong scaling under load)
 sweep:

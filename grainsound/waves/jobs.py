@@ -116,7 +116,7 @@ def execute_run(deck: Path, params: Path, packing_data: Path, outputs: dict[str,
     if set(outputs) != expected:
         raise ValueError(f"outputs of a waves run: {sorted(outputs)}; the deck writes exactly {sorted(expected)}")
     payload = json.loads(Path(params).read_text())
-    cropped = math.isfinite(float(payload["plan"].get("crop_x_cut", math.nan)))
+    cropped = math.isfinite(float(payload.get("plan", {}).get("crop_x_cut", math.nan)))
     if cropped and packing_h5 is None:
         raise ValueError("a cropped run needs the packing's packing.h5 (which grains it keeps)")
     with tempfile.TemporaryDirectory() as scratch:

@@ -32,6 +32,7 @@ from analysis.results import load_packing, load_waves_run
 from analysis.waves import fit_field, fit_slabs
 from grainsound.common.config import validate_config
 from grainsound.waves.plan import WALL_SKIP, absorber_damping, expand, packing_bounds, resolve_run
+from grainsound.waves.crop import packing_for_run
 from grainsound.waves.jobs import run_point
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -103,7 +104,8 @@ def main() -> None:
         packing = load_packing(folder / "packing.h5")
         run = resolve_run(run, packing_bounds(packing))  # the auto values as the run resolved them
         lin = _linear_fit(run, packing).fit
-        disc_field = _linear_fit(run, packing, plan=result.plan)
+        # the deck's model: the channel the run simulated (cropped where its plan says)
+        disc_field = _linear_fit(run, packing_for_run(packing, result.plan), plan=result.plan)
         disc = disc_field.fit
         f = result.fit
         # the time-discrete solve fitted over the LAMMPS run's own window (the engines' like-for-like test)
@@ -119,6 +121,7 @@ def main() -> None:
                          f["fit_x_min"], f["fit_x_max"], omega_hat=run.omega_hat, average=run.slab_average)
         row = {"pressure": run.pressure, "seed": run.seed, "omega_hat": run.omega_hat, "gamma_hat": run.gamma_hat,
                "dt_hat": result.plan["dt_hat"], "n_steps": result.run["n_steps"], "wall_seconds": wall,
+               "n_atoms": result.run.get("n_atoms", len(g["x0"])), "cropped_at": result.plan.get("crop_x_cut", float("nan")),
                "reliable": f["reliable"] and result.health["valid"], "contacts_changed_backbone":
                result.health["contacts_changed_backbone"],
                "linear_departure": result.health.get("linear_departure", float("nan")), "fit_x_min": f["fit_x_min"],
