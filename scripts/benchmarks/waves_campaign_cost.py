@@ -11,7 +11,9 @@ every job (render, run, extract) with the calibration ``workflow/cost_rates.json
 (:func:`grainsound.common.cost.job_cpu_seconds`, as ``snakemake ... estimate``); ``--engine linear``
 costs one ``solve_waves_linear`` job per packing, the campaign's grains × its runs, with the calibration.
 This is ``snakemake --configfile config/thesis_2d.yaml [--config engine=linear] estimate`` without
-building the campaign's fifteen 10⁴-disc packings first.
+building the campaign's 10⁴-disc packings first, and without the crop (``waves.crop: auto`` cuts a run
+where its wave has decayed, which needs the packing itself): an upper bound for LAMMPS; once the packings
+exist, ``snakemake estimate`` plans every run as the render job does, cropped.
 """
 
 from __future__ import annotations
@@ -75,7 +77,7 @@ def main() -> None:
         for p, steps in per_pressure.items():
             print(f"  P̂ = {p:g}: {steps:.3g} atom-steps, {steps / args.rate / 3600:.1f} core-hours")
     else:
-        print(f"{n_runs} runs, {total_steps:.3g} atom-steps: {total_cpu / 3600:.1f} core-hours (render, run, extract "
+        print(f"{n_runs} runs (whole channels, no crop), {total_steps:.3g} atom-steps: {total_cpu / 3600:.1f} core-hours (render, run, extract "
               f"with the calibration of {rates['provenance'].get('date', '?')}: run_waves at "
               f"{rates['jobs']['run_waves']['rate']:.3g} atom-steps/CPU s)")
 
