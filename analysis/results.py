@@ -766,7 +766,8 @@ def waves_timing_row(result: WavesResult) -> dict:
     """One timings.csv row of a waves sweep."""
     p, r = result.parameters, result.run
     row = {"run_id": p["run_id"], "omega_hat": p["omega_hat"], "gamma_hat": p["gamma_hat"], "pressure": p["pressure"],
-           "seed": p["seed"], "n_grains": result.packing.get("n_grains", -1), "n_steps": r.get("n_steps", -1),
+           "seed": p["seed"], "n_grains": r.get("n_atoms", result.packing.get("n_grains", -1)),  # the grains simulated (a cropped run: fewer)
+           "n_steps": r.get("n_steps", -1),
            "wall_seconds": r.get("wall_seconds", math.nan), "loop_seconds": r.get("loop_seconds", math.nan),
            "atom_steps_per_second": r.get("atom_steps_per_second", math.nan)}
     return {key: row[key] for key in WAVES_TIMING_COLUMNS}

@@ -108,10 +108,11 @@ def _network(packing):
 
 def test_the_cropped_channel_has_the_whole_channels_linear_response(channel):
     """The exact time-discrete steady states of the cropped and the whole channel (same Δt̂, κ̂', γ̂',
-    absorber at its own channel's end) fitted over the first 20 d: α̂ and k̂ within 1e-4.  What differs
+    absorber at its own channel's end) fitted over the first 20 d: α̂ and k̂ within 1e-8.  What differs
     is the cut's echo: at most the floor 1e-6 at the absorber's entrance, times the layer's reflection,
-    decayed again on the way back (≈ e^(−36) here; measured: equal to round-off).  A cut inside the
-    window, or a wrong wall, would show at 1e-2."""
+    decayed again on the way back (≈ e^(−36) here; measured: equal to round-off).  The bound 1e-8 is
+    round-off with room (the slab fit's logs and phases of amplitudes ≥ 1e-4 of the wall's); a cut inside
+    the window, or a wrong wall, would show at 1e-2."""
     run, folder = channel
     packing = load_packing(folder / "packing.h5")
     fits = {}
@@ -129,7 +130,7 @@ def test_the_cropped_channel_has_the_whole_channels_linear_response(channel):
     hi = lo + 20.0  # the wave falls to ~1e-4 of its wall amplitude over it (α̂ ≈ 0.47)
     a, b = (fit_slabs(*fits[c], 1.0, lo, hi, omega_hat=run.omega_hat) for c in ("auto", "none"))
     print(f"linear: cropped against whole channel k̂ {a.k_hat / b.k_hat - 1:+.1e}, α̂ {a.alpha_hat / b.alpha_hat - 1:+.1e}")
-    assert abs(a.k_hat / b.k_hat - 1) < 1e-4 and abs(a.alpha_hat / b.alpha_hat - 1) < 1e-4
+    assert abs(a.k_hat / b.k_hat - 1) < 1e-8 and abs(a.alpha_hat / b.alpha_hat - 1) < 1e-8
 
 
 @pytest.mark.lammps

@@ -152,9 +152,16 @@ def test_linear_start_config_checks_name_the_key():
     assert validate_config(base)["drive"]["start"] == "rest"
 
 
-def test_linear_start_renders_no_ramp_and_the_state_the_deck_reads(packing, tmp_path):
-    """The rendered deck: start = linear with no ramp; the start state: walls at rest position with the
-    drive's backward-difference velocity A sin(ω̂Δt̂)/Δt̂, bulk grains at x_rest + Re û."""
+def test_linear_start_renders_no_ramp_and_the_state_is_on_the_discrete_trajectory(packing, tmp_path):
+    """The rendered deck: start = linear with no ramp (in the run record too).  The start state, checked
+    against the time-discrete equations themselves rather than the formula that made it: one velocity-Verlet
+    step of the linear model the deck integrates (K with κ̂', γ̂' C + the absorber's η, the half-step
+    dashpot velocity) from (u⁰, v^(−1/2)) must land on Re(û e^{−iω̂Δt̂}), to round-off (1e-12 of max |û|:
+    the solve's residual is 1e-15 and the step sums ~10 neighbours' terms); x⁰ is x_rest + u⁰ to the last
+    bit of |x|; the walls at rest with the drive's backward-difference velocity A sin(ω̂Δt̂)/Δt̂."""
+    from analysis.linear_response import LinearSystem
+    from grainsound.waves.plan import absorber_damping
+
     spec, folder = packing
     run = _run(spec, start="linear")
     deck, params = tmp_path / "in.waves.lmp", tmp_path / "params.json"
@@ -163,16 +170,51 @@ def test_linear_start_renders_no_ramp_and_the_state_the_deck_reads(packing, tmp_
     assert "variable start             index linear" in text
     assert "variable ramp_periods      index 0" in text
     payload = json.loads(params.read_text())
+    assert payload["run"]["ramp_periods"] == 0 and payload["requested"]["ramp_periods"] == run.ramp_periods
     pk = load_packing(folder / "packing.h5")
     positions, velocities, amplitude = linear_start_state(payload, pk)
     walls = np.asarray(pk.grains["walls"])
     rest = np.asarray(pk.grains["positions"], float)
-    dt, w, a = payload["plan"]["dt_hat"], run.omega_hat, run.amplitude
+    plan = payload["plan"]
+    dt, w, a = plan["dt_hat"], run.omega_hat, run.amplitude
     assert np.array_equal(positions[walls != 0], rest[walls != 0])
     np.testing.assert_allclose(velocities[walls == -1, 0], a * np.sin(w * dt) / dt, rtol=1e-12)
     assert np.all(velocities[walls == 1] == 0) and np.all(velocities[walls == -1, 1:] == 0)
-    bulk = walls == 0
-    # x_rest + Re û rounds to the positions' last bit (|x| up to the channel's length)
-    np.testing.assert_allclose(positions[bulk] - rest[bulk], amplitude[bulk].real, rtol=0,
-                               atol=2 * np.finfo(float).eps * np.abs(rest).max())
-    assert np.abs(amplitude[bulk]).max() > 0.1 * a
+    # one step of the discrete linear model: v^(1/2) = v^(−1/2) + Δt̂ M⁻¹ f⁰, f⁰ = −K u⁰ − C_tot v^(−1/2)
+    system = LinearSystem.from_packing(pk, kappa=plan["kappa_deck"])
+    dim = system.dimension
+    resolved = replace(run, **{k: payload["run"][k] for k in ("absorber_length", "absorber_strength",
+                                                               "absorber_slabs", "amplitude")})
+    eta = np.repeat(absorber_damping(resolved, rest[:, 0], walls), dim)
+    # x⁰ holds u⁰ to the positions' last bit (|x| up to the channel's length)
+    np.testing.assert_allclose(positions - rest, amplitude.real, rtol=0, atol=2 * np.finfo(float).eps * np.abs(rest).max())
+    u0, v_back = amplitude.real.ravel(), velocities.ravel()
+    force = -(system.stiffness @ u0) - plan["gamma_deck"] * (system.dashpot @ v_back) - eta * v_back
+    u1 = u0 + dt * (v_back + dt * force / system.mass_dofs)
+    bulk = np.repeat((walls == 0) & ~system.isolated, dim)
+    target = (amplitude.ravel() * np.exp(-1j * w * dt)).real
+    scale = np.abs(amplitude[walls == 0]).max()
+    error = np.abs(u1 - target)[bulk].max() / scale
+    print(f"one Verlet step from the start state: {error:.1e} of max |û| off the steady trajectory "
+          f"({resolved.absorber_length:.3g} d absorber)")
+    assert error < 1e-12
+    assert scale > 0.1 * a
+
+
+@pytest.mark.lammps
+def test_three_dimensional_bonded_network_stays_on_its_linear_steady_state(tmp_path):
+    """The 3D path of the deck (read_dump with z, the vz update): 800 spheres, bonds, A = 1e-6, every frame
+    within 2e-5 of the linear trajectory (the bonds' geometric nonlinearity, ∝ A, as in 2D; measured 2.0e-6)."""
+    spec = PackingRun(name="t3", dimension=3, n_grains=800, pressure_target=1e-2, seed=1, width_factor=4.0)
+    folder = tmp_path / spec.run_id
+    run_packing_job(spec.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
+                    PACKING_TEMPLATES, progress=lambda message: None)
+    pk = load_packing(folder / "packing.h5")
+    run = WavesRun(name="t3", packing_id=spec.run_id, dimension=3, pressure=spec.pressure_target, seed=spec.seed,
+                   omega_hat=0.5, gamma_hat=1.0, amplitude=1e-6, absorber_length=10.0, absorber_strength=1.0,
+                   network="bonds", start="linear", record="run")
+    result = load_waves_run(run_point(run, tmp_path / "run", WAVES_TEMPLATE, folder / "packing.h5",
+                                      folder / "packing.data"))
+    departure = _frame_departure(tmp_path / "run", pk)
+    print(f"3D bonds from the linear start: largest frame departure {departure:.2e} of max |û|")
+    assert departure < 2e-5 and result.health["valid"]

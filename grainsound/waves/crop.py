@@ -64,6 +64,10 @@ class CropPlan:
         The plane-wave estimate α̂ of the absorber design (per d_small).
     n_grains, n_kept : int
         Grains of the packing and of the cropped run (walls included).
+    whole_n_steps : int
+        Steps the same run would take in the whole channel (its plan without the crop).
+    atom_step_saving : float
+        (n_grains × whole_n_steps) / (n_kept × the cropped plan's steps): what the crop saves.
     """
 
     x_cut: float
@@ -72,6 +76,8 @@ class CropPlan:
     alpha_estimate: float
     n_grains: int
     n_kept: int
+    whole_n_steps: int = 0
+    atom_step_saving: float = math.nan
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -102,9 +108,15 @@ def plan_crop(crop: str, *, alpha_estimate: float, absorber_length: float, x_lef
         bulk grain touches a grain left out).
     positions_x, walls : arrays
         x of every grain and its wall flag (−1, 0, +1).
+
+    Returns
+    -------
+    CropPlan or None
     """
     if crop != "auto" or not absorber_length > 0 or not (math.isfinite(alpha_estimate) and alpha_estimate > 0):
         return None
+    if not wall_thickness > d_max:
+        return None  # a kept bulk grain could touch a grain left out
     reach = math.log(1.0 / CROP_AMPLITUDE_FLOOR) / (CROP_ALPHA_FRACTION * alpha_estimate)
     kept = max(reach, absorber_length) + absorber_length + 2.0 * d_max
     if kept > CROP_MAX_KEPT * (x_right - x_left):
@@ -124,6 +136,18 @@ def crop_packing(packing: PackingResult, x_cut: float) -> PackingResult:
 
     The kept grains keep their order; ``grains["ids"]`` holds their LAMMPS ids (packing index + 1), the
     contacts are those between kept grains (renumbered), and the box's x length ends at ``x_cut``.
+
+    Parameters
+    ----------
+    packing : PackingResult
+        The whole packing (a channel).
+    x_cut : float
+        The cut (d_small), from :class:`CropPlan`.
+
+    Returns
+    -------
+    PackingResult
+        The cropped packing (in memory; ``path`` still names the whole packing's file).
     """
     g = packing.grains
     x = np.asarray(g["positions"], float)[:, 0]
@@ -155,7 +179,15 @@ def _n_species(packing: PackingResult) -> int:
 
 
 def packing_for_run(packing: PackingResult, plan: dict) -> PackingResult:
-    """The packing a run simulated: cropped where its plan (``params.json`` ``plan``) has a cut."""
+    """The packing a run simulated: cropped where its plan (``params.json`` ``plan``) has a cut.
+
+    Parameters
+    ----------
+    packing : PackingResult
+        The whole packing.
+    plan : dict
+        The run's plan (:meth:`grainsound.waves.plan.WavesPlan.as_dict`; ``crop_x_cut`` when cropped).
+    """
     x_cut = plan.get("crop_x_cut")
     if x_cut is None or not math.isfinite(float(x_cut)):
         return packing
@@ -164,8 +196,19 @@ def packing_for_run(packing: PackingResult, plan: dict) -> PackingResult:
 
 def write_cropped_data(packing_data: Path, cropped: PackingResult, out: Path) -> None:
     """The packing's data file (``write_data``, atom_style sphere) with only the cropped run's atoms,
-    the new right-wall atoms retyped from bulk type t to the right wall's t + 2S; the numbers are the
-    file's own, bit for bit."""
+    the new right-wall atoms retyped from bulk type t to the right wall's t + 2S and the box's x range
+    ending one largest diameter beyond the cut (so that MPI ranks split the grains, not empty space);
+    every other number is the file's own, bit for bit.
+
+    Parameters
+    ----------
+    packing_data : Path
+        The whole packing's data file (``packing.data``).
+    cropped : PackingResult
+        :func:`crop_packing` of it.
+    out : Path
+        Where the cropped data file goes.
+    """
     ids = {int(i): int(w) for i, w in zip(cropped.grains["ids"], cropped.grains["walls"])}
     n_species = _n_species(cropped)
     lines = Path(packing_data).read_text().splitlines()
@@ -183,5 +226,8 @@ def write_cropped_data(packing_data: Path, cropped: PackingResult, out: Path) ->
                 line = " ".join(words)
         elif len(words) == 2 and words[1] == "atoms":
             line = f"{len(ids)} atoms"
+        elif words[-2:] == ["xlo", "xhi"]:
+            x_hi = float(cropped.box_lo[0]) + float(cropped.box_lengths[0]) + float(np.max(cropped.grains["diameters"]))
+            line = f"{words[0]} {x_hi!r} xlo xhi"
         out_lines.append(line)
     Path(out).write_text("\n".join(out_lines) + "\n")

@@ -85,15 +85,9 @@ def render_run(run_params: dict, template: Path, packing_h5: Path, deck_out: Pat
     if plan.crop is not None:
         c = plan.crop
         log.info("render %s: cropped at x = %.4g d (the wave at ½ its estimated α̂ = %.3g falls to %g over %.4g d): "
-                 "%d of %d grains simulated, %.3g× fewer atom-steps than the whole channel would take",
+                 "%d of %d grains simulated for %d steps (the whole channel: %d), %.3g× fewer atom-steps",
                  run.run_id, c.x_cut, c.alpha_estimate, CROP_AMPLITUDE_FLOOR, c.reach, c.n_kept, c.n_grains,
-                 _crop_saving(requested, packing, plan))
-
-
-def _crop_saving(requested: WavesRun, packing, plan) -> float:
-    """Atom-steps of the whole channel's plan over the cropped plan's."""
-    whole = plan_on_packing(replace(requested, crop="none"), packing)
-    return (len(packing.grains["diameters"]) * whole.n_steps) / (plan.crop.n_kept * plan.n_steps)
+                 plan.n_steps, c.whole_n_steps, c.atom_step_saving)
 
 
 def _absorber_note(design) -> str:
@@ -281,10 +275,17 @@ def extract_run(params: Path, run_json: Path, deck: Path, initial: Path, signal:
                         if run["mode"] != "pulse" else (math.nan, math.nan))
     health["linear_departure"], health["changed_force_share"] = departure, share
     linear_ok = bool(departure <= MAX_LINEAR_DEPARTURE)  # NaN (no window): the contact rule alone
-    health["valid"] = bool(finite_ok and (health["contacts_ok"] or linear_ok))
+    if run.get("start", "rest") == "linear":
+        # started on the linear model, the run measures its departure from it: that decides, contacts or not
+        # (NaN: no window and no channel to measure over, nothing the run can be trusted for)
+        health["valid"] = bool(finite_ok and linear_ok)
+    else:
+        health["valid"] = bool(finite_ok and (health["contacts_ok"] or linear_ok))
     changes = (f"{closed_backbone} non-rattler grains touched a grain they are not bonded to" if bonded
                else f"{changed_backbone} non-rattler grains changed their contact count")
     health["reason"] = ("ok" if health["valid"] else "non-finite signal" if not finite_ok else
+                        f"the field departs {departure:.2g} from the linear steady state it started on (allowed "
+                        f"{MAX_LINEAR_DEPARTURE:g}; {changes})" if run.get("start", "rest") == "linear" else
                         f"{changes} and the field departs {departure:.2g} from the linear one "
                         f"(allowed {MAX_LINEAR_DEPARTURE:g})" if math.isfinite(departure) else changes)
     if health["valid"] and not health["contacts_ok"]:

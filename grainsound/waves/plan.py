@@ -482,12 +482,15 @@ def absorber_design(run: WavesRun, bounds: PackingBounds) -> AbsorberDesign | No
 
 
 def resolve_run(run: WavesRun, bounds: PackingBounds) -> WavesRun:
-    """``run`` with every ``auto`` value replaced by its value on this packing (numbers unchanged).
+    """``run`` with every ``auto`` value replaced by its value on this packing (numbers unchanged);
+    a start on the linear steady state gets ``ramp_periods`` = 0 (it has no ramp).
 
     ``drive.amplitude: auto``: 2A = ``AUTO_AMPLITUDE_FRACTION`` × the mean contact overlap.
     ``waves.absorber_*: auto``: :func:`absorber_design`.  The result is checked by
     :func:`check_against_packing` (before any LAMMPS time) as an explicit run is.
     """
+    if run.start == "linear" and run.ramp_periods:
+        run = replace(run, ramp_periods=0)  # the drive is at full amplitude from t̂ = 0: no ramp, in the record too
     if is_resolved(run):
         return run
     amplitude = (0.5 * AUTO_AMPLITUDE_FRACTION * bounds.mean_overlap if run.amplitude == AUTO
@@ -503,10 +506,28 @@ def resolve_run(run: WavesRun, bounds: PackingBounds) -> WavesRun:
     return replace(run, amplitude=amplitude, **layer)
 
 
+def _check_start(run: WavesRun) -> None:
+    """``start`` against the rest of a run (as :func:`check_config` checks a config; here for runs made
+    in code): a start on the linear steady state needs a continuous LAMMPS run with an absorber."""
+    if run.start not in STARTS:
+        raise ConfigError(f"drive.start = {run.start!r} is not available for system waves. Allowed: {', '.join(STARTS)}")
+    if run.start != "linear":
+        return
+    if run.mode != "continuous" or run.engine != "lammps":
+        raise ConfigError(f"drive.start = 'linear' with drive.mode = {run.mode!r} and engine = {run.engine!r}: the start "
+                          "on the linear steady state is for a continuous drive run by LAMMPS. Allowed: drive.start = "
+                          "'rest', or drive.mode = 'continuous' with engine = 'lammps'")
+    if not float(run.absorber_length) > 0:
+        raise ConfigError(f"drive.start = 'linear' with waves.absorber_length = {run.absorber_length}: the steady state "
+                          "of a channel with a reflecting far wall is a standing wave. Allowed: waves.absorber_length "
+                          "auto or > 0")
+
+
 def check_against_packing(run: WavesRun, bounds: PackingBounds) -> None:
     """The checks that need the packing, run before LAMMPS starts (:class:`ConfigError`); ``auto``
     values are resolved first (:func:`resolve_run`)."""
     run = resolve_run(run, bounds)
+    _check_start(run)
     strain = 2.0 * run.amplitude  # |u_i − u_j| ≤ 2A for any phase difference
     limit = AMPLITUDE_OVERLAP_FRACTION * bounds.mean_overlap
     if strain >= limit:
@@ -658,7 +679,7 @@ def plan_waves_run(run: WavesRun, bounds: PackingBounds) -> WavesPlan:
         settle = 2.0 * run.pulse_peak_factor * run.pulse_cycles * period
     else:
         # a start on the linear steady state has no ramp: the drive is at full amplitude from t̂ = 0
-        settle = (_ramp_periods(run) + SETTLE_PERIODS + run.lockin_periods) * period
+        settle = (run.ramp_periods + SETTLE_PERIODS + run.lockin_periods) * period
     length = bounds.length
     skip = WALL_SKIP * bounds.d_max
     if run.mode == "pulse":
@@ -702,11 +723,6 @@ def plan_waves_run(run: WavesRun, bounds: PackingBounds) -> WavesPlan:
                      reflection_free_length=reflection_free, bounds=bounds, run=run, absorber=design)
 
 
-def _ramp_periods(run: WavesRun) -> int:
-    """The drive's ramp in periods: none for a start on the linear steady state."""
-    return 0 if run.start == "linear" else run.ramp_periods
-
-
 def plan_on_packing(run: WavesRun, packing: PackingResult, bounds: PackingBounds | None = None) -> WavesPlan:
     """:func:`plan_waves_run` on the packing itself, cropped where ``run.crop`` and the packing allow
     (:func:`grainsound.waves.crop.plan_crop`; LAMMPS continuous runs on the contact network only).
@@ -714,7 +730,21 @@ def plan_on_packing(run: WavesRun, packing: PackingResult, bounds: PackingBounds
     The run's ``auto`` values are resolved on the whole packing; a cropped plan is then planned on the
     bounds of the cropped channel (the same bounds with the new right wall's inner face: the kept bulk
     grains are a subset, so the stiffness bound and the speeds stay valid) and records the cut
-    (``plan.crop``; ``crop_*`` in its dict)."""
+    (``plan.crop``; ``crop_*`` in its dict, with the whole channel's steps and the atom-steps saved).
+
+    Parameters
+    ----------
+    run : WavesRun
+        The run as the config spells it (``auto`` values allowed).
+    packing : PackingResult
+        Its packing, whole.
+    bounds : PackingBounds, optional
+        ``packing_bounds(packing)`` when the caller has it already.
+
+    Returns
+    -------
+    WavesPlan
+    """
     bounds = packing_bounds(packing) if bounds is None else bounds
     plan = plan_waves_run(run, bounds)
     applies = (run.engine == "lammps" and run.mode == "continuous" and run.network == "contacts"
@@ -727,7 +757,11 @@ def plan_on_packing(run: WavesRun, packing: PackingResult, bounds: PackingBounds
                      positions_x=np.asarray(g["positions"], float)[:, 0], walls=np.asarray(g["walls"]))
     if crop is None:
         return plan
-    return replace(plan_waves_run(plan.run, replace(bounds, x_right=crop.x_right)), crop=crop)
+    cropped = plan_waves_run(plan.run, replace(bounds, x_right=crop.x_right))
+    whole_atom_steps = float(crop.n_grains) * plan.n_steps
+    crop = replace(crop, whole_n_steps=plan.n_steps,
+                   atom_step_saving=whole_atom_steps / (float(crop.n_kept) * cropped.n_steps))
+    return replace(cropped, crop=crop)
 
 
 def deck_variables(run: WavesRun, plan: WavesPlan) -> dict:
@@ -743,7 +777,7 @@ def deck_variables(run: WavesRun, plan: WavesPlan) -> dict:
         "omega": run.omega_hat,
         "amplitude": run.amplitude,
         "drive_mode": run.mode,
-        "ramp_periods": _ramp_periods(run),
+        "ramp_periods": plan.run.ramp_periods,  # 0 for a start on the linear steady state (resolve_run)
         "start": run.start,
         "pulse_cycles": run.pulse_cycles,
         "pulse_peak_factor": run.pulse_peak_factor,

@@ -53,7 +53,7 @@ def main() -> None:
     cached_packing(packing, folder, TEMPLATES, mpi_ranks=args.packing_ranks)
     run = WavesRun(name="benchmark_scaling", packing_id=packing.run_id, dimension=2, pressure=args.pressure, seed=1,
                    omega_hat=args.omega, gamma_hat=args.gamma, amplitude=1e-6, tolerance=1e-2, ramp_periods=2,
-                   absorber_length=15.0, absorber_strength=1.0)
+                   absorber_length=15.0, absorber_strength=1.0, crop="none")  # the whole channel: a fixed atom count
     print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} cores")
     print("| ranks | atoms | steps | loop (s) | wall (s) | atom-steps/s | speedup | k̂ | α̂ |")
     print("|---|---|---|---|---|---|---|---|---|")

@@ -105,7 +105,7 @@ def main() -> None:
                    pressure=float(packing.stats["pressure"]), seed=1, omega_hat=args.omega, gamma_hat=args.gamma,
                    amplitude=args.amplitude, ramp_periods=2, lockin_periods=4, samples_per_period=32,
                    tolerance=1e-2, absorber_length=args.absorber_length, absorber_strength=args.absorber_strength,
-                   record=args.record)
+                   record=args.record, crop="none")  # the variants run on the packing's own data file: the whole channel
     out = {"load_start": os.getloadavg()}
     print(f"load average: {out['load_start']}")
     with tempfile.TemporaryDirectory(dir=os.environ.get("BENCH_TMP")) as tmp:
