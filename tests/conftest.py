@@ -58,6 +58,28 @@ def run_points(runs: list[ChainRun], base: Path) -> dict[str, Path]:
     return chain_jobs.run_points(runs, base, TEMPLATE, workers=2)
 
 
+def weak_contact_case(tmp_path: Path, drive: dict) -> tuple[WavesRun, Path]:
+    """The weak-contact case (tests/test_waves.py, tests/test_waves_linear_start.py): 400 discs, W = 5,
+    P̂ = 1e-3, seed 1, ω̂ = 0.5, γ̂ = 1, the run as a config with ``drive`` expands it (auto amplitude and
+    absorber) and the folder of its packing (built in ``tmp_path``)."""
+    from grainsound.common.config import validate_config
+    from grainsound.packing.jobs import run_packing_job
+    from grainsound.packing.spec import PackingRun
+    from grainsound.waves.plan import expand
+
+    spec = PackingRun(name="weak", dimension=2, n_grains=400, pressure_target=1e-3, seed=1, width_factor=5.0)
+    folder = tmp_path / spec.run_id
+    run_packing_job(spec.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
+                    PACKING_TEMPLATES, progress=lambda message: None)
+    config = validate_config({"name": "weak", "system": "waves", "engine": "lammps", "dimension": 2,
+                              "n_grains": spec.n_grains, "packing": {"width_factor": spec.width_factor},
+                              "timestep": {"tolerance": 1e-2}, "drive": drive,
+                              "sweep": {"pressure": [spec.pressure_target], "seed": [spec.seed],
+                                        "omega_hat": [0.5], "gamma_hat": [1.0]}})
+    (run,) = expand(config)
+    return run, folder
+
+
 def run_waves_point(run: WavesRun, packing_folder: Path, packing):
     """Run one waves point (the project's deck) next to ``packing_folder`` and load it.
 

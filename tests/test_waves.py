@@ -320,18 +320,9 @@ def test_weak_contact_changes_keep_a_run_valid_while_its_field_stays_linear(tmp_
     from dataclasses import replace
 
     from analysis.health import MAX_LINEAR_DEPARTURE
-    from grainsound.waves.plan import expand
+    from tests.conftest import weak_contact_case
 
-    spec = PackingRun(name="weak", dimension=2, n_grains=400, pressure_target=1e-3, seed=1, width_factor=5.0)
-    folder = tmp_path / spec.run_id
-    run_packing_job(spec.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
-                    PACKING_TEMPLATES, progress=lambda message: None)
-    config = validate_config({"name": "weak", "system": "waves", "engine": "lammps", "dimension": 2,
-                              "n_grains": spec.n_grains, "packing": {"width_factor": spec.width_factor},
-                              "timestep": {"tolerance": 1e-2}, "drive": {"ramp_periods": 2},
-                              "sweep": {"pressure": [spec.pressure_target], "seed": [spec.seed],
-                                        "omega_hat": [0.5], "gamma_hat": [1.0]}})
-    (auto,) = expand(config)
+    auto, folder = weak_contact_case(tmp_path, {"ramp_periods": 2})
     health = {}
     for amplitude in (2e-5, 5e-5):
         run = replace(auto, amplitude=amplitude)

@@ -19,7 +19,8 @@ from grainsound.common.config import validate_config
 from grainsound.common.specs import ConfigError
 from grainsound.packing.jobs import run_packing_job
 from grainsound.packing.spec import PackingRun
-from grainsound.waves.crop import CROP_AMPLITUDE_FLOOR, crop_packing, packing_for_run, write_cropped_data
+from grainsound.packing.data import write_cropped_data
+from grainsound.waves.crop import CROP_AMPLITUDE_FLOOR, packing_for_run
 from grainsound.waves.jobs import run_point
 from grainsound.waves.plan import WALL_SKIP, absorber_damping, expand, plan_on_packing
 

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.conftest import PACKING_TEMPLATES, TEMPLATES
+from tests.conftest import PACKING_TEMPLATES, TEMPLATES, weak_contact_case
 
 from analysis.health import MAX_LINEAR_DEPARTURE
 from analysis.results import load_packing, load_waves_run
@@ -26,7 +26,6 @@ from grainsound.common.specs import ConfigError
 from grainsound.packing.jobs import run_packing_job
 from grainsound.packing.spec import PackingRun
 from grainsound.waves.jobs import linear_start_state, render_run, run_point
-from grainsound.waves.plan import expand
 from grainsound.waves.spec import WavesRun
 
 WAVES_TEMPLATE = TEMPLATES / "waves.lmp"
@@ -117,16 +116,7 @@ def test_a_departure_from_the_linear_model_still_invalidates_the_run(tmp_path):
     """The weak-contact case of tests/test_waves.py (400 discs, P̂ = 1e-3, ω̂ = 0.5, γ̂ = 1, A = 5e-5,
     contacts that open): started on the linear steady state the field still departs from it by more
     than twice the tolerance, and the run is invalid with the reason naming both."""
-    spec = PackingRun(name="weak", dimension=2, n_grains=400, pressure_target=1e-3, seed=1, width_factor=5.0)
-    folder = tmp_path / spec.run_id
-    run_packing_job(spec.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
-                    PACKING_TEMPLATES, progress=lambda message: None)
-    config = validate_config({"name": "weak", "system": "waves", "engine": "lammps", "dimension": 2,
-                              "n_grains": spec.n_grains, "packing": {"width_factor": spec.width_factor},
-                              "timestep": {"tolerance": 1e-2}, "drive": {"start": "linear"},
-                              "sweep": {"pressure": [spec.pressure_target], "seed": [spec.seed],
-                                        "omega_hat": [0.5], "gamma_hat": [1.0]}})
-    (auto,) = expand(config)
+    auto, folder = weak_contact_case(tmp_path, {"start": "linear"})
     assert auto.start == "linear" and auto.run_id.endswith("_linstart")
     result = load_waves_run(run_point(replace(auto, amplitude=5e-5), tmp_path / "run", WAVES_TEMPLATE,
                                       folder / "packing.h5", folder / "packing.data"))

@@ -1,15 +1,65 @@
-"""The LAMMPS data file of a packing's seeded initial state (read by ``lammps_inputs/packing.lmp``)."""
+"""LAMMPS data files of packings: the seeded initial state (read by ``lammps_inputs/packing.lmp``) and the
+variants of a packing's own data file that a waves run reads (bonded, cropped)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from analysis.linear_response import LinearSystem, bonded_pairs
-from analysis.results import load_packing
+from analysis.results import PackingResult, load_packing
 from grainsound.packing.plan import species_diameters
 from grainsound.packing.spec import PackingRun
 
-__all__ = ["write_initial_data", "write_bonded_data"]
+__all__ = ["write_initial_data", "write_bonded_data", "write_cropped_data"]
+
+
+def _data_lines(packing_data: Path):
+    """``(section, words, line)`` for every line of a ``write_data`` file; ``section`` is the header
+    word of the section the line is in (``Atoms``, ``Velocities``, …; a header line is its own)."""
+    section = None
+    for line in Path(packing_data).read_text().splitlines():
+        words = line.split()
+        if words and words[0][0].isalpha():
+            section = words[0]
+        yield section, words, line
+
+
+def write_cropped_data(packing_data: Path, cropped: PackingResult, out: Path) -> None:
+    """The packing's data file (``write_data``, atom_style sphere) with only a cropped run's atoms
+    (:func:`grainsound.waves.crop.crop_packing`), the new right-wall atoms retyped from bulk type t to
+    the right wall's t + 2S and the box's x range ending one largest diameter beyond the cut (so that
+    MPI ranks split the grains, not empty space); every other number is the file's own, bit for bit.
+
+    Parameters
+    ----------
+    packing_data : Path
+        The whole packing's data file (``packing.data``).
+    cropped : PackingResult
+        The cropped packing (its ``grains["ids"]`` are the LAMMPS ids it keeps, ``walls`` the new wall).
+    out : Path
+        Where the cropped data file goes.
+    """
+    walls = {int(i): int(w) for i, w in zip(cropped.grains["ids"], cropped.grains["walls"])}
+    n_species = PackingRun(**{k: v for k, v in cropped.parameters.items() if k != "run_id"}).n_species_types
+    x_hi = float(cropped.box_lo[0]) + float(cropped.box_lengths[0]) + float(np.max(cropped.grains["diameters"]))
+    out_lines = []
+    for section, words, line in _data_lines(packing_data):
+        if words and words[0][0].isalpha():
+            pass
+        elif section in ("Atoms", "Velocities") and words:
+            if int(words[0]) not in walls:
+                continue
+            if section == "Atoms" and walls[int(words[0])] == 1 and int(words[1]) <= n_species:
+                words[1] = str(int(words[1]) + 2 * n_species)
+                line = " ".join(words)
+        elif len(words) == 2 and words[1] == "atoms":
+            line = f"{len(walls)} atoms"
+        elif words[-2:] == ["xlo", "xhi"]:
+            line = f"{words[0]} {x_hi!r} xlo xhi"
+        out_lines.append(line)
+    Path(out).write_text("\n".join(out_lines) + "\n")
 
 
 def write_initial_data(path: Path, run: PackingRun, config: dict) -> None:
@@ -46,12 +96,9 @@ def write_bonded_data(packing_h5: Path, packing_data: Path, out: Path) -> int:
     indices (grain i of ``packing.h5`` is atom i + 1).  Returns the number of bonds.
     """
     pairs = bonded_pairs(LinearSystem.from_packing(load_packing(packing_h5), network="bonds")) + 1
-    lines = Path(packing_data).read_text().splitlines()
-    out_lines, section = [], None
-    for line in lines:
-        words = line.split()
+    out_lines = []
+    for section, words, line in _data_lines(packing_data):
         if words and words[0][0].isalpha():
-            section = words[0]
             if section == "Atoms":
                 line = "Atoms # hybrid sphere bond"
             if section == "Velocities":  # the deck starts from rest; drop them

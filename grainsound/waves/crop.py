@@ -12,7 +12,7 @@ grains' static equilibrium is exactly the full packing's); the absorber sits in 
 window ends at the absorber, and the schedule follows the shorter window (docs/waves.md, 'Cropped runs').
 
 Everything about a run's grains then reads the cropped packing (:func:`packing_for_run`): the deck's
-data file (:func:`write_cropped_data`, the packing's own atoms with their ids), the start state, the
+data file (:func:`grainsound.packing.data.write_cropped_data`, the packing's own atoms with their ids), the start state, the
 extraction, the health checks and the linear model the run is held to.  A plan without a crop reads
 the packing as it is.
 """
@@ -21,15 +21,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, replace
-from pathlib import Path
-
 import numpy as np
 
 from analysis.results import PackingResult
-from grainsound.packing.spec import PackingRun
 
 __all__ = ["CROP_AMPLITUDE_FLOOR", "CROP_ALPHA_FRACTION", "CROP_MAX_KEPT", "CROPS", "CropPlan", "plan_crop",
-           "crop_packing", "packing_for_run", "write_cropped_data"]
+           "crop_packing", "packing_for_run"]
 
 #: The plane-wave estimate's amplitude at the absorber's entrance, relative to the wall's: far below the
 #: 1e-3 steadiness floor of a LAMMPS window, so a window never reaches the cut (its fit ends where the
@@ -173,11 +170,6 @@ def crop_packing(packing: PackingResult, x_cut: float) -> PackingResult:
     return replace(packing, grains=grains, contacts=contacts, box_lengths=lengths)
 
 
-def _n_species(packing: PackingResult) -> int:
-    """S, the packing's number of bulk types (walls S+1..2S and 2S+1..3S)."""
-    return PackingRun(**{k: v for k, v in packing.parameters.items() if k != "run_id"}).n_species_types
-
-
 def packing_for_run(packing: PackingResult, plan: dict) -> PackingResult:
     """The packing a run simulated: cropped where its plan (``params.json`` ``plan``) has a cut.
 
@@ -192,42 +184,3 @@ def packing_for_run(packing: PackingResult, plan: dict) -> PackingResult:
     if x_cut is None or not math.isfinite(float(x_cut)):
         return packing
     return crop_packing(packing, float(x_cut))
-
-
-def write_cropped_data(packing_data: Path, cropped: PackingResult, out: Path) -> None:
-    """The packing's data file (``write_data``, atom_style sphere) with only the cropped run's atoms,
-    the new right-wall atoms retyped from bulk type t to the right wall's t + 2S and the box's x range
-    ending one largest diameter beyond the cut (so that MPI ranks split the grains, not empty space);
-    every other number is the file's own, bit for bit.
-
-    Parameters
-    ----------
-    packing_data : Path
-        The whole packing's data file (``packing.data``).
-    cropped : PackingResult
-        :func:`crop_packing` of it.
-    out : Path
-        Where the cropped data file goes.
-    """
-    ids = {int(i): int(w) for i, w in zip(cropped.grains["ids"], cropped.grains["walls"])}
-    n_species = _n_species(cropped)
-    lines = Path(packing_data).read_text().splitlines()
-    out_lines, section = [], None
-    for line in lines:
-        words = line.split()
-        if words and words[0][0].isalpha():
-            section = words[0]
-        elif section in ("Atoms", "Velocities") and words:
-            atom = int(words[0])
-            if atom not in ids:
-                continue
-            if section == "Atoms" and ids[atom] == 1 and int(words[1]) <= n_species:
-                words[1] = str(int(words[1]) + 2 * n_species)
-                line = " ".join(words)
-        elif len(words) == 2 and words[1] == "atoms":
-            line = f"{len(ids)} atoms"
-        elif words[-2:] == ["xlo", "xhi"]:
-            x_hi = float(cropped.box_lo[0]) + float(cropped.box_lengths[0]) + float(np.max(cropped.grains["diameters"]))
-            line = f"{words[0]} {x_hi!r} xlo xhi"
-        out_lines.append(line)
-    Path(out).write_text("\n".join(out_lines) + "\n")

@@ -34,14 +34,14 @@ from analysis.spectral import fit_pulse_waves
 from analysis.theory import q_hat_lattice, q_hat_lattice_verlet
 from analysis.waves import fit_field, fit_waves
 from grainsound.common.decks import render_deck
-from grainsound.packing.data import write_bonded_data
+from grainsound.packing.data import write_bonded_data, write_cropped_data
 from grainsound.common.runner import run_and_record
 from grainsound.waves.spec import WavesRun
 from grainsound.common.specs import spec_from_dict
-from grainsound.waves.crop import CROP_AMPLITUDE_FLOOR, packing_for_run, write_cropped_data
+from grainsound.waves.crop import CROP_AMPLITUDE_FLOOR, packing_for_run
 from grainsound.waves.plan import (WALL_SKIP, absorber_damping, absorber_design, absorber_record,
                                    check_against_packing, deck_variables, packing_bounds, plan_on_packing,
-                                   plan_waves_run, resolve_run)
+                                   resolve_run)
 
 __all__ = ["DECK_WRITES", "render_run", "execute_run", "extract_run", "linear_start_state", "write_linear_start", "solve_linear_run", "solve_linear_batch", "make_figures",
            "run_point", "LINEAR_ROUNDOFF", "LINEAR_ENERGY_TOLERANCE"]
