@@ -147,14 +147,6 @@ def check_config(config: dict) -> None:
             if not lo <= float(drive[key]) <= hi:
                 raise ConfigError(f"drive.{key} = {drive[key]}: outside the range of a waves pulse. "
                                   f"Allowed: {lo} <= {key} <= {hi}")
-    start = drive.get("start", "rest")
-    if start not in STARTS:
-        raise ConfigError(f"drive.start = {start!r} is not available for system waves. Allowed: {', '.join(STARTS)}")
-    if start == "linear" and (drive["mode"] != "continuous" or config["engine"] != "lammps"):
-        raise ConfigError(f"drive.start = 'linear' with drive.mode = {drive['mode']!r} and engine = "
-                          f"{config['engine']!r}: the start on the linear steady state is for a continuous drive "
-                          "run by LAMMPS (the linear engine is that steady state). Allowed: drive.start = 'rest', "
-                          "or drive.mode = 'continuous' with engine = 'lammps'")
     if config["engine"] not in ENGINES:
         raise ConfigError(f"engine = {config['engine']!r} is not available for system waves. "
                           f"Allowed: {', '.join(ENGINES)}")
@@ -169,12 +161,7 @@ def check_config(config: dict) -> None:
             f"waves.absorber_strength = {block['absorber_strength']}: the steady state of a channel with a "
             "reflecting far wall is a standing wave, not the outgoing wave the fit measures. Allowed: "
             "waves.absorber_length auto (the default) or > 0 with engine linear")
-    if start == "linear" and not has_layer:
-        # the linear steady state of a closed channel holds the far wall's reflection everywhere
-        raise ConfigError(
-            f"drive.start = 'linear' with waves.absorber_length = {block['absorber_length']}: the steady state of a "
-            "channel with a reflecting far wall is a standing wave, and a run started on it would fit that. "
-            "Allowed: waves.absorber_length auto (the default) or > 0 with drive.start = 'linear'")
+    _check_start(drive.get("start", "rest"), drive["mode"], config["engine"], length)
     if has_layer and strength != AUTO and not strength > 0:
         raise ConfigError(f"waves.absorber_strength = {strength}: must be > 0 (or auto) when waves.absorber_length "
                           f"= {length} (or set absorber_length: 0 to disable the absorber)")
@@ -506,28 +493,30 @@ def resolve_run(run: WavesRun, bounds: PackingBounds) -> WavesRun:
     return replace(run, amplitude=amplitude, **layer)
 
 
-def _check_start(run: WavesRun) -> None:
-    """``start`` against the rest of a run (as :func:`check_config` checks a config; here for runs made
-    in code): a start on the linear steady state needs a continuous LAMMPS run with an absorber."""
-    if run.start not in STARTS:
-        raise ConfigError(f"drive.start = {run.start!r} is not available for system waves. Allowed: {', '.join(STARTS)}")
-    if run.start != "linear":
+def _check_start(start: str, mode: str, engine: str, absorber_length) -> None:
+    """``drive.start`` against the rest of a config (:func:`check_config`) or of a run made in code
+    (:func:`check_against_packing`): a start on the linear steady state needs a continuous LAMMPS run
+    with an absorber (``absorber_length`` a number or ``auto``)."""
+    if start not in STARTS:
+        raise ConfigError(f"drive.start = {start!r} is not available for system waves. Allowed: {', '.join(STARTS)}")
+    if start != "linear":
         return
-    if run.mode != "continuous" or run.engine != "lammps":
-        raise ConfigError(f"drive.start = 'linear' with drive.mode = {run.mode!r} and engine = {run.engine!r}: the start "
-                          "on the linear steady state is for a continuous drive run by LAMMPS. Allowed: drive.start = "
-                          "'rest', or drive.mode = 'continuous' with engine = 'lammps'")
-    if not float(run.absorber_length) > 0:
-        raise ConfigError(f"drive.start = 'linear' with waves.absorber_length = {run.absorber_length}: the steady state "
-                          "of a channel with a reflecting far wall is a standing wave. Allowed: waves.absorber_length "
-                          "auto or > 0")
+    if mode != "continuous" or engine != "lammps":
+        raise ConfigError(f"drive.start = 'linear' with drive.mode = {mode!r} and engine = {engine!r}: the start on the "
+                          "linear steady state is for a continuous drive run by LAMMPS (the linear engine is that steady "
+                          "state). Allowed: drive.start = 'rest', or drive.mode = 'continuous' with engine = 'lammps'")
+    if absorber_length != AUTO and not float(absorber_length) > 0:
+        # the linear steady state of a closed channel holds the far wall's reflection everywhere
+        raise ConfigError(f"drive.start = 'linear' with waves.absorber_length = {absorber_length}: the steady state of "
+                          "a channel with a reflecting far wall is a standing wave, and a run started on it would fit "
+                          "that. Allowed: waves.absorber_length auto (the default) or > 0 with drive.start = 'linear'")
 
 
 def check_against_packing(run: WavesRun, bounds: PackingBounds) -> None:
     """The checks that need the packing, run before LAMMPS starts (:class:`ConfigError`); ``auto``
     values are resolved first (:func:`resolve_run`)."""
     run = resolve_run(run, bounds)
-    _check_start(run)
+    _check_start(run.start, run.mode, run.engine, run.absorber_length)
     strain = 2.0 * run.amplitude  # |u_i − u_j| ≤ 2A for any phase difference
     limit = AMPLITUDE_OVERLAP_FRACTION * bounds.mean_overlap
     if strain >= limit:
