@@ -15,9 +15,19 @@ medium with γ_eff = γ is then
   packing, which is the whole of the deviation because the two networks differ only there and in
   the bonds at round-off overlaps).
 
-:func:`attenuation_budget` puts the measured α̂ (contact network) next to α̂_pred, the undamped
-bonded network's complex-frequency response (scattering and dispersion included), and splits the
-difference; the budget closes if α̂_scatt + α̂_visc + α̂_prestress reproduces the measured α̂.
+The contact network's own dashpots act on the normal relative velocity only, C = (γ/κ) K_n, while
+its stiffness is K = K_n + K_g (K_g the geometric term).  Its damped operator is therefore, exactly,
+
+    K − iω̂γ̂C − ω̂²M = (1 − iω̂γ̂)(K − Ω̂²M) + iω̂γ̂ K_g,
+
+the undamped *contact* network at Ω̂ plus iω̂γ̂ K_g (:func:`prestress_damping_correction` solves for
+that term's whole effect on the field).  :func:`attenuation_budget` puts the measured α̂ (damped
+contact network) next to α̂_pred, the undamped contact network's response at Ω̂ (scattering,
+dispersion and the pre-stress's stiffness included; no dashpot matrix used), and splits the pre-stress
+part into the stiffness share (contacts against bonds, both undamped at Ω̂) and the damping share
+(α̂_meas − α̂_pred, the iω̂γ̂K_g term); the budget closes if α̂_pred reproduces α̂_meas.  The bonded
+network's α̂ at Ω̂ is further split into the scattering at real ω̂ and the dispersive viscous part, an
+additive approximation whose own closure is reported apart (it fails near jamming: docs/linear_response.md).
 Units as in :mod:`analysis.linear_response` (κ = m_small = d_small = 1; α̂, k̂ per d_small).
 """
 
@@ -28,14 +38,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from analysis.linear_response import (AbsorbingLayer, LinearSystem, complex_frequency, driven_response,
-                                      undamped_equivalent)
+from analysis.linear_response import (AbsorbingLayer, DrivenResponse, LinearSystem, complex_frequency,
+                                      driven_response, forced_response, undamped_equivalent)
 from analysis.coherent import jackknife_ensemble_fit, slab_profile
 from analysis.lr_physics import copies_for_length
 from analysis.waves import fit_slabs
 
-__all__ = ["PrestressDeviation", "prestress_deviation", "viscous_attenuation", "kelvin_voigt_attenuation",
-           "BudgetPoint", "attenuation_budget", "zero_damping_limit", "channel_fits"]
+__all__ = ["PrestressDeviation", "prestress_deviation", "prestress_damping_correction", "viscous_attenuation",
+           "kelvin_voigt_attenuation", "BudgetPoint", "attenuation_budget", "zero_damping_limit", "channel_fits",
+           "channel_profiles", "channel_edges", "NETWORK_SOLVES"]
 
 
 @dataclass(frozen=True)
@@ -122,6 +133,37 @@ def prestress_deviation(contacts: LinearSystem, bonds: LinearSystem, omega_hat: 
         extra_bonds=int(sum(tuple(p) not in contact_pairs for p in bonds.network.pairs)))
 
 
+def prestress_damping_correction(contacts: LinearSystem, omega_hat: float, gamma_hat: float,
+                                 layer: AbsorbingLayer | None = None) -> DrivenResponse:
+    """The whole effect on the field of the dashpots' blindness to the pre-stress: δû with
+    û(ω̂, γ̂) = û_undamped(Ω̂) + δû exactly.
+
+    The damped operator is A = (1 − iω̂γ̂)(K − Ω̂²M) + iω̂γ̂ K_g (K_g = K − κ C/γ, the geometric term; the
+    layer's viscous term carried over as in :func:`undamped_equivalent`), and both fields have the same
+    wall motion, so A_ff δû = −iω̂γ̂ (K_g û_undamped(Ω̂))_f with the walls at rest
+    (:func:`forced_response`).  Zero for a network without pre-stress.
+
+    Parameters
+    ----------
+    contacts : LinearSystem
+        Any network (the contact network for a non-zero result).
+    omega_hat, gamma_hat : float
+        ω̂ and γ̂ (continuous time).
+    layer : AbsorbingLayer, optional
+
+    Returns
+    -------
+    DrivenResponse
+        ``displacement`` is δû (the walls 0).
+    """
+    geometric = contacts.stiffness - contacts.kappa * contacts.dashpot
+    at_omega = undamped_equivalent(contacts, omega_hat, gamma_hat, layer)
+    eta = driven_response(contacts, omega_hat, gamma_hat, layer).eta if layer is not None else None
+    force = -1j * omega_hat * gamma_hat * (geometric @ at_omega.displacement.ravel())
+    return forced_response(contacts, force.reshape(contacts.n_grains, contacts.dimension), omega_hat, gamma_hat,
+                           eta=eta)
+
+
 def viscous_attenuation(k_hat: float, dispersion_exponent: float, omega_hat: float, gamma_hat: float,
                         kappa: float = 1.0) -> float:
     """α̂_visc = Im k̂(Ω̂) of a dispersive, non-scattering medium, per d_small.
@@ -172,10 +214,12 @@ class BudgetPoint:
     ----------
     pressure, omega_hat, gamma_hat : float
     alpha_measured : float
-        The contact network's coherent α̂ at (ω̂, γ̂).
+        The damped contact network's coherent α̂ at (ω̂, γ̂).
     alpha_predicted : float
-        The undamped bonded network's α̂ at the complex frequency Ω̂ (scattering and dispersion
-        included; equal to the damped bonded network's by the identity).
+        The undamped contact network's α̂ at the complex frequency Ω̂: scattering, dispersion and the
+        pre-stress's stiffness included, the dashpots only through Ω̂.
+    alpha_bonds : float
+        The undamped bonded network's α̂ at Ω̂ (equal to the damped bonded network's by the identity).
     alpha_scattering : float
         The undamped bonded network's α̂ at real ω̂ (γ̂ → 0 limit, :func:`zero_damping_limit`).
     alpha_viscous : float
@@ -191,6 +235,7 @@ class BudgetPoint:
     gamma_hat: float
     alpha_measured: float
     alpha_predicted: float
+    alpha_bonds: float
     alpha_scattering: float
     alpha_viscous: float
     alpha_kelvin_voigt: float
@@ -199,7 +244,17 @@ class BudgetPoint:
 
     @property
     def alpha_prestress(self) -> float:
-        """α̂_measured − α̂_predicted: the contact network's pre-stress part."""
+        """α̂_measured − α̂_bonds: the whole pre-stress part (stiffness and damping shares)."""
+        return self.alpha_measured - self.alpha_bonds
+
+    @property
+    def alpha_prestress_stiffness(self) -> float:
+        """α̂_predicted − α̂_bonds: what the geometric term K_g in the stiffness changes (both undamped at Ω̂)."""
+        return self.alpha_predicted - self.alpha_bonds
+
+    @property
+    def alpha_prestress_damping(self) -> float:
+        """α̂_measured − α̂_predicted: the iω̂γ̂K_g term (the dashpots do not see the pre-stress)."""
         return self.alpha_measured - self.alpha_predicted
 
     @property
@@ -209,14 +264,20 @@ class BudgetPoint:
 
     @property
     def closure(self) -> float:
-        """(α̂_scatt + α̂_visc + α̂_prestress − α̂_measured)/α̂_measured
-        = (α̂_scatt + α̂_visc − α̂_predicted)/α̂_measured: how well scattering at ω̂ plus the
-        dispersive viscous decay at Ω̂ add up to the exact complex-frequency response."""
-        return (self.alpha_scattering + self.alpha_viscous - self.alpha_predicted) / self.alpha_measured
+        """(α̂_predicted − α̂_measured)/α̂_measured: how well the undamped packing at Ω̂ predicts the
+        damped packing's attenuation."""
+        return (self.alpha_predicted - self.alpha_measured) / self.alpha_measured
+
+    @property
+    def additive_closure(self) -> float:
+        """(α̂_scatt + α̂_visc − α̂_bonds)/α̂_measured: how well scattering at ω̂ plus the dispersive
+        viscous decay at Ω̂ add up to the bonded network's exact complex-frequency response."""
+        return (self.alpha_scattering + self.alpha_viscous - self.alpha_bonds) / self.alpha_measured
 
 
 def attenuation_budget(pressure: float, omegas: np.ndarray, gammas: np.ndarray, alpha_contacts: np.ndarray,
-                       alpha_bonds: np.ndarray, k_bonds: np.ndarray, kappa: float = 1.0) -> list[BudgetPoint]:
+                       alpha_predicted: np.ndarray, alpha_bonds: np.ndarray, k_bonds: np.ndarray,
+                       kappa: float = 1.0) -> list[BudgetPoint]:
     """The budget of every (ω̂, γ̂ > 0) of a grid (:class:`BudgetPoint`).
 
     Parameters
@@ -229,7 +290,9 @@ def attenuation_budget(pressure: float, omegas: np.ndarray, gammas: np.ndarray, 
     gammas : (G,) array
         γ̂; the two smallest positive ones give the γ̂ → 0 limits.
     alpha_contacts : (W, G) array
-        Measured α̂ of the contact network.
+        Measured α̂ of the damped contact network.
+    alpha_predicted : (W, G) array
+        α̂ of the undamped contact network at Ω̂(ω̂, γ̂).
     alpha_bonds, k_bonds : (W, G) arrays
         α̂, k̂ of the undamped bonded network at Ω̂(ω̂, γ̂).
     """
@@ -247,48 +310,64 @@ def attenuation_budget(pressure: float, omegas: np.ndarray, gammas: np.ndarray, 
                 continue
             points.append(BudgetPoint(
                 pressure=float(pressure), omega_hat=float(w), gamma_hat=float(g),
-                alpha_measured=float(alpha_contacts[i][j]), alpha_predicted=float(alpha_bonds[i][j]),
-                alpha_scattering=float(alpha_scatt[i]),
+                alpha_measured=float(alpha_contacts[i][j]), alpha_predicted=float(alpha_predicted[i][j]),
+                alpha_bonds=float(alpha_bonds[i][j]), alpha_scattering=float(alpha_scatt[i]),
                 alpha_viscous=viscous_attenuation(k0[i], slope[i], w, g, kappa),
                 alpha_kelvin_voigt=kelvin_voigt_attenuation(k0[i], w, g, kappa),
                 k_undamped=float(k0[i]), dispersion_exponent=float(slope[i])))
     return points
 
 
-def channel_fits(packings: list, omega_hat: float, gammas: list[float], network: str = "contacts",
-                 slab_width: float = 2.0, c_guess: float = 0.65, systems: dict | None = None) -> dict:
-    """Ensemble coherent fits of one ω̂ at several γ̂ in the channels of the attenuation split.
+#: The three solves of the budget: the damped contact network (the measurement), the undamped contact
+#: network at Ω̂ (the prediction) and the undamped bonded network at Ω̂ (its damped response by the
+#: identity): network and solver of each.
+NETWORK_SOLVES = {"damped_contacts": ("contacts", driven_response),
+                  "undamped_contacts": ("contacts", undamped_equivalent),
+                  "undamped_bonds": ("bonds", undamped_equivalent)}
+
+
+def channel_edges(packings: list, slab_width: float = 2.0) -> np.ndarray:
+    """Slab edges of the split's fit window (d_small from the driven wall's inner face): 3 d after it to
+    6 d before the end of the shortest packing, the first copy of each channel."""
+    window = min(p.box_lengths[0] for p in packings) - 9.0
+    return np.arange(3.0, 3.0 + window + 1e-9, slab_width)
+
+
+def channel_profiles(packings: list, omega_hat: float, gammas: list[float], solve: str = "damped_contacts",
+                     slab_width: float = 2.0, c_guess: float = 0.65, systems: dict | None = None) -> dict:
+    """Per-packing slab profiles of one ω̂ at several γ̂ in the channels of the attenuation split.
 
     The geometry of ``scripts/studies/lr_attenuation_split.py`` (docs/linear_response.md, 'Attenuation:
     viscous and scattering parts'): each packing followed by periodic copies that hold a designed
     3 λ absorbing layer (λ from ``c_guess``), the fit window the first copy from 3 d after the driven
-    wall to 6 d before its end, slabs of ``slab_width``, the coherent field averaged over slabs and
-    packings, jackknife errors over packings.  ``network="contacts"`` solves the damped contact
-    network (:func:`driven_response`); ``"bonds"`` the undamped bonded network at the complex frequency
-    Ω̂ (:func:`undamped_equivalent`, layer mapped), which is its damped response by the identity.
+    wall to 6 d before its end (:func:`channel_edges`), slabs of ``slab_width``.  ``solve`` is a key of :data:`NETWORK_SOLVES`;
+    the layer is the same for every solve (mapped to Ω̂ by :func:`undamped_equivalent`).
 
     Parameters
     ----------
     packings : list of PackingResult
     omega_hat : float
     gammas : list of float
-    network : str
+    solve : str
+        ``damped_contacts``, ``undamped_contacts`` or ``undamped_bonds``.
     slab_width, c_guess : float
         Slab width (d_small) and the speed that sizes the layer and the copies.
     systems : dict, optional
         Cache of built systems by (packing index, copies, network), shared between calls.
 
-    The fitted grains are the contact network's bulk non-rattlers for either network (the bonded
+    The fitted grains are the contact network's bulk non-rattlers for every solve (the bonded
     network also bonds the round-off overlaps of rattlers, which would otherwise enter its fit).
 
     Returns
     -------
     dict
-        γ̂ → (SlabFit, α̂ jackknife error, k̂ jackknife error).
+        γ̂ → list of :class:`analysis.coherent.SlabProfile`, one per packing, in the order given.
     """
+    if solve not in NETWORK_SOLVES:
+        raise ValueError(f"solve must be one of {sorted(NETWORK_SOLVES)}, got {solve!r}")
+    network, solver = NETWORK_SOLVES[solve]
     systems = {} if systems is None else systems
-    window = min(p.box_lengths[0] for p in packings) - 9.0
-    edges = np.arange(3.0, 3.0 + window + 1e-9, slab_width)
+    edges = channel_edges(packings, slab_width)
     wavelength = 2 * math.pi * c_guess / omega_hat
     profiles = {g: [] for g in gammas}
     for index, packing in enumerate(packings):
@@ -299,11 +378,24 @@ def channel_fits(packings: list, omega_hat: float, gammas: list[float], network:
         system = systems[(index, n, network)]
         x = system.positions[:, 0] - system.positions[system.walls == -1, 0].max()
         layer = AbsorbingLayer.designed(system, omega_hat, omega_hat / c_guess, 3.0)
-        # the same grains for both networks: the contact network's bulk non-rattlers
+        # the same grains for every solve: the contact network's bulk non-rattlers
         contacts = systems[(index, n, "contacts")]
         mask = (contacts.walls == 0) & ~contacts.rattler
         for gamma in gammas:
-            solve = driven_response if network == "contacts" else undamped_equivalent
-            response = solve(system, omega_hat, gamma, layer)
+            response = solver(system, omega_hat, gamma, layer)
             profiles[gamma].append(slab_profile(x, response.x_amplitude, mask, edges))
+    return profiles
+
+
+def channel_fits(packings: list, omega_hat: float, gammas: list[float], solve: str = "damped_contacts",
+                 slab_width: float = 2.0, c_guess: float = 0.65, systems: dict | None = None) -> dict:
+    """Ensemble coherent fits of :func:`channel_profiles` (the coherent field averaged over slabs and
+    packings, jackknife errors over packings).
+
+    Returns
+    -------
+    dict
+        γ̂ → (SlabFit, α̂ jackknife error, k̂ jackknife error).
+    """
+    profiles = channel_profiles(packings, omega_hat, gammas, solve, slab_width, c_guess, systems)
     return {g: jackknife_ensemble_fit(profiles[g], omega_hat, slab_width) for g in gammas}

@@ -27,8 +27,8 @@ import scipy.sparse.linalg as spla
 
 from tests.conftest import PACKING_TEMPLATES
 
-from analysis.budget import (attenuation_budget, kelvin_voigt_attenuation, prestress_deviation,
-                             viscous_attenuation, zero_damping_limit)
+from analysis.budget import (attenuation_budget, channel_fits, kelvin_voigt_attenuation, prestress_damping_correction,
+                             prestress_deviation, viscous_attenuation, zero_damping_limit)
 from analysis.linear_response import (AbsorbingLayer, LinearSystem, chain_system, complex_frequency,
                                       driven_response, undamped_equivalent)
 from analysis.results import load_packing
@@ -154,6 +154,40 @@ def test_prestress_breaks_the_identity_of_the_contact_network(packings, pressure
         prestress_deviation(bonds, contacts, 0.2, 1.0, x0 + 2.0, layer.start_x)
 
 
+@pytest.mark.parametrize("pressure", PRESSURES)
+def test_the_damped_contact_network_is_the_undamped_one_at_the_complex_frequency_plus_its_geometric_term(
+        packings, pressure):
+    """K − iω̂γ̂C − ω̂²M = (1 − iω̂γ̂)(K − Ω̂²M) + iω̂γ̂K_g: the damped contact field is the undamped one at Ω̂
+    plus the solve of that one term (prestress_damping_correction), to 1e-10 of the field, with and without
+    the layer; the term itself is ≥ 1e-6 of the field (the test can fail), and exactly 0 for bonds (K_g = 0)."""
+    pk = packings[(2, pressure)]
+    contacts = LinearSystem.from_packing(pk)
+    layer = _layer(contacts)
+    for lay in (None, layer):
+        for omega, gamma in POINTS:
+            damped = driven_response(contacts, omega, gamma, lay).displacement
+            at_omega = undamped_equivalent(contacts, omega, gamma, lay).displacement
+            correction = prestress_damping_correction(contacts, omega, gamma, lay).displacement
+            assert _relative(at_omega + correction, damped) < IDENTITY_RTOL, (lay is not None, omega, gamma)
+            assert np.linalg.norm(correction) > 1e-6 * np.linalg.norm(damped)
+    bonds = LinearSystem.from_packing(pk, network="bonds")
+    assert sp.linalg.norm(bonds.stiffness - bonds.kappa * bonds.dashpot) <= 1e-14 * sp.linalg.norm(bonds.stiffness)
+    assert np.abs(prestress_damping_correction(bonds, 0.2, 1.0, _layer(bonds)).displacement).max() <= 1e-14
+
+
+def test_channel_fits_runs_the_three_solves_of_the_budget(packings):
+    """channel_fits: the damped contacts, the undamped contacts at Ω̂ and the undamped bonds at Ω̂ each give a
+    decaying coherent wave on the same grains; the prediction is not the measurement; an unknown solve is refused."""
+    pks = [packings[(2, 1e-2)], packings[(2, 1e-1)]]
+    systems: dict = {}
+    fits = {solve: channel_fits(pks, 0.5, [0.3], solve, systems=systems)[0.3][0]
+            for solve in ("damped_contacts", "undamped_contacts", "undamped_bonds")}
+    assert all(math.isfinite(f.alpha_hat) and f.alpha_hat > 0 for f in fits.values())
+    assert fits["undamped_contacts"].alpha_hat != pytest.approx(fits["damped_contacts"].alpha_hat, rel=1e-6)
+    with pytest.raises(ValueError, match="solve must be one of"):
+        channel_fits(pks, 0.5, [0.3], "contacts")
+
+
 def test_viscous_attenuation_is_the_kelvin_voigt_medium_for_no_dispersion():
     """s = 1: α̂ = Im(ω̂/(ĉ√(1 − iω̂γ̂))), the exact 1D Kelvin–Voigt medium (1e-14); to first order in ω̂γ̂
     α̂_visc = s k̂ω̂γ̂/2 (relative 1e-3 at ω̂γ̂ = 1e-3, the second-order term)."""
@@ -168,8 +202,9 @@ def test_viscous_attenuation_is_the_kelvin_voigt_medium_for_no_dispersion():
 
 def test_attenuation_budget_closes_on_an_additive_medium():
     """A synthetic medium whose bonded α̂ at γ̂ = 1 is exactly scattering + dispersive viscous (k̂ ∝ ω̂^1.2):
-    closure 0 (1e-12), s = 1.2; a 10 % excess of the measured α̂ is the pre-stress part; a 5 % excess of the
-    bonded α̂ shows as the closure."""
+    additive closure 0 (1e-12), s = 1.2; a 10 % pre-stress excess of the measured α̂ over the bonds split as
+    8 % stiffness (the undamped contacts at Ω̂) and the rest damping, the closure then the prediction's
+    misfit; a 5 % excess of the bonded α̂ shows as the additive closure."""
     omegas = np.geomspace(0.05, 1.0, 6)
     gammas = np.array([0.0, 0.03, 0.1, 1.0])
     k0 = 1.4 * omegas**1.2
@@ -179,18 +214,22 @@ def test_attenuation_budget_closes_on_an_additive_medium():
                                scatt + [viscous_attenuation(k, 1.2, w, 1.0) for k, w in zip(k0, omegas)]])
     k_b = k0[:, None] * (1 + 0.1 * gammas[None, :])
     assert zero_damping_limit(gammas, k_b[2]) == pytest.approx(k0[2], rel=1e-12)
-    points = attenuation_budget(1e-2, omegas, gammas, 1.1 * alpha_b, alpha_b, k_b)
+    points = attenuation_budget(1e-2, omegas, gammas, 1.1 * alpha_b, 1.08 * alpha_b, alpha_b, k_b)
     assert len(points) == len(omegas) * 3
     for p in points:
         assert p.dispersion_exponent == pytest.approx(1.2, rel=1e-9)
         assert p.alpha_scattering == pytest.approx(0.02 * p.omega_hat**2, rel=1e-9)
-        assert p.alpha_prestress == pytest.approx(0.1 * p.alpha_predicted, rel=1e-12)
+        assert p.alpha_prestress == pytest.approx(0.1 * p.alpha_bonds, rel=1e-12)
+        assert p.alpha_prestress_stiffness == pytest.approx(0.08 * p.alpha_bonds, rel=1e-12)
+        assert p.alpha_prestress_damping == pytest.approx(0.02 * p.alpha_bonds, rel=1e-9)
+        assert p.closure == pytest.approx(1.08 / 1.1 - 1, rel=1e-12)
         assert p.alpha_dispersion > 0  # s > 1: phase faster than group speed adds attenuation
         if p.gamma_hat == 1.0:
-            assert abs(p.closure) < 1e-12
+            assert abs(p.additive_closure) < 1e-12
     excess = alpha_b * np.where(gammas == 1.0, 1.05, 1.0)
-    for p in attenuation_budget(1e-2, omegas, gammas, excess, excess, k_b):
+    for p in attenuation_budget(1e-2, omegas, gammas, excess, excess, excess, k_b):
+        assert abs(p.closure) < 1e-15
         if p.gamma_hat == 1.0:
-            assert p.closure == pytest.approx(-0.05 / 1.05, rel=1e-9)
+            assert p.additive_closure == pytest.approx(-0.05 / 1.05, rel=1e-9)
     with pytest.raises(ValueError, match="two positive"):
         zero_damping_limit(np.array([0.0, 1.0]), np.array([1.0, 2.0]))

@@ -5,13 +5,15 @@ identity and the attenuation budget').
         --packings results/lr_packings/packings --pressures 1e-3 1e-2 1e-1 --seeds 1 2 3 4 5 6 7 8
 
 At the (P̂, ω̂, γ̂) of ``scripts/studies/lr_attenuation_split.py``, in the same channels and fit
-(:func:`analysis.budget.channel_fits`): α̂ measured (the damped contact network) against α̂ predicted
-by the undamped bonded network at the complex frequency Ω̂ (scattering and dispersion included), the
-pre-stress part (their difference), the scattering part (the bonded network's γ̂ → 0 limit) and the
-dispersive viscous part Im k̂(Ω̂) (:func:`analysis.budget.viscous_attenuation`), next to the 1D
-Kelvin–Voigt value with γ_eff = γ.  Seeds whose packing is missing are skipped (the count is in the
-table).  Writes ``attenuation_budget.csv`` and the figure ``attenuation_budget.png`` under ``--out``
-(default ``results/attenuation_budget``).
+(:func:`analysis.budget.channel_profiles`): α̂ measured (the damped contact network) against α̂ predicted
+by the undamped contact network at the complex frequency Ω̂ (scattering, dispersion and the pre-stress's
+stiffness included), the closure (α̂_pred − α̂_meas)/α̂_meas with its jackknife error over packings, the
+pre-stress part split into its stiffness share (undamped contacts against undamped bonds at Ω̂) and its
+damping share (the iω̂γ̂K_g term: measured less predicted), and the bonded network's additive split into
+scattering (its γ̂ → 0 limit) and the dispersive viscous part Im k̂(Ω̂)
+(:func:`analysis.budget.viscous_attenuation`), next to the 1D Kelvin–Voigt value with γ_eff = γ.  Seeds
+whose packing is missing are skipped (the count is in the table).  Writes ``attenuation_budget.csv``,
+``channel_scattering.csv`` (γ̂ = 0: the undamped contact network's coherent α̂ and k̂ at real ω̂) and the figure ``attenuation_budget.png`` under ``--out`` (default ``results/attenuation_budget``).
 """
 
 from __future__ import annotations
@@ -24,7 +26,8 @@ import numpy as np
 import pandas as pd
 
 from analysis.atomic import atomic_write_csv
-from analysis.budget import attenuation_budget, channel_fits
+from analysis.budget import attenuation_budget, channel_edges, channel_profiles
+from analysis.coherent import coherent_wave, ensemble_fit, jackknife, leave_one_out_fits
 from analysis.results import load_packing
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -40,7 +43,7 @@ def main() -> None:
     parser.add_argument("--slab", type=float, default=2.0)
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "attenuation_budget")
     args = parser.parse_args()
-    rows = []
+    rows, scattering_rows = [], []
     start = time.perf_counter()
     for pressure in args.pressures:
         files = [args.packings / f"d2_p{pressure:g}_s{s}" / "packing.h5" for s in args.seeds]
@@ -49,48 +52,108 @@ def main() -> None:
             print(f"P̂={pressure:g}: no packing, skipped")
             continue
         systems: dict = {}
-        measured = np.zeros((len(args.omegas), len(args.gammas)))
-        predicted, k_pred = np.zeros_like(measured), np.zeros_like(measured)
+        solves = ("damped_contacts", "undamped_contacts", "undamped_bonds")
+        alpha = {solve: np.zeros((len(args.omegas), len(args.gammas))) for solve in solves}
+        k_bonds = np.zeros((len(args.omegas), len(args.gammas)))
+        k_contacts = np.zeros_like(k_bonds)
+        closure_err = np.full((len(args.omegas), len(args.gammas)), np.nan)
+        measured_err, predicted_err = np.full_like(closure_err, np.nan), np.full_like(closure_err, np.nan)
+        window, reliable = np.zeros_like(closure_err), np.zeros(closure_err.shape, bool)
         for i, omega in enumerate(args.omegas):
-            contacts = channel_fits(packings, omega, args.gammas, "contacts", args.slab, systems=systems)
-            bonds = channel_fits(packings, omega, args.gammas, "bonds", args.slab, systems=systems)
+            profiles = {solve: channel_profiles(packings, omega, args.gammas, solve, args.slab, systems=systems)
+                        for solve in solves}
+            edges = channel_edges(packings, args.slab)
             for j, gamma in enumerate(args.gammas):
-                measured[i, j] = contacts[gamma][0].alpha_hat
-                predicted[i, j], k_pred[i, j] = bonds[gamma][0].alpha_hat, bonds[gamma][0].k_hat
-        for point in attenuation_budget(pressure, args.omegas, args.gammas, measured, predicted, k_pred):
+                # the window of the measured coherent wave (where it dominates the n-seed mean's incoherent
+                # remainder and its phase is followed); every solve is fitted over the same slabs
+                wave = coherent_wave(profiles["damped_contacts"][gamma], edges, omega)
+                n_slabs = wave.coherent_slabs
+                window[i, j], reliable[i, j] = n_slabs * args.slab, wave.reliable
+                fits = {solve: ensemble_fit(profiles[solve][gamma], omega, args.slab, n_slabs) for solve in solves}
+                for solve in solves:
+                    alpha[solve][i, j] = fits[solve].alpha_hat
+                k_bonds[i, j] = fits["undamped_bonds"].k_hat
+                k_contacts[i, j] = fits["damped_contacts"].k_hat
+                if len(packings) >= 3:
+                    # the closure's own jackknife: both fits on the same leave-one-out ensembles and window
+                    meas, pred = (leave_one_out_fits(profiles[solve][gamma], omega, args.slab, n_slabs)
+                                  for solve in ("damped_contacts", "undamped_contacts"))
+                    closure_err[i, j] = jackknife([p.alpha_hat / m.alpha_hat - 1 for m, p in zip(meas, pred)])
+                    measured_err[i, j] = jackknife([m.alpha_hat for m in meas])
+                    predicted_err[i, j] = jackknife([p.alpha_hat for p in pred])
+        for j in np.flatnonzero(np.asarray(args.gammas) == 0.0):
+            # the undamped contact network at real ω̂: the channel's coherent extinction by scattering alone
+            for i, omega in enumerate(args.omegas):
+                scattering_rows.append(dict(pressure=pressure, omega_hat=omega, n_seeds=len(packings),
+                                            alpha_scattering=alpha["damped_contacts"][i, j],
+                                            alpha_scattering_err=measured_err[i, j], k_hat=k_contacts[i, j],
+                                            window=window[i, j], reliable=bool(reliable[i, j]),
+                                            alpha_bonds=alpha["undamped_bonds"][i, j]))
+        points = attenuation_budget(pressure, args.omegas, args.gammas, alpha["damped_contacts"],
+                                    alpha["undamped_contacts"], alpha["undamped_bonds"], k_bonds)
+        errors = {(float(w), float(g)): (closure_err[i, j], measured_err[i, j], predicted_err[i, j], window[i, j],
+                                         bool(reliable[i, j]))
+                  for i, w in enumerate(args.omegas) for j, g in enumerate(args.gammas)}
+        for point in points:
             rows.append(dict(pressure=pressure, omega_hat=point.omega_hat, gamma_hat=point.gamma_hat,
                              n_seeds=len(packings), alpha_measured=point.alpha_measured,
-                             alpha_predicted=point.alpha_predicted, alpha_prestress=point.alpha_prestress,
+                             alpha_measured_err=errors[(point.omega_hat, point.gamma_hat)][1],
+                             alpha_predicted=point.alpha_predicted,
+                             alpha_predicted_err=errors[(point.omega_hat, point.gamma_hat)][2],
+                             alpha_bonds=point.alpha_bonds,
+                             alpha_prestress=point.alpha_prestress,
+                             alpha_prestress_stiffness=point.alpha_prestress_stiffness,
+                             alpha_prestress_damping=point.alpha_prestress_damping,
                              alpha_scattering=point.alpha_scattering, alpha_viscous=point.alpha_viscous,
                              alpha_kelvin_voigt=point.alpha_kelvin_voigt, alpha_dispersion=point.alpha_dispersion,
                              k_undamped=point.k_undamped, phase_over_group_speed=point.dispersion_exponent,
                              prestress_share=point.alpha_prestress / point.alpha_measured,
-                             closure=point.closure))
+                             closure=point.closure, closure_err=errors[(point.omega_hat, point.gamma_hat)][0],
+                             window=errors[(point.omega_hat, point.gamma_hat)][3],
+                             reliable=errors[(point.omega_hat, point.gamma_hat)][4],
+                             additive_closure=point.additive_closure))
         print(f"P̂={pressure:g}: {len(packings)} packings, done at {time.perf_counter() - start:.1f} s", flush=True)
     args.out.mkdir(parents=True, exist_ok=True)
     atomic_write_csv(pd.DataFrame(rows), args.out / "attenuation_budget.csv")
+    atomic_write_csv(pd.DataFrame(scattering_rows), args.out / "channel_scattering.csv")
     for r in rows:
         print(f"P̂={r['pressure']:g} ω̂={r['omega_hat']:.3g} γ̂={r['gamma_hat']:g} n={r['n_seeds']}: "
-              f"meas {r['alpha_measured']:.4g} pred {r['alpha_predicted']:.4g} prestress {r['alpha_prestress']:+.3g} "
-              f"scatt {r['alpha_scattering']:.3g} visc {r['alpha_viscous']:.3g} KV {r['alpha_kelvin_voigt']:.3g} "
-              f"s {r['phase_over_group_speed']:.2f} closure {r['closure']:+.3f}")
+              f"meas {r['alpha_measured']:.4g} pred {r['alpha_predicted']:.4g} bonds {r['alpha_bonds']:.4g} "
+              f"prestress {r['alpha_prestress']:+.3g} (stiffness {r['alpha_prestress_stiffness']:+.3g}, damping "
+              f"{r['alpha_prestress_damping']:+.3g}) scatt {r['alpha_scattering']:.3g} visc {r['alpha_viscous']:.3g} "
+              f"KV {r['alpha_kelvin_voigt']:.3g} s {r['phase_over_group_speed']:.2f} "
+              f"closure {r['closure']:+.4f} ± {r['closure_err']:.4f} additive {r['additive_closure']:+.3f}")
+    closures = np.array([abs(r["closure"]) for r in rows])
+    # resolved: the measured coherent wave is reliable (analysis.coherent.coherent_wave: its jackknife errors
+    # and window pass analysis.waves.reliability), so a 10 % closure can be decided there
+    resolved = np.array([bool(r["reliable"]) for r in rows])
+    consistent = np.array([abs(r["closure"]) - 2 * r["closure_err"] <= 0.1 for r in rows])
+    print(f"closure: max |(α̂_pred − α̂_meas)/α̂_meas| = {closures.max():.4f}; "
+          f"{int((closures <= 0.1).sum())} of {len(rows)} points within 10 %, {int(consistent.sum())} within 10 % "
+          f"at 2 jackknife errors; at the {int(resolved.sum())} points whose measured wave is reliable: "
+          f"max {closures[resolved].max():.4f}, {int((closures[resolved] <= 0.1).sum())} within 10 %")
     print(f"total {time.perf_counter() - start:.1f} s")
     plot(rows, args.pressures, args.out / "attenuation_budget.png")
 
 
 def plot(rows, pressures, figure: Path) -> None:
+    """Top: α̂ and its parts against ω̂ at γ̂ = 1, one panel per P̂; bottom: the closure at every γ̂ with its
+    jackknife error and the ±10 % band."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(pressures), figsize=(5 * len(pressures), 4.3), sharey=True)
-    for ax, pressure in zip(np.atleast_1d(axes), pressures):
+    fig, axes = plt.subplots(2, len(pressures), figsize=(5 * len(pressures), 7.6), sharex=True,
+                             gridspec_kw={"height_ratios": [3, 2]}, squeeze=False)
+    for column, pressure in enumerate(pressures):
+        ax, bottom = axes[0, column], axes[1, column]
         sel = [r for r in rows if r["pressure"] == pressure and r["gamma_hat"] == 1.0]
         if not sel:
             continue
         w = np.array([r["omega_hat"] for r in sel])
         for key, style, label in [("alpha_measured", "ko-", r"measured (contacts)"),
-                                  ("alpha_predicted", "s--", r"undamped bonds at $\hat\Omega$"),
+                                  ("alpha_predicted", "s--", r"predicted: undamped contacts at $\hat\Omega$"),
+                                  ("alpha_bonds", "d:", r"undamped bonds at $\hat\Omega$"),
                                   ("alpha_viscous", "^:", r"viscous + dispersion, Im $\hat k(\hat\Omega)$"),
                                   ("alpha_kelvin_voigt", "-.", r"1D Kelvin–Voigt, $\gamma_{eff}=\gamma$"),
                                   ("alpha_scattering", "v-", r"scattering (bonds, $\hat\gamma\to0$)")]:
@@ -98,11 +161,22 @@ def plot(rows, pressures, figure: Path) -> None:
             ax.plot(w, np.where(y > 0, y, np.nan), style, ms=4, label=label)
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel(r"$\hat\omega$")
         ax.set_title(rf"$\hat P$ = {pressure:g}, $\hat\gamma$ = 1 ({sel[0]['n_seeds']} packings)")
         ax.grid(alpha=0.3, which="both")
-    np.atleast_1d(axes)[0].set_ylabel(r"$\hat\alpha$ (per $d_{small}$)")
-    np.atleast_1d(axes)[0].legend(fontsize=7)
+        bottom.axhspan(-0.1, 0.1, color="0.9", label="±10 %")
+        for gamma, marker in zip(sorted({r["gamma_hat"] for r in rows}), "osd^"):
+            pts = [r for r in rows if r["pressure"] == pressure and r["gamma_hat"] == gamma]
+            bottom.errorbar([r["omega_hat"] for r in pts], [r["closure"] for r in pts],
+                            yerr=[r["closure_err"] for r in pts], fmt=marker + "-", ms=4, capsize=2,
+                            label=rf"$\hat\gamma$ = {gamma:g}")
+        bottom.axhline(0.0, color="k", lw=0.8)
+        bottom.set_xscale("log")
+        bottom.set_xlabel(r"$\hat\omega$")
+        bottom.grid(alpha=0.3, which="both")
+    axes[0, 0].set_ylabel(r"$\hat\alpha$ (per $d_{small}$)")
+    axes[1, 0].set_ylabel(r"closure $(\hat\alpha_{pred}-\hat\alpha_{meas})/\hat\alpha_{meas}$")
+    axes[0, 0].legend(fontsize=7)
+    axes[1, 0].legend(fontsize=7)
     figure.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(figure, dpi=150, bbox_inches="tight")
     plt.close(fig)

@@ -96,10 +96,17 @@ def packing_result(path: Path, args) -> dict:
                     # non-affine relaxation, up to ~2× for transverse waves near jamming)
                     epsilon = fraction * affine_frequency(system, wave)
                     resolvent = ModalResolvent(system, modes, 0.0, epsilon)
-                    try:
-                        line = plane_wave_line(system, wave, 0.0, epsilon=epsilon, n_coarse=args.n_coarse,
-                                               resolvent=resolvent)
-                    except ValueError:  # the peak outside the scan: above the computed modes
+                    line = None
+                    # near jamming the longest transverse waves sit at ~0.2 × their affine frequency: a peak at
+                    # the scan's lower edge is scanned again from 0.05 ×
+                    for window in ((0.2, 1.3), (0.05, 1.3)):
+                        try:
+                            line = plane_wave_line(system, wave, 0.0, epsilon=epsilon, window=window,
+                                                   n_coarse=args.n_coarse, resolvent=resolvent)
+                            break
+                        except ValueError:  # the peak outside the scan (or above the computed modes)
+                            continue
+                    if line is None:
                         ladder = []
                         break
                     n_solves += line.n_solves
@@ -120,8 +127,15 @@ def packing_result(path: Path, args) -> dict:
                                   fit_width=small.fit_width - eps_small, fit_width_stderr=small.fit_width_stderr,
                                   fit_relative_residual=small.fit_relative_residual))
     line_seconds = time.perf_counter() - start
-    first = {p: next(r for r in lines if r["polarisation"] == p and r["mode_number"] == 1 and r["axis"] == 0)
+    # the speeds from the n = 1 lines, along x where its line was found in the scan, else along y (near
+    # jamming a transverse line can sit below the scan's 0.2 × the affine frequency on one axis)
+    first = {p: next((r for axis in range(system.dimension) for r in lines
+                      if r["polarisation"] == p and r["mode_number"] == 1 and r["axis"] == axis), None)
              for p in POLARISATIONS}
+    missing = [p for p, r in first.items() if r is None]
+    if missing:
+        raise ValueError(f"{path}: no n = 1 {' or '.join(missing)} line inside the scan on any axis "
+                         f"(0.2–1.3 × the affine frequency); the box speeds are undefined")
     c_l = first["longitudinal"]["center"] / first["longitudinal"]["k_hat"]
     c_t = first["transverse"]["center"] / first["transverse"]["k_hat"]
     box_mode = 2 * math.pi * c_t / float(max(system.box_lengths))
