@@ -50,7 +50,8 @@ from scipy.optimize import brentq, least_squares, minimize_scalar
 from analysis.linear_response import LinearSystem, forced_response
 
 __all__ = ["POLARISATIONS", "periodic_backbone", "PlaneWave", "plane_wave", "Resolvent", "ModalResolvent", "susceptibility", "PlaneWaveLine",
-           "affine_frequency", "plane_wave_line", "modal_susceptibility", "ioffe_regel_frequency"]
+           "affine_frequency", "plane_wave_line", "modal_susceptibility", "ioffe_regel_frequency",
+           "LinewidthModel", "linewidth_model"]
 
 #: Polarisations of :func:`plane_wave`: ê along k, or along the next box axis.
 POLARISATIONS = ("longitudinal", "transverse")
@@ -433,3 +434,63 @@ def ioffe_regel_frequency(centers: np.ndarray, widths: np.ndarray) -> float:
             t = -ratio[a] / (ratio[a + 1] - ratio[a])
             return float(np.exp(np.log(omega[a]) + t * (np.log(omega[a + 1]) - np.log(omega[a]))))
     return math.nan
+
+
+@dataclass(frozen=True)
+class LinewidthModel:
+    """Γ(Ω) and Ω(k) of a set of plane-wave lines, and the spatial attenuation they imply.
+
+    Γ = A Ω^n (a power-law fit of the resolved lines, valid inside [omega_min, omega_max]) and the
+    dispersion Ω = c₀k + c₁k³ (least squares on every line).  A wave driven at ω̂ that travels at the group
+    speed ĉ_g = dΩ/dk loses its coherent intensity over ℓ̂ = ĉ_g/Γ: its coherent amplitude decays at
+    α̂_s = Γ/(2ĉ_g) per d_small (:meth:`attenuation`).
+    """
+
+    exponent: float
+    log_prefactor: float
+    c0: float
+    c1: float
+    omega_min: float
+    omega_max: float
+    n_lines: int
+
+    def width(self, omega_hat: float) -> float:
+        """Γ(ω̂) of the power law; NaN outside the lines' range."""
+        if not self.omega_min <= omega_hat <= self.omega_max:
+            return math.nan
+        return float(math.exp(self.log_prefactor) * omega_hat ** self.exponent)
+
+    def group_speed(self, omega_hat: float) -> float:
+        """ĉ_g = dΩ/dk at the k of Ω(k) = ω̂ (Newton from ω̂/c₀)."""
+        k = omega_hat / self.c0
+        for _ in range(50):
+            step = (self.c0 * k + self.c1 * k**3 - omega_hat) / (self.c0 + 3 * self.c1 * k**2)
+            k -= step
+            if abs(step) <= 1e-15 * abs(k):
+                break
+        return float(self.c0 + 3 * self.c1 * k**2)
+
+    def attenuation(self, omega_hat: float) -> float:
+        """α̂_s = Γ/(2ĉ_g) (per d_small); NaN outside the lines' range."""
+        return self.width(omega_hat) / (2.0 * self.group_speed(omega_hat))
+
+
+def linewidth_model(center: np.ndarray, width: np.ndarray, k_hat: np.ndarray, resolved: np.ndarray) -> LinewidthModel:
+    """:class:`LinewidthModel` of lines with centres Ω, widths Γ (Γ − ε of the ε ladder) at wavenumbers k̂.
+
+    Parameters
+    ----------
+    center, width, k_hat : (L,) arrays
+        Every line of one polarisation (all of them enter the dispersion fit).
+    resolved : (L,) bool array
+        The lines whose width is resolved: only they enter the Γ(Ω) fit (at least 2).
+    """
+    center, width, k_hat = (np.asarray(a, float) for a in (center, width, k_hat))
+    resolved = np.asarray(resolved, bool)
+    if resolved.sum() < 2:
+        raise ValueError(f"a linewidth model needs at least 2 resolved lines, got {int(resolved.sum())}")
+    exponent, log_prefactor = np.polyfit(np.log(center[resolved]), np.log(width[resolved]), 1)
+    (c0, c1), *_ = np.linalg.lstsq(np.column_stack([k_hat, k_hat**3]), center, rcond=None)
+    return LinewidthModel(exponent=float(exponent), log_prefactor=float(log_prefactor), c0=float(c0), c1=float(c1),
+                          omega_min=float(center[resolved].min()), omega_max=float(center[resolved].max()),
+                          n_lines=int(resolved.sum()))

@@ -13,7 +13,8 @@ import pytest
 
 from analysis.linear_response import LinearSystem, forced_response, mode_counts, normal_modes
 from analysis.lr_physics import boson_peak_frequency, boson_peak_from_counts
-from analysis.plane_waves import (ModalResolvent, Resolvent, affine_frequency, ioffe_regel_frequency, modal_susceptibility,
+from analysis.plane_waves import (ModalResolvent, Resolvent, affine_frequency, ioffe_regel_frequency, linewidth_model,
+                                  modal_susceptibility,
                                   periodic_backbone, plane_wave, plane_wave_line, susceptibility)
 from tests.test_linear_response import triangular_crystal
 
@@ -267,3 +268,24 @@ def test_mode_counts_of_a_jammed_packing_are_its_dense_spectrum(packing_backbone
     counts = mode_counts(packing_backbone, probes)
     assert counts.n_zero == modes.n_zero + modes.n_negative
     np.testing.assert_array_equal(counts.below, np.searchsorted(w, probes))
+
+
+def test_linewidth_model_recovers_a_known_law_and_its_spatial_attenuation():
+    """Lines with Γ = 0.3 Ω^1.7 exactly on a dispersion Ω = 0.7k + 0.05k³: the model returns the exponent and
+    prefactor (1e-12), the group speed dΩ/dk = 0.7 + 0.15k² at Ω(k) = ω̂ (1e-12), α̂_s = Γ/(2ĉ_g), NaN outside
+    the resolved lines' range, and refuses fewer than two resolved lines."""
+    k = np.linspace(0.1, 0.6, 8)
+    center = 0.7 * k + 0.05 * k**3
+    width = 0.3 * center**1.7
+    resolved = np.ones(8, bool)
+    resolved[-1] = False  # an unresolved line joins the dispersion fit only
+    model = linewidth_model(center, np.where(resolved, width, 5 * width), k, resolved)
+    assert model.exponent == pytest.approx(1.7, rel=1e-12)
+    assert model.log_prefactor == pytest.approx(math.log(0.3), rel=1e-12)
+    assert (model.c0, model.c1) == (pytest.approx(0.7, rel=1e-12), pytest.approx(0.05, rel=1e-10))
+    w = float(center[3])
+    assert model.group_speed(w) == pytest.approx(0.7 + 0.15 * k[3] ** 2, rel=1e-12)
+    assert model.attenuation(w) == pytest.approx(0.3 * w**1.7 / (2 * (0.7 + 0.15 * k[3] ** 2)), rel=1e-12)
+    assert math.isnan(model.attenuation(float(center[-1])))  # above the last resolved line
+    with pytest.raises(ValueError, match="at least 2 resolved"):
+        linewidth_model(center, width, k, np.eye(8, dtype=bool)[0])
