@@ -382,7 +382,11 @@ def channel_profiles(packings: list, omega_hat: float, gammas: list[float], solv
         contacts = systems[(index, n, "contacts")]
         mask = (contacts.walls == 0) & ~contacts.rattler
         for gamma in gammas:
-            response = solver(system, omega_hat, gamma, layer)
+            try:
+                response = solver(system, omega_hat, gamma, layer)
+            except np.linalg.LinAlgError as error:
+                raise np.linalg.LinAlgError(f"{solve} of packing {index} ({packing.path}) at ω̂ = {omega_hat:g}, "
+                                            f"γ̂ = {gamma:g}: {error}") from error
             profiles[gamma].append(slab_profile(x, response.x_amplitude, mask, edges))
     return profiles
 

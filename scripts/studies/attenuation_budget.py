@@ -2,7 +2,7 @@
 identity and the attenuation budget').
 
     PYTHONPATH=. .venv/bin/python scripts/studies/attenuation_budget.py \
-        --packings results/lr_packings/packings --pressures 1e-3 1e-2 1e-1 --seeds 1 2 3 4 5 6 7 8
+        --packings results/lr_packings/packings --pressures 1e-3 1e-2 1e-1
 
 At the (P̂, ω̂, γ̂) of ``scripts/studies/lr_attenuation_split.py``, in the same channels and fit
 (:func:`analysis.budget.channel_profiles`): α̂ measured (the damped contact network) against α̂ predicted
@@ -37,12 +37,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--packings", type=Path, default=ROOT / "results" / "lr_packings" / "packings")
     parser.add_argument("--pressures", type=float, nargs="+", default=[1e-3, 1e-2, 1e-1])
-    parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4, 5, 6, 7, 8])
+    parser.add_argument("--seeds", type=int, nargs="+", default=list(range(1, 25)))
     parser.add_argument("--omegas", type=float, nargs="+", default=list(np.geomspace(0.03, 1.0, 10)))
-    parser.add_argument("--gammas", type=float, nargs="+", default=[0.0, 0.03, 0.1, 1.0])
+    # γ̂ = 0 (the undamped channel at real ω̂) only on request: it can meet a resonance of a floppy cluster
+    parser.add_argument("--gammas", type=float, nargs="+", default=[0.03, 0.1, 1.0])
     parser.add_argument("--slab", type=float, default=2.0)
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "attenuation_budget")
+    parser.add_argument("--plot-only", action="store_true", help="redraw the figure from --out's attenuation_budget.csv")
     args = parser.parse_args()
+    if args.plot_only:
+        rows = pd.read_csv(args.out / "attenuation_budget.csv").to_dict("records")
+        plot(rows, sorted({r["pressure"] for r in rows}), args.out / "attenuation_budget.png")
+        return
     rows, scattering_rows = [], []
     start = time.perf_counter()
     for pressure in args.pressures:
@@ -138,7 +144,7 @@ def main() -> None:
 
 def plot(rows, pressures, figure: Path) -> None:
     """Top: α̂ and its parts against ω̂ at γ̂ = 1, one panel per P̂; bottom: the closure at every γ̂ with its
-    jackknife error and the ±10 % band."""
+    jackknife error where the measured wave is reliable (open markers where it is not), and the ±10 % band."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -164,12 +170,18 @@ def plot(rows, pressures, figure: Path) -> None:
         ax.set_title(rf"$\hat P$ = {pressure:g}, $\hat\gamma$ = 1 ({sel[0]['n_seeds']} packings)")
         ax.grid(alpha=0.3, which="both")
         bottom.axhspan(-0.1, 0.1, color="0.9", label="±10 %")
-        for gamma, marker in zip(sorted({r["gamma_hat"] for r in rows}), "osd^"):
+        for gamma, marker, color in zip(sorted({r["gamma_hat"] for r in rows}), "osd^", ("C0", "C1", "C2", "C3")):
             pts = [r for r in rows if r["pressure"] == pressure and r["gamma_hat"] == gamma]
-            bottom.errorbar([r["omega_hat"] for r in pts], [r["closure"] for r in pts],
-                            yerr=[r["closure_err"] for r in pts], fmt=marker + "-", ms=4, capsize=2,
+            good = [r for r in pts if r["reliable"]]
+            bottom.errorbar([r["omega_hat"] for r in good], [r["closure"] for r in good],
+                            yerr=[r["closure_err"] for r in good], fmt=marker, color=color, ms=4, capsize=2,
                             label=rf"$\hat\gamma$ = {gamma:g}")
+            # points whose measured coherent wave is not reliable: open, without their (large) errors
+            bottom.plot([r["omega_hat"] for r in pts if not r["reliable"]],
+                        [r["closure"] for r in pts if not r["reliable"]], marker, color=color, mfc="none", ms=4,
+                        alpha=0.5)
         bottom.axhline(0.0, color="k", lw=0.8)
+        bottom.set_ylim(-0.5, 0.5)
         bottom.set_xscale("log")
         bottom.set_xlabel(r"$\hat\omega$")
         bottom.grid(alpha=0.3, which="both")
