@@ -167,6 +167,54 @@ def test_cropped_lammps_run_matches_the_whole_channel_on_the_same_window(channel
     assert abs(dk) < 1e-3 and abs(da) < 1e-3
 
 
+@pytest.fixture(scope="module")
+def channel_3d(tmp_path_factory):
+    """1600 spheres, W = 4 (a channel ≈ 80 d long, 4.9 d square), P̂ = 1e-2, and its ω̂ = γ̂ = 1 run."""
+    spec = PackingRun(name="crop3", dimension=3, n_grains=1600, pressure_target=1e-2, seed=1, width_factor=4.0)
+    folder = tmp_path_factory.mktemp("crop3") / spec.run_id
+    run_packing_job(spec.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
+                    PACKING_TEMPLATES, progress=lambda message: None)
+    config = validate_config({"name": "crop3", "system": "waves", "engine": "lammps", "dimension": 3,
+                              "n_grains": spec.n_grains, "packing": {"width_factor": spec.width_factor},
+                              "timestep": {"tolerance": 1e-2},
+                              "sweep": {"pressure": [spec.pressure_target], "seed": [spec.seed],
+                                        "omega_hat": [1.0], "gamma_hat": [1.0]}})
+    (run,) = expand(config)
+    return run, folder
+
+
+def test_a_3d_channel_is_cropped_with_the_same_equilibrium_and_linear_response(channel_3d):
+    """3D: the plan crops (the wave has decayed within 0.8 of the channel), the kept bulk spheres keep the whole
+    packing's net forces exactly, and the exact time-discrete steady states of the cropped and whole channel
+    agree over the first 20 d to 1e-8 in α̂ and k̂ (the same bound and reasons as the 2D test above)."""
+    run, folder = channel_3d
+    packing = load_packing(folder / "packing.h5")
+    plans = {crop: plan_on_packing(replace(run, crop=crop), packing) for crop in ("auto", "none")}
+    c = plans["auto"].crop
+    assert c is not None and plans["none"].crop is None and c.n_kept < 0.8 * c.n_grains
+    cropped = packing_for_run(packing, plans["auto"].as_dict())
+    x = np.asarray(packing.grains["positions"])[:, 0]
+    kept = x < c.x_cut
+    bulk = np.asarray(cropped.grains["walls"]) == 0
+    np.testing.assert_array_equal(net_forces(len(cropped.grains["ids"]), _network(cropped))[bulk],
+                                  net_forces(len(x), _network(packing))[kept][bulk])
+    fits = {}
+    for crop, plan in plans.items():
+        pk = packing_for_run(packing, plan.as_dict())
+        g = pk.grains
+        x0, walls = np.asarray(g["positions"])[:, 0], np.asarray(g["walls"])
+        system = LinearSystem.from_packing(pk, kappa=plan.timestep.kappa_deck)
+        z = 1j * plan.run.amplitude * driven_response(system, run.omega_hat, plan.timestep.gamma_deck,
+                                                      dt_hat=plan.timestep.dt_hat,
+                                                      eta=absorber_damping(plan.run, x0, walls)).x_amplitude
+        fits[crop] = (x0, z, (walls == 0) & ~np.asarray(g["rattler"], bool))
+    lo = fits["none"][0][fits["none"][2]].min() + WALL_SKIP * 1.4
+    a, b = (fit_slabs(*fits[crop], 1.0, lo, lo + 20.0, omega_hat=run.omega_hat) for crop in ("auto", "none"))
+    print(f"3D: {c.n_kept} of {c.n_grains} spheres kept; cropped against whole k̂ {a.k_hat / b.k_hat - 1:+.1e}, "
+          f"α̂ {a.alpha_hat / b.alpha_hat - 1:+.1e}")
+    assert abs(a.k_hat / b.k_hat - 1) < 1e-8 and abs(a.alpha_hat / b.alpha_hat - 1) < 1e-8
+
+
 def test_crop_config_key():
     base = {"name": "w", "system": "waves", "n_grains": 200, "sweep": {"pressure": [0.01], "seed": [1]}}
     assert validate_config(base)["waves"]["crop"] == "auto"
