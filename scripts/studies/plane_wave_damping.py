@@ -70,7 +70,8 @@ def solve_cost(system: LinearSystem, modes, omega_hat: float, repeats: int = 2) 
 
 def packing_result(path: Path, args) -> dict:
     packing = load_packing(path)
-    system = periodic_backbone(LinearSystem.from_packing(packing, periodic=[True] * packing.dimension))
+    system = periodic_backbone(LinearSystem.from_packing(packing, periodic=[True] * packing.dimension,
+                                                         network=args.network))
     pressure = float(packing.parameters["pressure_target"])
     seed = int(packing.parameters["seed"])
     dense = system.n_grains <= args.dense_limit
@@ -282,6 +283,8 @@ def main() -> None:
     parser.add_argument("--dos-max", type=float, default=3.0, help="highest edge counted (large packings)")
     parser.add_argument("--dos-fall", type=float, default=0.7,
                         help="stop counting when two bins past the peak are below this fraction of it")
+    parser.add_argument("--network", choices=("contacts", "bonds"), default="contacts",
+                        help="the contact network (pre-stress) or its unstressed bonded twin (give its own --out)")
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "plane_wave_damping")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
