@@ -40,13 +40,14 @@ import numpy as np
 
 from analysis.linear_response import (AbsorbingLayer, DrivenResponse, LinearSystem, complex_frequency,
                                       driven_response, forced_response, undamped_equivalent)
-from analysis.coherent import jackknife_ensemble_fit, slab_profile
+from analysis.coherent import (MIN_JACKKNIFE_SEEDS, ensemble_fit, jackknife, jackknife_ensemble_fit,
+                               leave_one_out_fits, slab_profile)
 from analysis.lr_physics import copies_for_length
 from analysis.waves import fit_slabs
 
 __all__ = ["PrestressDeviation", "prestress_deviation", "prestress_damping_correction", "viscous_attenuation",
            "kelvin_voigt_attenuation", "BudgetPoint", "attenuation_budget", "zero_damping_limit", "channel_fits",
-           "channel_profiles", "channel_edges", "NETWORK_SOLVES"]
+           "channel_profiles", "channel_edges", "closure_with_error", "NETWORK_SOLVES"]
 
 
 @dataclass(frozen=True)
@@ -138,9 +139,9 @@ def prestress_damping_correction(contacts: LinearSystem, omega_hat: float, gamma
     """The whole effect on the field of the dashpots' blindness to the pre-stress: δû with
     û(ω̂, γ̂) = û_undamped(Ω̂) + δû exactly.
 
-    The damped operator is A = (1 − iω̂γ̂)(K − Ω̂²M) + iω̂γ̂ K_g (K_g = K − κ C/γ, the geometric term; the
-    layer's viscous term carried over as in :func:`undamped_equivalent`), and both fields have the same
-    wall motion, so A_ff δû = −iω̂γ̂ (K_g û_undamped(Ω̂))_f with the walls at rest
+    The damped operator is A = (1 − iω̂γ̂/κ)(K − Ω̂²M) + (iω̂γ̂/κ) K_g (K_g = K − κ C/γ, the geometric term;
+    the layer's viscous term carried over as in :func:`undamped_equivalent`), and both fields have the
+    same wall motion, so A_ff δû = −(iω̂γ̂/κ) (K_g û_undamped(Ω̂))_f with the walls at rest
     (:func:`forced_response`).  Zero for a network without pre-stress.
 
     Parameters
@@ -158,8 +159,9 @@ def prestress_damping_correction(contacts: LinearSystem, omega_hat: float, gamma
     """
     geometric = contacts.stiffness - contacts.kappa * contacts.dashpot
     at_omega = undamped_equivalent(contacts, omega_hat, gamma_hat, layer)
-    eta = driven_response(contacts, omega_hat, gamma_hat, layer).eta if layer is not None else None
-    force = -1j * omega_hat * gamma_hat * (geometric @ at_omega.displacement.ravel())
+    # the layer's own η back from its carried-over η' = η Ω̂/ω̂
+    eta = (at_omega.eta * omega_hat / at_omega.omega_hat).real if layer is not None else None
+    force = -1j * omega_hat * gamma_hat / contacts.kappa * (geometric @ at_omega.displacement.ravel())
     return forced_response(contacts, force.reshape(contacts.n_grains, contacts.dimension), omega_hat, gamma_hat,
                            eta=eta)
 
@@ -318,17 +320,30 @@ def attenuation_budget(pressure: float, omegas: np.ndarray, gammas: np.ndarray, 
     return points
 
 
-#: The three solves of the budget: the damped contact network (the measurement), the undamped contact
-#: network at Ω̂ (the prediction) and the undamped bonded network at Ω̂ (its damped response by the
-#: identity): network and solver of each.
+#: The solves of the budget: the damped contact network (the measurement), the undamped contact network at
+#: Ω̂ (the prediction) and the undamped bonded network at Ω̂ (its damped response by the identity; the damped
+#: bonded network is there to check that): network and solver of each.
 NETWORK_SOLVES = {"damped_contacts": ("contacts", driven_response),
                   "undamped_contacts": ("contacts", undamped_equivalent),
-                  "undamped_bonds": ("bonds", undamped_equivalent)}
+                  "undamped_bonds": ("bonds", undamped_equivalent),
+                  "damped_bonds": ("bonds", driven_response)}
 
 
 def channel_edges(packings: list, slab_width: float = 2.0) -> np.ndarray:
-    """Slab edges of the split's fit window (d_small from the driven wall's inner face): 3 d after it to
-    6 d before the end of the shortest packing, the first copy of each channel."""
+    """Slab edges of the split's fit window: 3 d after the driven wall's inner face to 6 d before the end of
+    the shortest packing (the first copy of each channel).
+
+    Parameters
+    ----------
+    packings : list of PackingResult
+    slab_width : float
+        d_small.
+
+    Returns
+    -------
+    (S + 1,) array
+        Edges in d_small from the driven wall's inner face.
+    """
     window = min(p.box_lengths[0] for p in packings) - 9.0
     return np.arange(3.0, 3.0 + window + 1e-9, slab_width)
 
@@ -389,6 +404,33 @@ def channel_profiles(packings: list, omega_hat: float, gammas: list[float], solv
                                             f"γ̂ = {gamma:g}: {error}") from error
             profiles[gamma].append(slab_profile(x, response.x_amplitude, mask, edges))
     return profiles
+
+
+def closure_with_error(measured: list, predicted: list, omega_hat: float, slab_width: float,
+                       n_slabs: int | None = None) -> tuple[float, float]:
+    """(α̂_pred/α̂_meas − 1, its jackknife error) of two solves' per-packing profiles over the same slabs.
+
+    Both fits of each replicate leave out the same packing (the two solves see the same grains, so their
+    incoherent fields are correlated and their ratio is far better determined than either).  The error is
+    NaN below :data:`analysis.coherent.MIN_JACKKNIFE_SEEDS` packings.
+
+    Parameters
+    ----------
+    measured, predicted : list of SlabProfile
+        One per packing, in the same order (:func:`channel_profiles` of two solves).
+    omega_hat, slab_width : float
+    n_slabs : int, optional
+        The first slabs fitted (default all).
+    """
+    if len(measured) != len(predicted):
+        raise ValueError(f"{len(measured)} measured against {len(predicted)} predicted profiles")
+    closure = (ensemble_fit(predicted, omega_hat, slab_width, n_slabs).alpha_hat
+               / ensemble_fit(measured, omega_hat, slab_width, n_slabs).alpha_hat - 1.0)
+    if len(measured) < MIN_JACKKNIFE_SEEDS:
+        return float(closure), math.nan
+    pairs = zip(leave_one_out_fits(measured, omega_hat, slab_width, n_slabs),
+                leave_one_out_fits(predicted, omega_hat, slab_width, n_slabs))
+    return float(closure), jackknife([p.alpha_hat / m.alpha_hat - 1.0 for m, p in pairs])
 
 
 def channel_fits(packings: list, omega_hat: float, gammas: list[float], solve: str = "damped_contacts",

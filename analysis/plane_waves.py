@@ -461,14 +461,19 @@ class LinewidthModel:
         return float(math.exp(self.log_prefactor) * omega_hat ** self.exponent)
 
     def group_speed(self, omega_hat: float) -> float:
-        """ĉ_g = dΩ/dk at the k of Ω(k) = ω̂ (Newton from ω̂/c₀)."""
+        """ĉ_g = dΩ/dk at the k of Ω(k) = ω̂ (Newton from ω̂/c₀); NaN where Ω(k) does not reach ω̂ with a
+        positive slope (a softening dispersion past its maximum)."""
         k = omega_hat / self.c0
         for _ in range(50):
-            step = (self.c0 * k + self.c1 * k**3 - omega_hat) / (self.c0 + 3 * self.c1 * k**2)
+            slope = self.c0 + 3 * self.c1 * k**2
+            if not slope > 0:
+                return math.nan  # past the maximum of a softening (c₁ < 0) dispersion: no group speed there
+            step = (self.c0 * k + self.c1 * k**3 - omega_hat) / slope
             k -= step
             if abs(step) <= 1e-15 * abs(k):
                 break
-        return float(self.c0 + 3 * self.c1 * k**2)
+        slope = self.c0 + 3 * self.c1 * k**2
+        return float(slope) if slope > 0 else math.nan
 
     def attenuation(self, omega_hat: float) -> float:
         """α̂_s = Γ/(2ĉ_g) (per d_small); NaN outside the lines' range."""

@@ -27,8 +27,9 @@ import scipy.sparse.linalg as spla
 
 from tests.conftest import PACKING_TEMPLATES
 
-from analysis.budget import (attenuation_budget, channel_fits, kelvin_voigt_attenuation, prestress_damping_correction,
-                             prestress_deviation, viscous_attenuation, zero_damping_limit)
+from analysis.budget import (attenuation_budget, channel_fits, channel_profiles, closure_with_error,
+                             kelvin_voigt_attenuation, prestress_damping_correction, prestress_deviation,
+                             viscous_attenuation, zero_damping_limit)
 from analysis.linear_response import (AbsorbingLayer, LinearSystem, chain_system, complex_frequency,
                                       driven_response, undamped_equivalent)
 from analysis.results import load_packing
@@ -159,33 +160,48 @@ def test_the_damped_contact_network_is_the_undamped_one_at_the_complex_frequency
         packings, pressure):
     """K − iω̂γ̂C − ω̂²M = (1 − iω̂γ̂)(K − Ω̂²M) + iω̂γ̂K_g: the damped contact field is the undamped one at Ω̂
     plus the solve of that one term (prestress_damping_correction), to 1e-10 of the field, with and without
-    the layer; the term itself is ≥ 1e-6 of the field (the test can fail), and exactly 0 for bonds (K_g = 0)."""
+    the layer and at κ = 2; the term itself is ≥ 1e-6 of the field (the test can fail), and exactly 0 for bonds
+    (K_g = 0)."""
     pk = packings[(2, pressure)]
     contacts = LinearSystem.from_packing(pk)
     layer = _layer(contacts)
-    for lay in (None, layer):
+    # κ = 2 too: the term is iω̂(γ̂/κ)K_g, and Ω̂ that of γ̂/κ
+    for system, lay in ((contacts, None), (contacts, layer), (LinearSystem.from_packing(pk, kappa=2.0), layer)):
         for omega, gamma in POINTS:
-            damped = driven_response(contacts, omega, gamma, lay).displacement
-            at_omega = undamped_equivalent(contacts, omega, gamma, lay).displacement
-            correction = prestress_damping_correction(contacts, omega, gamma, lay).displacement
-            assert _relative(at_omega + correction, damped) < IDENTITY_RTOL, (lay is not None, omega, gamma)
+            damped = driven_response(system, omega, gamma, lay).displacement
+            at_omega = undamped_equivalent(system, omega, gamma, lay).displacement
+            correction = prestress_damping_correction(system, omega, gamma, lay).displacement
+            assert _relative(at_omega + correction, damped) < IDENTITY_RTOL, (system.kappa, lay is not None, omega,
+                                                                              gamma)
             assert np.linalg.norm(correction) > 1e-6 * np.linalg.norm(damped)
     bonds = LinearSystem.from_packing(pk, network="bonds")
     assert sp.linalg.norm(bonds.stiffness - bonds.kappa * bonds.dashpot) <= 1e-14 * sp.linalg.norm(bonds.stiffness)
     assert np.abs(prestress_damping_correction(bonds, 0.2, 1.0, _layer(bonds)).displacement).max() <= 1e-14
 
 
-def test_channel_fits_runs_the_three_solves_of_the_budget(packings):
-    """channel_fits: the damped contacts, the undamped contacts at Ω̂ and the undamped bonds at Ω̂ each give a
-    decaying coherent wave on the same grains; the prediction is not the measurement; an unknown solve is refused."""
-    pks = [packings[(2, 1e-2)], packings[(2, 1e-1)]]
+def test_the_budget_solves_hold_the_identity_for_bonds_and_their_closure_has_an_error(packings):
+    """channel_profiles: the undamped bonded solve at Ω̂ equals the damped bonded network slab by slab (1e-10 of
+    the largest slab mean: its identity), every solve gives the same slabs; closure_with_error is 0 to 1e-9 for
+    that pair (with a jackknife error as small) and non-zero for the contact network's prediction; an unknown
+    solve is refused."""
+    pks = [packings[(2, p)] for p in PRESSURES]
     systems: dict = {}
-    fits = {solve: channel_fits(pks, 0.5, [0.3], solve, systems=systems)[0.3][0]
-            for solve in ("damped_contacts", "undamped_contacts", "undamped_bonds")}
-    assert all(math.isfinite(f.alpha_hat) and f.alpha_hat > 0 for f in fits.values())
-    assert fits["undamped_contacts"].alpha_hat != pytest.approx(fits["damped_contacts"].alpha_hat, rel=1e-6)
+    omega, gamma = 0.5, 0.3
+    profiles = {solve: channel_profiles(pks, omega, [gamma], solve, systems=systems)[gamma]
+                for solve in ("damped_contacts", "undamped_contacts", "undamped_bonds", "damped_bonds")}
+    for damped, undamped in zip(profiles["damped_bonds"], profiles["undamped_bonds"]):
+        scale = np.abs(damped.u_sum).max()
+        assert np.abs(damped.u_sum - undamped.u_sum).max() < 1e-10 * scale
+    counts = {solve: [tuple(p.count) for p in prof] for solve, prof in profiles.items()}
+    assert len({tuple(c) for c in counts.values()}) == 1
+    closure, error = closure_with_error(profiles["damped_bonds"], profiles["undamped_bonds"], omega, 2.0)
+    assert abs(closure) < 1e-9 and error < 1e-9
+    closure, error = closure_with_error(profiles["damped_contacts"], profiles["undamped_contacts"], omega, 2.0)
+    assert math.isfinite(closure) and abs(closure) > 1e-6 and math.isfinite(error) and error > 0
     with pytest.raises(ValueError, match="solve must be one of"):
-        channel_fits(pks, 0.5, [0.3], "contacts")
+        channel_fits(pks, omega, [gamma], "contacts")
+    with pytest.raises(ValueError, match="profiles"):
+        closure_with_error(profiles["damped_contacts"][:2], profiles["undamped_contacts"], omega, 2.0)
 
 
 def test_viscous_attenuation_is_the_kelvin_voigt_medium_for_no_dispersion():

@@ -289,3 +289,7 @@ def test_linewidth_model_recovers_a_known_law_and_its_spatial_attenuation():
     assert math.isnan(model.attenuation(float(center[-1])))  # above the last resolved line
     with pytest.raises(ValueError, match="at least 2 resolved"):
         linewidth_model(center, width, k, np.eye(8, dtype=bool)[0])
+    # a softening dispersion Ω = k − 0.5k³ peaks at k = √(2/3), Ω = 0.544: no group speed above it
+    soft = linewidth_model(k - 0.5 * k**3, width, k, resolved)
+    k_03 = 0.315738043647  # the root of k − 0.5k³ = 0.3 below the maximum
+    assert soft.group_speed(0.3) == pytest.approx(1 - 1.5 * k_03**2, rel=1e-9) and math.isnan(soft.group_speed(0.6))

@@ -13,7 +13,8 @@ damping share (the iω̂γ̂K_g term: measured less predicted), and the bonded n
 scattering (its γ̂ → 0 limit) and the dispersive viscous part Im k̂(Ω̂)
 (:func:`analysis.budget.viscous_attenuation`), next to the 1D Kelvin–Voigt value with γ_eff = γ.  Seeds
 whose packing is missing are skipped (the count is in the table).  Writes ``attenuation_budget.csv``,
-``channel_scattering.csv`` (γ̂ = 0: the undamped contact network's coherent α̂ and k̂ at real ω̂) and the figure ``attenuation_budget.png`` under ``--out`` (default ``results/attenuation_budget``).
+``channel_scattering.csv`` (with γ̂ = 0 in ``--gammas``: the undamped contact network's coherent α̂ and k̂ at
+real ω̂) and the figure ``attenuation_budget.png`` under ``--out`` (default ``results/attenuation_budget``).
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ import numpy as np
 import pandas as pd
 
 from analysis.atomic import atomic_write_csv
-from analysis.budget import attenuation_budget, channel_edges, channel_profiles
+from analysis.budget import attenuation_budget, channel_edges, channel_profiles, closure_with_error
 from analysis.coherent import coherent_wave, ensemble_fit, jackknife, leave_one_out_fits
 from analysis.results import load_packing
 
@@ -80,11 +81,13 @@ def main() -> None:
                     alpha[solve][i, j] = fits[solve].alpha_hat
                 k_bonds[i, j] = fits["undamped_bonds"].k_hat
                 k_contacts[i, j] = fits["damped_contacts"].k_hat
+                # the closure's own jackknife: both fits on the same leave-one-out ensembles and window
+                _, closure_err[i, j] = closure_with_error(profiles["damped_contacts"][gamma],
+                                                          profiles["undamped_contacts"][gamma], omega, args.slab,
+                                                          n_slabs)
                 if len(packings) >= 3:
-                    # the closure's own jackknife: both fits on the same leave-one-out ensembles and window
                     meas, pred = (leave_one_out_fits(profiles[solve][gamma], omega, args.slab, n_slabs)
                                   for solve in ("damped_contacts", "undamped_contacts"))
-                    closure_err[i, j] = jackknife([p.alpha_hat / m.alpha_hat - 1 for m, p in zip(meas, pred)])
                     measured_err[i, j] = jackknife([m.alpha_hat for m in meas])
                     predicted_err[i, j] = jackknife([p.alpha_hat for p in pred])
         for j in np.flatnonzero(np.asarray(args.gammas) == 0.0):
@@ -121,7 +124,8 @@ def main() -> None:
         print(f"P̂={pressure:g}: {len(packings)} packings, done at {time.perf_counter() - start:.1f} s", flush=True)
     args.out.mkdir(parents=True, exist_ok=True)
     atomic_write_csv(pd.DataFrame(rows), args.out / "attenuation_budget.csv")
-    atomic_write_csv(pd.DataFrame(scattering_rows), args.out / "channel_scattering.csv")
+    if scattering_rows:
+        atomic_write_csv(pd.DataFrame(scattering_rows), args.out / "channel_scattering.csv")
     for r in rows:
         print(f"P̂={r['pressure']:g} ω̂={r['omega_hat']:.3g} γ̂={r['gamma_hat']:g} n={r['n_seeds']}: "
               f"meas {r['alpha_measured']:.4g} pred {r['alpha_predicted']:.4g} bonds {r['alpha_bonds']:.4g} "
@@ -130,14 +134,15 @@ def main() -> None:
               f"KV {r['alpha_kelvin_voigt']:.3g} s {r['phase_over_group_speed']:.2f} "
               f"closure {r['closure']:+.4f} ± {r['closure_err']:.4f} additive {r['additive_closure']:+.3f}")
     closures = np.array([abs(r["closure"]) for r in rows])
+    errors_2 = 2 * np.array([r["closure_err"] for r in rows])
     # resolved: the measured coherent wave is reliable (analysis.coherent.coherent_wave: its jackknife errors
     # and window pass analysis.waves.reliability), so a 10 % closure can be decided there
     resolved = np.array([bool(r["reliable"]) for r in rows])
-    consistent = np.array([abs(r["closure"]) - 2 * r["closure_err"] <= 0.1 for r in rows])
-    print(f"closure: max |(α̂_pred − α̂_meas)/α̂_meas| = {closures.max():.4f}; "
-          f"{int((closures <= 0.1).sum())} of {len(rows)} points within 10 %, {int(consistent.sum())} within 10 % "
-          f"at 2 jackknife errors; at the {int(resolved.sum())} points whose measured wave is reliable: "
-          f"max {closures[resolved].max():.4f}, {int((closures[resolved] <= 0.1).sum())} within 10 %")
+    inside, outside = closures + errors_2 <= 0.1, closures - errors_2 > 0.1
+    print(f"closure at the {int(resolved.sum())} of {len(rows)} points whose measured wave is reliable: max "
+          f"{np.nanmax(closures[resolved]):.4f}, {int((closures[resolved] <= 0.1).sum())} within 10 %; at 2 jackknife "
+          f"errors {int(inside[resolved].sum())} within 10 %, {int(outside[resolved].sum())} outside, "
+          f"{int((resolved & ~inside & ~outside).sum())} undecided")
     print(f"total {time.perf_counter() - start:.1f} s")
     plot(rows, args.pressures, args.out / "attenuation_budget.png")
 

@@ -40,12 +40,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--lines", type=Path, default=ROOT / "results" / "plane_wave_damping" / "lines.csv")
     parser.add_argument("--coherent", type=Path, default=ROOT / "results" / "thesis_2d" / "waves_coherent.csv")
+    parser.add_argument("--max-grains", type=int, default=4000,
+                        help="use the boxes up to this many grains (the 2000-disc ones of the default study)")
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "extinction_vs_linewidth")
     args = parser.parse_args()
     lines = pd.read_csv(args.lines)
-    lines = lines[lines["n_grains"] < 4000] if (lines["n_grains"] < 4000).any() else lines  # one box size
-    table = pd.read_csv(args.coherent)
-    table = table[(table["dimension"] == 2) & (table["gamma_hat"] == table["gamma_hat"].min())]
+    lines = lines[lines["n_grains"] <= args.max_grains]  # one box size
+    full = pd.read_csv(args.coherent)
+    full = full[full["dimension"] == 2]
+    # alpha_scattering is the γ̂ → 0 intercept through the point's reliable γ̂ (analysis.coherent): one row per
+    # (P̂, ω̂) carries it; its inputs are the reliable rows of that (P̂, ω̂)
+    table = full[full["gamma_hat"] == full["gamma_hat"].min()]
     rows = []
     for pressure in sorted(set(lines["pressure"]).intersection(table["pressure"])):
         box = lines[np.isclose(lines["pressure"], pressure)]
@@ -61,17 +66,19 @@ def main() -> None:
                 continue
             alpha_box_err = jackknife([m.attenuation(w) for m in replicas]) if replicas else np.nan
             alpha_channel, err = float(point["alpha_scattering"]), float(point["alpha_scattering_err"])
+            same = full[np.isclose(full["pressure"], pressure) & np.isclose(full["omega_hat"], w)]
+            inputs = sorted(float(g) for g in same.loc[same["reliable"].astype(bool), "gamma_hat"])
             ratio = alpha_box / alpha_channel
             rows.append(dict(pressure=pressure, omega_hat=w, gamma_hat_smallest=float(point["gamma_hat"]),
                              width=width, group_speed=group, alpha_box=alpha_box, alpha_box_err=alpha_box_err,
                              ell_box=1 / (2 * alpha_box), alpha_channel=alpha_channel, alpha_channel_err=err,
                              ell_channel=1 / (2 * alpha_channel), ratio=ratio,
                              ratio_err=ratio * float(np.hypot(alpha_box_err / alpha_box, err / alpha_channel)),
-                             channel_reliable=bool(point["reliable"]), n_box_lines=model.n_lines))
+                             intercept_gammas=" ".join(f"{g:g}" for g in inputs), n_box_lines=model.n_lines))
             r = rows[-1]
             print(f"  ω̂ = {w:g}: box Γ = {width:.4f}, ĉ_g = {group:.3f}, α̂ = {alpha_box:.4f} ± {alpha_box_err:.4f}; "
-                  f"channel α̂ = {alpha_channel:.4f} ± {err:.4f} (reliable at γ̂ = {point['gamma_hat']:g}: "
-                  f"{bool(point['reliable'])}); box/channel = {ratio:.2f} ± {r['ratio_err']:.2f}")
+                  f"channel α̂ = {alpha_channel:.4f} ± {err:.4f} (intercept through the reliable γ̂ = "
+                  f"{r['intercept_gammas'] or 'none'}); box/channel = {ratio:.2f} ± {r['ratio_err']:.2f}")
     if not rows:
         raise SystemExit("no pressure and frequency shared by the boxes' resolved lines and the channel's table")
     args.out.mkdir(parents=True, exist_ok=True)

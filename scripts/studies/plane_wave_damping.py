@@ -105,8 +105,9 @@ def packing_result(path: Path, args) -> dict:
                             line = plane_wave_line(system, wave, 0.0, epsilon=epsilon, window=window,
                                                    n_coarse=args.n_coarse, resolvent=resolvent)
                             break
-                        except ValueError:  # the peak outside the scan (or above the computed modes)
-                            continue
+                        except ValueError as error:  # the peak outside the scan (or above the computed modes)
+                            if "edge of the scan" not in str(error):
+                                break
                     if line is None:
                         ladder = []
                         break
@@ -136,7 +137,7 @@ def packing_result(path: Path, args) -> dict:
     missing = [p for p, r in first.items() if r is None]
     if missing:
         raise ValueError(f"{path}: no n = 1 {' or '.join(missing)} line inside the scan on any axis "
-                         f"(0.2–1.3 × the affine frequency); the box speeds are undefined")
+                         f"(0.05–1.3 × the affine frequency); the box speeds are undefined")
     c_l = first["longitudinal"]["center"] / first["longitudinal"]["k_hat"]
     c_t = first["transverse"]["center"] / first["transverse"]["k_hat"]
     box_mode = 2 * math.pi * c_t / float(max(system.box_lengths))

@@ -35,10 +35,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--contacts", type=Path, default=ROOT / "results" / "plane_wave_damping" / "lines.csv")
     parser.add_argument("--bonds", type=Path, default=ROOT / "results" / "plane_wave_damping_bonds" / "lines.csv")
+    parser.add_argument("--max-grains", type=int, default=4000,
+                        help="use the boxes up to this many grains (the 2000-disc ones of the default studies)")
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "plane_wave_prestress")
     args = parser.parse_args()
     networks = {name: pd.read_csv(path) for name, path in (("contacts", args.contacts), ("bonds", args.bonds))}
-    networks = {name: frame[frame["n_grains"] < 4000] for name, frame in networks.items()}  # the 2000-disc boxes
+    networks = {name: frame[frame["n_grains"] <= args.max_grains] for name, frame in networks.items()}
     rows = []
     for pressure in sorted(set(networks["contacts"]["pressure"]) & set(networks["bonds"]["pressure"])):
         for polarisation in ("longitudinal", "transverse"):
@@ -53,15 +55,22 @@ def main() -> None:
                 continue
             reference = float(np.sqrt(lo * hi))  # the geometric middle of the shared range
             row = dict(pressure=pressure, polarisation=polarisation, omega_ref=reference)
+            replicas = {}
             for name, frame in sel.items():
                 seeds = sorted(frame["seed"].unique())
-                replicas = [_model(frame[frame["seed"] != s]) for s in seeds]
+                subsets = [frame[frame["seed"] != s] for s in seeds]
+                # a jackknife needs ≥ 3 boxes, each replica ≥ 2 resolved lines
+                ok = len(seeds) >= 3 and all(sub["resolved"].astype(bool).sum() >= 2 for sub in subsets)
+                replicas[name] = [_model(sub) for sub in subsets] if ok else []
+            for name, frame in sel.items():
+                reps = replicas[name]
+                err = (lambda values: jackknife(values) if reps else np.nan)
                 row.update({f"{name}_n_lines": models[name].n_lines,
                             f"{name}_exponent": models[name].exponent,
-                            f"{name}_exponent_err": jackknife([m.exponent for m in replicas]),
+                            f"{name}_exponent_err": err([m.exponent for m in reps]),
                             f"{name}_width_ref": models[name].width(reference),
-                            f"{name}_width_ref_err": jackknife([np.exp(m.log_prefactor) * reference ** m.exponent
-                                                                for m in replicas]),
+                            f"{name}_width_ref_err": err([np.exp(m.log_prefactor) * reference ** m.exponent
+                                                          for m in reps]),
                             f"{name}_omega_range": f"{models[name].omega_min:.3f}-{models[name].omega_max:.3f}"})
             row["ratio"] = row["contacts_width_ref"] / row["bonds_width_ref"]
             row["ratio_err"] = row["ratio"] * float(np.hypot(row["contacts_width_ref_err"] / row["contacts_width_ref"],
