@@ -27,20 +27,44 @@ from grainsound.waves.plan import WALL_SKIP, absorber_damping, expand, plan_on_p
 WAVES_TEMPLATE = TEMPLATES / "waves.lmp"
 
 
-@pytest.fixture(scope="module")
-def channel(tmp_path_factory):
-    """1000 discs, W = 5 (a channel ≈ 194 d long), P̂ = 1e-2, and its ω̂ = γ̂ = 1 run as a config expands it."""
-    spec = PackingRun(name="crop", dimension=2, n_grains=1000, pressure_target=1e-2, seed=1, width_factor=5.0)
-    folder = tmp_path_factory.mktemp("crop") / spec.run_id
+def _channel(tmp_path_factory, name: str, dimension: int, n_grains: int, width_factor: float):
+    """A P̂ = 1e-2 channel packing and its ω̂ = γ̂ = 1 LAMMPS run as a config expands it."""
+    spec = PackingRun(name=name, dimension=dimension, n_grains=n_grains, pressure_target=1e-2, seed=1,
+                      width_factor=width_factor)
+    folder = tmp_path_factory.mktemp(name) / spec.run_id
     run_packing_job(spec.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
                     PACKING_TEMPLATES, progress=lambda message: None)
-    config = validate_config({"name": "crop", "system": "waves", "engine": "lammps", "dimension": 2,
+    config = validate_config({"name": name, "system": "waves", "engine": "lammps", "dimension": dimension,
                               "n_grains": spec.n_grains, "packing": {"width_factor": spec.width_factor},
                               "timestep": {"tolerance": 1e-2},
                               "sweep": {"pressure": [spec.pressure_target], "seed": [spec.seed],
                                         "omega_hat": [1.0], "gamma_hat": [1.0]}})
     (run,) = expand(config)
     return run, folder
+
+
+@pytest.fixture(scope="module")
+def channel(tmp_path_factory):
+    """1000 discs, W = 5 (a channel ≈ 194 d long), P̂ = 1e-2, and its ω̂ = γ̂ = 1 run as a config expands it."""
+    return _channel(tmp_path_factory, "crop", 2, 1000, 5.0)
+
+
+def _linear_fits(run, packing, window: float = 20.0):
+    """The cropped and the whole channel's exact time-discrete steady states (the deck's Δt̂, κ̂′, γ̂′ and
+    absorber), slab-fitted over the first ``window`` d of bulk: {"auto": SlabFit, "none": SlabFit}."""
+    fields = {}
+    for crop in ("auto", "none"):
+        plan = plan_on_packing(replace(run, crop=crop), packing)
+        pk = packing_for_run(packing, plan.as_dict())
+        g = pk.grains
+        x0, walls = np.asarray(g["positions"])[:, 0], np.asarray(g["walls"])
+        system = LinearSystem.from_packing(pk, kappa=plan.timestep.kappa_deck)
+        z = 1j * plan.run.amplitude * driven_response(system, run.omega_hat, plan.timestep.gamma_deck,
+                                                      dt_hat=plan.timestep.dt_hat,
+                                                      eta=absorber_damping(plan.run, x0, walls)).x_amplitude
+        fields[crop] = (x0, z, (walls == 0) & ~np.asarray(g["rattler"], bool))
+    lo = fields["none"][0][fields["none"][2]].min() + WALL_SKIP * 1.4
+    return {crop: fit_slabs(*fields[crop], 1.0, lo, lo + window, omega_hat=run.omega_hat) for crop in fields}
 
 
 def test_the_plan_crops_where_the_wave_has_decayed_and_records_it(channel):
@@ -115,21 +139,9 @@ def test_the_cropped_channel_has_the_whole_channels_linear_response(channel):
     round-off with room (the slab fit's logs and phases of amplitudes ≥ 1e-4 of the wall's); a cut inside
     the window, or a wrong wall, would show at 1e-2."""
     run, folder = channel
-    packing = load_packing(folder / "packing.h5")
-    fits = {}
-    for crop in ("auto", "none"):
-        plan = plan_on_packing(replace(run, crop=crop), packing)
-        pk = packing_for_run(packing, plan.as_dict())
-        g = pk.grains
-        x0, walls = np.asarray(g["positions"])[:, 0], np.asarray(g["walls"])
-        system = LinearSystem.from_packing(pk, kappa=plan.timestep.kappa_deck)
-        z = 1j * plan.run.amplitude * driven_response(system, run.omega_hat, plan.timestep.gamma_deck,
-                                                      dt_hat=plan.timestep.dt_hat,
-                                                      eta=absorber_damping(plan.run, x0, walls)).x_amplitude
-        fits[crop] = (x0, z, (walls == 0) & ~np.asarray(g["rattler"], bool))
-    lo = fits["none"][0][fits["none"][2]].min() + WALL_SKIP * 1.4
-    hi = lo + 20.0  # the wave falls to ~1e-4 of its wall amplitude over it (α̂ ≈ 0.47)
-    a, b = (fit_slabs(*fits[c], 1.0, lo, hi, omega_hat=run.omega_hat) for c in ("auto", "none"))
+    # over the first 20 d the wave falls to ~1e-4 of its wall amplitude (α̂ ≈ 0.47)
+    fits = _linear_fits(run, load_packing(folder / "packing.h5"))
+    a, b = fits["auto"], fits["none"]
     print(f"linear: cropped against whole channel k̂ {a.k_hat / b.k_hat - 1:+.1e}, α̂ {a.alpha_hat / b.alpha_hat - 1:+.1e}")
     assert abs(a.k_hat / b.k_hat - 1) < 1e-8 and abs(a.alpha_hat / b.alpha_hat - 1) < 1e-8
 
@@ -169,18 +181,8 @@ def test_cropped_lammps_run_matches_the_whole_channel_on_the_same_window(channel
 
 @pytest.fixture(scope="module")
 def channel_3d(tmp_path_factory):
-    """1600 spheres, W = 4 (a channel ≈ 80 d long, 4.9 d square), P̂ = 1e-2, and its ω̂ = γ̂ = 1 run."""
-    spec = PackingRun(name="crop3", dimension=3, n_grains=1600, pressure_target=1e-2, seed=1, width_factor=4.0)
-    folder = tmp_path_factory.mktemp("crop3") / spec.run_id
-    run_packing_job(spec.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
-                    PACKING_TEMPLATES, progress=lambda message: None)
-    config = validate_config({"name": "crop3", "system": "waves", "engine": "lammps", "dimension": 3,
-                              "n_grains": spec.n_grains, "packing": {"width_factor": spec.width_factor},
-                              "timestep": {"tolerance": 1e-2},
-                              "sweep": {"pressure": [spec.pressure_target], "seed": [spec.seed],
-                                        "omega_hat": [1.0], "gamma_hat": [1.0]}})
-    (run,) = expand(config)
-    return run, folder
+    """1600 spheres, W = 4 (a channel ≈ 98 d long, 4.9 d square), P̂ = 1e-2, and its ω̂ = γ̂ = 1 run."""
+    return _channel(tmp_path_factory, "crop3", 3, 1600, 4.0)
 
 
 def test_a_3d_channel_is_cropped_with_the_same_equilibrium_and_linear_response(channel_3d):
@@ -198,18 +200,8 @@ def test_a_3d_channel_is_cropped_with_the_same_equilibrium_and_linear_response(c
     bulk = np.asarray(cropped.grains["walls"]) == 0
     np.testing.assert_array_equal(net_forces(len(cropped.grains["ids"]), _network(cropped))[bulk],
                                   net_forces(len(x), _network(packing))[kept][bulk])
-    fits = {}
-    for crop, plan in plans.items():
-        pk = packing_for_run(packing, plan.as_dict())
-        g = pk.grains
-        x0, walls = np.asarray(g["positions"])[:, 0], np.asarray(g["walls"])
-        system = LinearSystem.from_packing(pk, kappa=plan.timestep.kappa_deck)
-        z = 1j * plan.run.amplitude * driven_response(system, run.omega_hat, plan.timestep.gamma_deck,
-                                                      dt_hat=plan.timestep.dt_hat,
-                                                      eta=absorber_damping(plan.run, x0, walls)).x_amplitude
-        fits[crop] = (x0, z, (walls == 0) & ~np.asarray(g["rattler"], bool))
-    lo = fits["none"][0][fits["none"][2]].min() + WALL_SKIP * 1.4
-    a, b = (fit_slabs(*fits[crop], 1.0, lo, lo + 20.0, omega_hat=run.omega_hat) for crop in ("auto", "none"))
+    fits = _linear_fits(run, packing)
+    a, b = fits["auto"], fits["none"]
     print(f"3D: {c.n_kept} of {c.n_grains} spheres kept; cropped against whole k̂ {a.k_hat / b.k_hat - 1:+.1e}, "
           f"α̂ {a.alpha_hat / b.alpha_hat - 1:+.1e}")
     assert abs(a.k_hat / b.k_hat - 1) < 1e-8 and abs(a.alpha_hat / b.alpha_hat - 1) < 1e-8
