@@ -38,7 +38,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--packings", type=Path, default=ROOT / "results" / "lr_packings" / "packings")
     parser.add_argument("--pressures", type=float, nargs="+", default=[1e-3, 1e-2, 1e-1])
-    parser.add_argument("--seeds", type=int, nargs="+", default=list(range(1, 25)))
+    parser.add_argument("--seeds", type=int, nargs="+", default=list(range(1, 73)))
     parser.add_argument("--omegas", type=float, nargs="+", default=list(np.geomspace(0.03, 1.0, 10)))
     # γ̂ = 0 (the undamped channel at real ω̂) only on request: it can meet a resonance of a floppy cluster
     parser.add_argument("--gammas", type=float, nargs="+", default=[0.03, 0.1, 1.0])
