@@ -40,7 +40,7 @@ import numpy as np
 
 from analysis.linear_response import (AbsorbingLayer, DrivenResponse, LinearSystem, complex_frequency,
                                       driven_response, forced_response, undamped_equivalent)
-from analysis.coherent import (MIN_JACKKNIFE_SEEDS, ensemble_fit, jackknife, jackknife_ensemble_fit,
+from analysis.coherent import (MIN_JACKKNIFE_SEEDS, coherent_wave, ensemble_fit, jackknife, jackknife_ensemble_fit,
                                leave_one_out_fits, slab_profile)
 from analysis.lr_physics import copies_for_length
 from analysis.waves import fit_slabs
@@ -445,3 +445,90 @@ def channel_fits(packings: list, omega_hat: float, gammas: list[float], solve: s
     """
     profiles = channel_profiles(packings, omega_hat, gammas, solve, slab_width, c_guess, systems)
     return {g: jackknife_ensemble_fit(profiles[g], omega_hat, slab_width) for g in gammas}
+
+
+#: The solves the budget table fits at every point (:data:`NETWORK_SOLVES` keys).
+BUDGET_SOLVES = ("damped_contacts", "undamped_contacts", "undamped_bonds")
+
+
+def budget_table(packings: list, pressure: float, omegas, gammas, slab_width: float = 2.0) -> tuple[list, list]:
+    """The attenuation budget of one pressure's packings at every (ω̂, γ̂), as rows.
+
+    At each point the measured coherent wave (the damped contact network's, :func:`analysis.coherent.coherent_wave`)
+    sets the window: where its coherent intensity dominates the n-seed mean's incoherent remainder and its phase
+    is followed; every solve of :data:`BUDGET_SOLVES` is fitted over the same slabs, the closure's jackknife error
+    comes from :func:`closure_with_error`, and the point counts as resolved where the measured wave is reliable.
+
+    Parameters
+    ----------
+    packings : list of PackingResult
+        One pressure's packings (the channels of :func:`channel_profiles`).
+    pressure : float
+        P̂ (a label).
+    omegas : sequence of float
+        ω̂, ascending (≥ 2: :func:`attenuation_budget`).
+    gammas : sequence of float
+        γ̂; the two smallest positive give the γ̂ → 0 limits; γ̂ = 0 rows (the undamped channel at real ω̂) go to
+        the second list only.
+    slab_width : float
+        d_small.
+
+    Returns
+    -------
+    rows : list of dict
+        One per (ω̂, γ̂ > 0): the :class:`BudgetPoint` fields and shares, ``closure``, ``closure_err``,
+        ``alpha_measured_err``, ``alpha_predicted_err``, ``window`` (d), ``reliable``, ``additive_closure``.
+    scattering_rows : list of dict
+        One per ω̂ when γ̂ = 0 is in ``gammas``: the undamped contact network's coherent α̂, k̂ at real ω̂.
+    """
+    omegas, gammas = list(omegas), list(gammas)
+    shape = (len(omegas), len(gammas))
+    systems: dict = {}
+    alpha = {solve: np.zeros(shape) for solve in BUDGET_SOLVES}
+    k_bonds, k_contacts = np.zeros(shape), np.zeros(shape)
+    closure_err, measured_err, predicted_err = (np.full(shape, np.nan) for _ in range(3))
+    window, reliable = np.zeros(shape), np.zeros(shape, bool)
+    edges = channel_edges(packings, slab_width)
+    for i, omega in enumerate(omegas):
+        profiles = {solve: channel_profiles(packings, omega, gammas, solve, slab_width, systems=systems)
+                    for solve in BUDGET_SOLVES}
+        for j, gamma in enumerate(gammas):
+            measured = profiles["damped_contacts"][gamma]
+            wave = coherent_wave(measured, edges, omega)
+            n_slabs = wave.coherent_slabs
+            window[i, j], reliable[i, j] = n_slabs * slab_width, wave.reliable
+            fits = {solve: ensemble_fit(profiles[solve][gamma], omega, slab_width, n_slabs) for solve in BUDGET_SOLVES}
+            for solve in BUDGET_SOLVES:
+                alpha[solve][i, j] = fits[solve].alpha_hat
+            k_bonds[i, j], k_contacts[i, j] = fits["undamped_bonds"].k_hat, fits["damped_contacts"].k_hat
+            predicted = profiles["undamped_contacts"][gamma]
+            _, closure_err[i, j] = closure_with_error(measured, predicted, omega, slab_width, n_slabs)
+            if len(packings) >= MIN_JACKKNIFE_SEEDS:
+                measured_err[i, j] = jackknife([f.alpha_hat for f in leave_one_out_fits(measured, omega, slab_width,
+                                                                                        n_slabs)])
+                predicted_err[i, j] = jackknife([f.alpha_hat for f in leave_one_out_fits(predicted, omega, slab_width,
+                                                                                         n_slabs)])
+    scattering_rows = [dict(pressure=pressure, omega_hat=omega, n_seeds=len(packings),
+                            alpha_scattering=alpha["damped_contacts"][i, j], alpha_scattering_err=measured_err[i, j],
+                            k_hat=k_contacts[i, j], window=window[i, j], reliable=bool(reliable[i, j]),
+                            alpha_bonds=alpha["undamped_bonds"][i, j])
+                       for j in np.flatnonzero(np.asarray(gammas) == 0.0) for i, omega in enumerate(omegas)]
+    index = {(float(w), float(g)): (i, j) for i, w in enumerate(omegas) for j, g in enumerate(gammas)}
+    rows = []
+    for point in attenuation_budget(pressure, omegas, gammas, alpha["damped_contacts"], alpha["undamped_contacts"],
+                                    alpha["undamped_bonds"], k_bonds):
+        i, j = index[(point.omega_hat, point.gamma_hat)]
+        rows.append(dict(pressure=pressure, omega_hat=point.omega_hat, gamma_hat=point.gamma_hat,
+                         n_seeds=len(packings), alpha_measured=point.alpha_measured,
+                         alpha_measured_err=measured_err[i, j], alpha_predicted=point.alpha_predicted,
+                         alpha_predicted_err=predicted_err[i, j], alpha_bonds=point.alpha_bonds,
+                         alpha_prestress=point.alpha_prestress,
+                         alpha_prestress_stiffness=point.alpha_prestress_stiffness,
+                         alpha_prestress_damping=point.alpha_prestress_damping,
+                         alpha_scattering=point.alpha_scattering, alpha_viscous=point.alpha_viscous,
+                         alpha_kelvin_voigt=point.alpha_kelvin_voigt, alpha_dispersion=point.alpha_dispersion,
+                         k_undamped=point.k_undamped, phase_over_group_speed=point.dispersion_exponent,
+                         prestress_share=point.alpha_prestress / point.alpha_measured,
+                         closure=point.closure, closure_err=closure_err[i, j], window=window[i, j],
+                         reliable=bool(reliable[i, j]), additive_closure=point.additive_closure))
+    return rows, scattering_rows

@@ -27,7 +27,7 @@ import scipy.sparse.linalg as spla
 
 from tests.conftest import PACKING_TEMPLATES
 
-from analysis.budget import (attenuation_budget, channel_fits, channel_profiles, closure_with_error,
+from analysis.budget import (attenuation_budget, budget_table, channel_fits, channel_profiles, closure_with_error,
                              kelvin_voigt_attenuation, prestress_damping_correction, prestress_deviation,
                              viscous_attenuation, zero_damping_limit)
 from analysis.linear_response import (AbsorbingLayer, LinearSystem, chain_system, complex_frequency,
@@ -202,6 +202,21 @@ def test_the_budget_solves_hold_the_identity_for_bonds_and_their_closure_has_an_
         channel_fits(pks, omega, [gamma], "contacts")
     with pytest.raises(ValueError, match="profiles"):
         closure_with_error(profiles["damped_contacts"][:2], profiles["undamped_contacts"], omega, 2.0)
+
+
+def test_budget_table_rows_add_up_and_carry_their_window_and_errors(packings):
+    """budget_table on three small channels: one row per (ω̂, γ̂ > 0), α̂_meas = α̂_bonds + stiffness + damping
+    shares exactly, the closure is α̂_pred/α̂_meas − 1 with a finite jackknife error, every row has its window and
+    a reliability flag, and γ̂ = 0 gives the scattering rows only."""
+    pks = [packings[(2, p)] for p in PRESSURES]
+    rows, scattering = budget_table(pks, 1e-2, [0.3, 1.0], [0.0, 0.1, 0.3, 1.0])
+    assert len(rows) == 6 and len(scattering) == 2 and {r["gamma_hat"] for r in rows} == {0.1, 0.3, 1.0}
+    for r in rows:
+        assert r["alpha_measured"] == pytest.approx(r["alpha_bonds"] + r["alpha_prestress_stiffness"]
+                                                    + r["alpha_prestress_damping"], rel=1e-12)
+        assert r["closure"] == pytest.approx(r["alpha_predicted"] / r["alpha_measured"] - 1, rel=1e-9, abs=1e-15)
+        assert r["window"] > 0 and isinstance(r["reliable"], bool)
+        assert math.isfinite(r["closure_err"]) and math.isfinite(r["alpha_measured_err"])
 
 
 def test_viscous_attenuation_is_the_kelvin_voigt_medium_for_no_dispersion():

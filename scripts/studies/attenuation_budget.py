@@ -5,7 +5,7 @@ identity and the attenuation budget').
         --packings results/lr_packings/packings --pressures 1e-3 1e-2 1e-1
 
 At the (P̂, ω̂, γ̂) of ``scripts/studies/lr_attenuation_split.py``, in the same channels and fit
-(:func:`analysis.budget.channel_profiles`): α̂ measured (the damped contact network) against α̂ predicted
+(:func:`analysis.budget.budget_table`): α̂ measured (the damped contact network) against α̂ predicted
 by the undamped contact network at the complex frequency Ω̂ (scattering, dispersion and the pre-stress's
 stiffness included), the closure (α̂_pred − α̂_meas)/α̂_meas with its jackknife error over packings, the
 pre-stress part split into its stiffness share (undamped contacts against undamped bonds at Ω̂) and its
@@ -27,8 +27,7 @@ import numpy as np
 import pandas as pd
 
 from analysis.atomic import atomic_write_csv
-from analysis.budget import attenuation_budget, channel_edges, channel_profiles, closure_with_error
-from analysis.coherent import coherent_wave, ensemble_fit, jackknife, leave_one_out_fits
+from analysis.budget import budget_table
 from analysis.results import load_packing
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -58,69 +57,9 @@ def main() -> None:
         if not packings:
             print(f"P̂={pressure:g}: no packing, skipped")
             continue
-        systems: dict = {}
-        solves = ("damped_contacts", "undamped_contacts", "undamped_bonds")
-        alpha = {solve: np.zeros((len(args.omegas), len(args.gammas))) for solve in solves}
-        k_bonds = np.zeros((len(args.omegas), len(args.gammas)))
-        k_contacts = np.zeros_like(k_bonds)
-        closure_err = np.full((len(args.omegas), len(args.gammas)), np.nan)
-        measured_err, predicted_err = np.full_like(closure_err, np.nan), np.full_like(closure_err, np.nan)
-        window, reliable = np.zeros_like(closure_err), np.zeros(closure_err.shape, bool)
-        for i, omega in enumerate(args.omegas):
-            profiles = {solve: channel_profiles(packings, omega, args.gammas, solve, args.slab, systems=systems)
-                        for solve in solves}
-            edges = channel_edges(packings, args.slab)
-            for j, gamma in enumerate(args.gammas):
-                # the window of the measured coherent wave (where it dominates the n-seed mean's incoherent
-                # remainder and its phase is followed); every solve is fitted over the same slabs
-                wave = coherent_wave(profiles["damped_contacts"][gamma], edges, omega)
-                n_slabs = wave.coherent_slabs
-                window[i, j], reliable[i, j] = n_slabs * args.slab, wave.reliable
-                fits = {solve: ensemble_fit(profiles[solve][gamma], omega, args.slab, n_slabs) for solve in solves}
-                for solve in solves:
-                    alpha[solve][i, j] = fits[solve].alpha_hat
-                k_bonds[i, j] = fits["undamped_bonds"].k_hat
-                k_contacts[i, j] = fits["damped_contacts"].k_hat
-                # the closure's own jackknife: both fits on the same leave-one-out ensembles and window
-                _, closure_err[i, j] = closure_with_error(profiles["damped_contacts"][gamma],
-                                                          profiles["undamped_contacts"][gamma], omega, args.slab,
-                                                          n_slabs)
-                if len(packings) >= 3:
-                    meas, pred = (leave_one_out_fits(profiles[solve][gamma], omega, args.slab, n_slabs)
-                                  for solve in ("damped_contacts", "undamped_contacts"))
-                    measured_err[i, j] = jackknife([m.alpha_hat for m in meas])
-                    predicted_err[i, j] = jackknife([p.alpha_hat for p in pred])
-        for j in np.flatnonzero(np.asarray(args.gammas) == 0.0):
-            # the undamped contact network at real ω̂: the channel's coherent extinction by scattering alone
-            for i, omega in enumerate(args.omegas):
-                scattering_rows.append(dict(pressure=pressure, omega_hat=omega, n_seeds=len(packings),
-                                            alpha_scattering=alpha["damped_contacts"][i, j],
-                                            alpha_scattering_err=measured_err[i, j], k_hat=k_contacts[i, j],
-                                            window=window[i, j], reliable=bool(reliable[i, j]),
-                                            alpha_bonds=alpha["undamped_bonds"][i, j]))
-        points = attenuation_budget(pressure, args.omegas, args.gammas, alpha["damped_contacts"],
-                                    alpha["undamped_contacts"], alpha["undamped_bonds"], k_bonds)
-        errors = {(float(w), float(g)): (closure_err[i, j], measured_err[i, j], predicted_err[i, j], window[i, j],
-                                         bool(reliable[i, j]))
-                  for i, w in enumerate(args.omegas) for j, g in enumerate(args.gammas)}
-        for point in points:
-            rows.append(dict(pressure=pressure, omega_hat=point.omega_hat, gamma_hat=point.gamma_hat,
-                             n_seeds=len(packings), alpha_measured=point.alpha_measured,
-                             alpha_measured_err=errors[(point.omega_hat, point.gamma_hat)][1],
-                             alpha_predicted=point.alpha_predicted,
-                             alpha_predicted_err=errors[(point.omega_hat, point.gamma_hat)][2],
-                             alpha_bonds=point.alpha_bonds,
-                             alpha_prestress=point.alpha_prestress,
-                             alpha_prestress_stiffness=point.alpha_prestress_stiffness,
-                             alpha_prestress_damping=point.alpha_prestress_damping,
-                             alpha_scattering=point.alpha_scattering, alpha_viscous=point.alpha_viscous,
-                             alpha_kelvin_voigt=point.alpha_kelvin_voigt, alpha_dispersion=point.alpha_dispersion,
-                             k_undamped=point.k_undamped, phase_over_group_speed=point.dispersion_exponent,
-                             prestress_share=point.alpha_prestress / point.alpha_measured,
-                             closure=point.closure, closure_err=errors[(point.omega_hat, point.gamma_hat)][0],
-                             window=errors[(point.omega_hat, point.gamma_hat)][3],
-                             reliable=errors[(point.omega_hat, point.gamma_hat)][4],
-                             additive_closure=point.additive_closure))
+        table, scattering = budget_table(packings, pressure, args.omegas, args.gammas, args.slab)
+        rows += table
+        scattering_rows += scattering
         print(f"P̂={pressure:g}: {len(packings)} packings, done at {time.perf_counter() - start:.1f} s", flush=True)
     args.out.mkdir(parents=True, exist_ok=True)
     atomic_write_csv(pd.DataFrame(rows), args.out / "attenuation_budget.csv")
