@@ -156,7 +156,8 @@ def packing_result(path: Path, args) -> dict:
                                     omega_min=2 * box_mode)
         result.update(omega_star=peak.omega_star, dos_centres=peak.bin_centres.tolist(),
                       dos_reduced=peak.reduced.tolist(), omega_star_at_lower_edge=bool(peak.omega_star < 2.6 * box_mode),
-                      debye_reduced=float(2 * debye_prefactor(float(np.prod(system.box_lengths)), 2, c_l, c_t)
+                      debye_reduced=float(system.dimension * debye_prefactor(float(np.prod(system.box_lengths)),
+                                                                        system.dimension, c_l, c_t)
                                           / len(modes.omega_hat)))
         np.save(args.out / f"modes_{path.parent.name}.npy", modes.omega_hat)
     result["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
@@ -203,9 +204,11 @@ def counted_packing_result(path: Path, system: LinearSystem, pressure: float, se
         print(f"  {path.parent.name}: N(ω̂ < {edges[-1]:.4f}) = {below[-1]} ({seconds[-1]:.0f} s)", flush=True)
     z, dz = excess_coordination(system)
     result = dict(path=str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else path.name, pressure=pressure,
-                  seed=seed, n_grains=system.n_grains, box_x=float(system.box_lengths[0]), box_y=float(system.box_lengths[1]),
-                  c_l=c_l, c_t=c_t, c_l_captured_weight=weight_l, box_lowest_transverse=box_mode,
-                  debye_reduced=float(2 * debye_prefactor(float(np.prod(system.box_lengths)), 2, c_l, c_t) / n_nonzero),
+                  seed=seed, n_grains=system.n_grains, dimension=system.dimension, box_x=float(system.box_lengths[0]),
+                  box_y=float(system.box_lengths[1]), c_l=c_l, c_t=c_t, c_l_captured_weight=weight_l,
+                  box_lowest_transverse=box_mode,
+                  debye_reduced=float(system.dimension * debye_prefactor(float(np.prod(system.box_lengths)),
+                                                                        system.dimension, c_l, c_t) / n_nonzero),
                   eig_seconds=eig_seconds, z=z, delta_z=dz, dos_edges=edges, dos_below=below, n_nonzero_modes=n_nonzero,
                   count_seconds=seconds, count_factor_bytes_per_grain=[12.0 * n / system.n_grains for n in nonzeros],
                   peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, lines=[])
@@ -217,9 +220,10 @@ def counted_peak(result: dict, args) -> dict:
     cached packing is re-estimated with the current ``--min-bin-modes`` without recounting)."""
     edges, below = np.array(result["dos_edges"]), np.array(result["dos_below"])
     n_nonzero = result["n_nonzero_modes"]
-    peak = boson_peak_from_counts(edges, below, n_nonzero, 2, args.min_bin_modes)
+    dimension = int(result.get("dimension", 2))  # results cached before the key held 2D boxes only
+    peak = boson_peak_from_counts(edges, below, n_nonzero, dimension, args.min_bin_modes)
     first = int(np.argmax(np.diff(below) >= args.min_bin_modes))
-    spread, resampled = boson_peak_counting_error(edges, below, n_nonzero, 2, min_modes=args.min_bin_modes)
+    spread, resampled = boson_peak_counting_error(edges, below, n_nonzero, dimension, min_modes=args.min_bin_modes)
     star = peak.omega_star
     return dict(result, omega_star=star, omega_star_over_lowest_mode=star / result["box_lowest_transverse"],
                 omega_star_at_lower_edge=peak.at_lower_edge, min_bin_modes=args.min_bin_modes,
