@@ -51,7 +51,7 @@ from analysis.linear_response import LinearSystem, forced_response
 
 __all__ = ["POLARISATIONS", "periodic_backbone", "PlaneWave", "plane_wave", "Resolvent", "ModalResolvent", "susceptibility", "PlaneWaveLine",
            "affine_frequency", "plane_wave_line", "modal_susceptibility", "ioffe_regel_frequency",
-           "LinewidthModel", "linewidth_model"]
+           "LinewidthModel", "linewidth_model", "linewidth_model_of"]
 
 #: Polarisations of :func:`plane_wave`: ê along k, or along the next box axis.
 POLARISATIONS = ("longitudinal", "transverse")
@@ -499,3 +499,9 @@ def linewidth_model(center: np.ndarray, width: np.ndarray, k_hat: np.ndarray, re
     return LinewidthModel(exponent=float(exponent), log_prefactor=float(log_prefactor), c0=float(c0), c1=float(c1),
                           omega_min=float(center[resolved].min()), omega_max=float(center[resolved].max()),
                           n_lines=int(resolved.sum()))
+
+
+def linewidth_model_of(lines) -> LinewidthModel:
+    """:func:`linewidth_model` of a table of lines (``lines.csv`` of ``scripts/studies/plane_wave_damping.py``,
+    or any mapping with the columns ``center``, ``width``, ``k_hat`` and ``resolved``), one polarisation."""
+    return linewidth_model(lines["center"], lines["width"], lines["k_hat"], np.asarray(lines["resolved"], bool))

@@ -14,6 +14,7 @@ import pytest
 from analysis.linear_response import LinearSystem, forced_response, mode_counts, normal_modes
 from analysis.lr_physics import boson_peak_frequency, boson_peak_from_counts
 from analysis.plane_waves import (ModalResolvent, Resolvent, affine_frequency, ioffe_regel_frequency, linewidth_model,
+                                  linewidth_model_of,
                                   modal_susceptibility,
                                   periodic_backbone, plane_wave, plane_wave_line, susceptibility)
 from tests.test_linear_response import triangular_crystal
@@ -287,6 +288,8 @@ def test_linewidth_model_recovers_a_known_law_and_its_spatial_attenuation():
     assert model.group_speed(w) == pytest.approx(0.7 + 0.15 * k[3] ** 2, rel=1e-12)
     assert model.attenuation(w) == pytest.approx(0.3 * w**1.7 / (2 * (0.7 + 0.15 * k[3] ** 2)), rel=1e-12)
     assert math.isnan(model.attenuation(float(center[-1])))  # above the last resolved line
+    table = {"center": center, "width": np.where(resolved, width, 5 * width), "k_hat": k, "resolved": resolved}
+    assert linewidth_model_of(table) == model
     with pytest.raises(ValueError, match="at least 2 resolved"):
         linewidth_model(center, width, k, np.eye(8, dtype=bool)[0])
     # a softening dispersion Ω = k − 0.5k³ peaks at k = √(2/3), Ω = 0.544: no group speed above it

@@ -24,16 +24,9 @@ import pandas as pd
 
 from analysis.atomic import atomic_write_csv
 from analysis.coherent import jackknife
-from analysis.plane_waves import LinewidthModel, linewidth_model
+from analysis.plane_waves import linewidth_model_of
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def box_model(lines: pd.DataFrame) -> LinewidthModel:
-    """The longitudinal lines' :class:`analysis.plane_waves.LinewidthModel`."""
-    longitudinal = lines[lines["polarisation"] == "longitudinal"]
-    return linewidth_model(longitudinal["center"], longitudinal["width"], longitudinal["k_hat"],
-                           longitudinal["resolved"].astype(bool))
 
 
 def main() -> None:
@@ -54,9 +47,11 @@ def main() -> None:
     rows = []
     for pressure in sorted(set(lines["pressure"]).intersection(table["pressure"])):
         box = lines[np.isclose(lines["pressure"], pressure)]
-        model = box_model(box)
+        longitudinal = box[box["polarisation"] == "longitudinal"]
+        model = linewidth_model_of(longitudinal)
         seeds = sorted(box["seed"].unique())
-        replicas = [box_model(box[box["seed"] != s]) for s in seeds] if len(seeds) >= 3 else []
+        replicas = ([linewidth_model_of(longitudinal[longitudinal["seed"] != s]) for s in seeds]
+                    if len(seeds) >= 3 else [])
         print(f"P̂ = {pressure:g}: {model.n_lines} resolved L lines of {len(seeds)} boxes, Γ ∝ Ω^{model.exponent:.2f} "
               f"over Ω = {model.omega_min:.3f}–{model.omega_max:.3f}, c₀ = {model.c0:.3f}")
         for _, point in table[np.isclose(table["pressure"], pressure)].sort_values("omega_hat").iterrows():

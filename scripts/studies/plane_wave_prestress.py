@@ -22,13 +22,9 @@ import pandas as pd
 
 from analysis.atomic import atomic_write_csv
 from analysis.coherent import jackknife
-from analysis.plane_waves import linewidth_model
+from analysis.plane_waves import linewidth_model_of
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def _model(lines: pd.DataFrame):
-    return linewidth_model(lines["center"], lines["width"], lines["k_hat"], lines["resolved"].astype(bool))
 
 
 def main() -> None:
@@ -48,7 +44,7 @@ def main() -> None:
                    for name, frame in networks.items()}
             if any(frame["resolved"].astype(bool).sum() < 3 for frame in sel.values()):
                 continue
-            models = {name: _model(frame) for name, frame in sel.items()}
+            models = {name: linewidth_model_of(frame) for name, frame in sel.items()}
             lo = max(m.omega_min for m in models.values())
             hi = min(m.omega_max for m in models.values())
             if not lo < hi:
@@ -61,7 +57,7 @@ def main() -> None:
                 subsets = [frame[frame["seed"] != s] for s in seeds]
                 # a jackknife needs ≥ 3 boxes, each replica ≥ 2 resolved lines
                 ok = len(seeds) >= 3 and all(sub["resolved"].astype(bool).sum() >= 2 for sub in subsets)
-                replicas[name] = [_model(sub) for sub in subsets] if ok else []
+                replicas[name] = [linewidth_model_of(sub) for sub in subsets] if ok else []
             for name, frame in sel.items():
                 reps = replicas[name]
                 err = (lambda values: jackknife(values) if reps else np.nan)
