@@ -293,3 +293,102 @@ def test_periodic_data_file_is_balanced_in_a_fully_periodic_lammps_deck(periodic
     f = f[np.argsort(ids)]
     backbone = ~pk.grains["rattler"]
     assert np.abs(f[backbone]).max() / pk.stats["mean_contact_force"] < 1e-6
+
+
+# ---------------------------------------------------------------------------------------
+# Decompressed packings (packing.decompress_from)
+# ---------------------------------------------------------------------------------------
+
+
+def test_decompress_from_names_a_sweep_pressure_and_only_lower_targets_start_from_it():
+    """The key's spec: packings below the named pressure start from the same seed's packing there,
+    which the same sweep builds from random; the others keep the params they had before the key (no
+    start keys); a pressure outside the sweep is refused naming the key and the allowed values."""
+    from grainsound.common.registry import SpecTable
+    from grainsound.common.specs import spec_from_dict
+
+    base = {"name": "p", "system": "packing", "dimension": 2, "n_grains": 400,
+            "sweep": {"pressure": [1e-3, 3e-3, 1e-2], "seed": [1, 2]}}
+    plain = {run.run_id: run.as_dict() for run in expand(validate_config({**base, "packing": {"geometry": "periodic"}}))}
+    runs = expand(validate_config({**base, "packing": {"geometry": "periodic", "decompress_from": 3e-3}}))
+    by_id = {run.run_id: run for run in runs}
+    assert by_id["d2_p0.001_s2"].start_id == "d2_p0.003_s2" and by_id["d2_p0.001_s2"].start_pressure == 3e-3
+    for run_id in ("d2_p0.003_s1", "d2_p0.01_s1"):
+        assert by_id[run_id].start is None and by_id[run_id].as_dict() == plain[run_id]
+    params = by_id["d2_p0.001_s1"].as_dict()
+    assert params["start_id"] == "d2_p0.003_s1" and spec_from_dict(PackingRun, params) == by_id["d2_p0.001_s1"]
+    # the rule's input function: the start packing's file, or none
+    table = SpecTable(runs, "packing_id")
+    path = table.optional_path_of("results/{name}/packings/{packing_id}/packing.h5", "start_id")
+
+    class Wildcards(dict):
+        def __getattr__(self, key):
+            return self[key]
+
+    assert path(Wildcards(name="p", packing_id="d2_p0.001_s1")) == "results/p/packings/d2_p0.003_s1/packing.h5"
+    assert path(Wildcards(name="p", packing_id="d2_p0.01_s1")) == []
+    with pytest.raises(ConfigError, match=r"packing\.decompress_from = 0\.005.*Allowed: one of sweep\.pressure"):
+        expand(validate_config({**base, "packing": {"geometry": "periodic", "decompress_from": 5e-3}}))
+    with pytest.raises(ConfigError, match=r"packing\.decompress_from"):
+        validate_config({**base, "packing": {"decompress_from": -1.0}})
+
+
+@pytest.fixture(scope="module")
+def decompressed(periodic_packings, tmp_path_factory):
+    """The 400-disc P̂ = 1e-3 packing of seed 1 decompressed from the module's P̂ = 1e-2 packing of the
+    same seed, through the production job (as the rule runs it with its declared start input)."""
+    start = periodic_packings[(2, 1e-2)]
+    run = PackingRun(name="test", dimension=2, n_grains=N_2D, pressure_target=1e-3, seed=1, geometry="periodic",
+                     start_pressure=1e-2)
+    folder = tmp_path_factory.mktemp("decompressed")
+    run_packing_job(run.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
+                    PACKING_TEMPLATES, progress=lambda message: None, start_h5=start.path)
+    return load_packing(folder / "packing.h5")
+
+
+@pytest.mark.lammps
+def test_a_decompressed_packing_meets_the_requirements_and_the_ensemble(decompressed, periodic_packings):
+    """Decompressed from P̂ = 1e-2 to 1e-3, the packing meets what a packing compressed from random
+    must (every diagonal stress within pressure_tolerance, force balance below 1e-6 of the mean
+    contact force, the static check), records where it started, and belongs to the same ensemble:
+    φ and Z_nr within the 3σ of one 400-disc seed about the channels' N = 1024 mean (as
+    test_periodic_packing_statistics_match_the_channels: 0.0025 in φ, 0.05 in Z_nr) and of the packing
+    of the same seed compressed from random (two such seeds: √2 × those bounds); φ − φ_J and Z_nr
+    within O'Hern et al.'s window at 1e-3 (test_periodic_packings_follow_the_jamming_literature)."""
+    import pandas as pd
+
+    pk = decompressed
+    tolerance = float(pk.parameters["pressure_tolerance"])
+    assert np.abs(np.diag(pk.stress) / 1e-3 - 1).max() < tolerance
+    assert abs(pk.check["pressure_after_check"] / 1e-3 - 1) < tolerance
+    assert pk.check["ke_mean_per_grain_max"] < STATIC_KE_PER_GRAIN
+    assert pk.stats["max_force_residual"] < 1e-6
+    assert pk.parameters["start_pressure"] == 1e-2 and pk.parameters["start_id"] == "d2_p0.01_s1"
+    table = pd.read_csv(CHANNEL_STATISTICS)
+    reference = table[(table["dimension"] == 2) & np.isclose(table["pressure_target"], 1e-3)]
+    assert abs(pk.stats["phi"] - reference["phi"].mean()) < 0.0025
+    assert abs(pk.stats["z_no_rattlers"] - reference["z_no_rattlers"].mean()) < 0.05
+    from_random = periodic_packings[(2, 1e-3)].stats
+    assert abs(pk.stats["phi"] - from_random["phi"]) < 0.0025 * np.sqrt(2)
+    assert abs(pk.stats["z_no_rattlers"] - from_random["z_no_rattlers"]) < 0.05 * np.sqrt(2)
+    assert 0 < pk.stats["phi"] - JAMMING_PHI[2] < 0.015
+    n_backbone = N_2D * (1 - pk.stats["rattler_fraction"])
+    assert 4 - 2 / n_backbone - 1e-9 <= pk.stats["z_no_rattlers"] < 4.5
+
+
+@pytest.mark.lammps
+def test_a_decompressed_build_refuses_a_start_that_is_not_its_own(periodic_packings, tmp_path):
+    """The start file must be the packing the spec names (same grains, seed, species, geometry): a
+    packing of another pressure's spec with another seed is refused before any LAMMPS time, naming
+    the key; a start file without start_pressure (or the reverse) is a programming error."""
+    from grainsound.packing.plan import start_configuration
+
+    other_seed = PackingRun(name="test", dimension=2, n_grains=N_2D, pressure_target=1e-3, seed=2, geometry="periodic",
+                            start_pressure=1e-2)
+    with pytest.raises(ConfigError, match=r"packing\.decompress_from.*differs in seed"):
+        start_configuration(other_seed, periodic_packings[(2, 1e-2)])
+    plain = PackingRun(name="test", dimension=2, n_grains=N_2D, pressure_target=1e-3, seed=1, geometry="periodic")
+    with pytest.raises(Exception, match="start packing is needed exactly when start_pressure is set"):
+        run_packing_job(plain.as_dict(), tmp_path / "packing.h5", tmp_path / "packing.data", tmp_path / "log.lammps",
+                        PACKING_TEMPLATES, progress=lambda message: None, start_h5=periodic_packings[(2, 1e-2)].path)
+    assert not (tmp_path / "packing.h5").exists()

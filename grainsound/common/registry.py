@@ -118,6 +118,20 @@ class SpecTable:
         path.__name__ = f"path_of_{pattern.rsplit('/', 1)[-1].replace('.', '_')}"
         return path
 
+    def optional_path_of(self, pattern: str, id_key: str, **fixed):
+        """An input function for a file of another spec that a spec may name (e.g. the packing a build
+        starts from, ``start_id``): ``pattern`` filled as :meth:`path_of` does, with the table's wildcard
+        set to the spec's ``id_key`` value; no file (``[]``) when the spec has none."""
+
+        def path(wildcards):
+            spec = self.by_id[getattr(wildcards, self.wildcard)]
+            if spec.get(id_key) is None:
+                return []
+            return pattern.format(**{**spec, **dict(wildcards.items()), **fixed, self.wildcard: spec[id_key]})
+
+        path.__name__ = f"optional_{id_key}_{pattern.rsplit('/', 1)[-1].replace('.', '_')}"
+        return path
+
     def params(self, wildcards) -> dict:
         """Every validated value of the spec the job's wildcard names (its identity)."""
         return self.by_id[getattr(wildcards, self.wildcard)]

@@ -27,7 +27,8 @@ class ConfigError(ValueError):
 def spec_from_dict(cls, params: dict):
     """Rebuild a spec from its :meth:`as_dict` (e.g. Snakemake params); unknown keys are an error."""
     known = {f.name for f in fields(cls)}
-    extra = sorted(set(params) - known - {"run_id"})
+    # ids derived from the fields (run_id; a spec's DERIVED_KEYS, e.g. a packing's start_id)
+    extra = sorted(set(params) - known - {"run_id", *getattr(cls, "DERIVED_KEYS", ())})
     if extra:
         raise ConfigError(f"{cls.__name__}: unknown parameter(s) {extra}")
     return cls(**{k: v for k, v in params.items() if k in known})

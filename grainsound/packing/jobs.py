@@ -28,14 +28,15 @@ FORCE_BALANCE_LIMIT = 1.0e-6
 
 
 def run_packing_job(params: dict, h5_out: Path, data_out: Path, lammps_log: Path, templates: dict[str, Path],
-                    progress=print, mpi_ranks: int = 1) -> None:
+                    progress=print, mpi_ranks: int = 1, start_h5: Path | None = None) -> None:
     """Build one packing and write its data file and HDF5 result (the Snakemake job).
 
     Work happens in a scratch folder next to the outputs; the data file is moved into place
     and the HDF5 file (marked complete last) is written only after every check passed, so
     an interrupted or failed job leaves no output that looks valid.  The LAMMPS log is
     copied to ``lammps_log`` whatever happens.  ``mpi_ranks`` is the rank count of the LAMMPS
-    driver (the rule's threads); it changes round-off only, never what the packing is.
+    driver (the rule's threads); it changes round-off only, never what the packing is.  ``start_h5`` is
+    the packing a decompressed build starts from (``packing.decompress_from``; the rule's declared input).
     """
     run = spec_from_dict(PackingRun, params)
     check_packing(run)  # geometry errors name the key, before any LAMMPS time
@@ -44,7 +45,8 @@ def run_packing_job(params: dict, h5_out: Path, data_out: Path, lammps_log: Path
     scratch = Path(tempfile.mkdtemp(prefix=".scratch-", dir=h5_out.parent))
     try:
         try:
-            outcome = build_packing(run, scratch, templates, progress=progress, mpi_ranks=mpi_ranks)
+            outcome = build_packing(run, scratch, templates, progress=progress, mpi_ranks=mpi_ranks,
+                                    start=None if start_h5 is None else Path(start_h5))
         except Exception as exc:  # a LAMMPS ERROR line or a failed check: say where the log is
             raise PackingFailed(f"{exc} (LAMMPS log: {lammps_log})") from exc
         stats, network, rattlers = packing_stats(outcome.positions - outcome.box_lo, outcome.diameters,

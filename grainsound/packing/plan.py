@@ -36,7 +36,7 @@ from grainsound.packing.spec import PackingRun
 
 __all__ = ["SYSTEM", "DIMENSION_DEFAULTS", "complete_config", "expand", "reuses_packings", "packing_sweep", "check",
            "check_config", "targets",
-           "result_files", "species_diameters", "initial_box", "initial_configuration", "wall_flags", "CONSUMES",
+           "result_files", "species_diameters", "initial_box", "initial_configuration", "start_configuration", "wall_flags", "CONSUMES",
            "packings_of", "cost_jobs"]
 
 SYSTEM = "packing"
@@ -99,6 +99,11 @@ def packings_of(config: dict) -> list[PackingRun]:
 def _sweep_points(config: dict):
     """Each (pressure, seed) of the sweep as the config spells it, with its packing."""
     block, sweep = config["packing"], config["sweep"]
+    source = block.get("decompress_from")
+    if source is not None and not any(math.isclose(float(source), float(p), rel_tol=1e-12) for p in sweep["pressure"]):
+        raise ConfigError(
+            f"packing.decompress_from = {source} is not a pressure of the sweep: the packing it names is built "
+            f"by the same sweep. Allowed: one of sweep.pressure = {list(sweep['pressure'])}, or null")
     for pressure, seed in itertools.product(sweep["pressure"], sweep["seed"]):
         yield f"pressure={pressure}, seed={seed}", PackingRun(
             name=config["name"], dimension=int(config["dimension"]), n_grains=int(config["n_grains"]),
@@ -109,6 +114,7 @@ def _sweep_points(config: dict):
             phi_init=None if block["phi_init"] is None else float(block["phi_init"]),
             pressure_tolerance=float(block["pressure_tolerance"]), max_cycles=int(block["max_cycles"]),
             check_time=float(block["check_time"]), geometry=str(block["geometry"]),
+            start_pressure=float(source) if source is not None and float(pressure) < float(source) else None,
         )
 
 
@@ -232,6 +238,36 @@ def initial_configuration(run: PackingRun) -> dict:
     box = initial_box(run, float(grain_volume(diameters, run.dimension).sum()))
     positions = rng.random((n, run.dimension)) * box
     return {"types": types, "diameters": diameters, "positions": positions, "box": box}
+
+
+def start_configuration(run: PackingRun, start) -> dict:
+    """The initial state of a build that starts from another packing (``run.start``): its grains and
+    box as :func:`initial_configuration` returns them (positions from the box's lower corner).
+
+    Parameters
+    ----------
+    run : PackingRun
+        The build, with ``start_pressure`` set.
+    start : analysis.results.PackingResult
+        The packing of ``run.start`` (its ``packing.h5``).
+
+    Raises
+    ------
+    ConfigError
+        If the file is not the packing ``run.start`` names (another size, seed, species or geometry).
+    """
+    expected = run.start.as_dict()
+    found = {key: start.parameters.get(key) for key in expected}
+    found["geometry"] = start.parameters.get("geometry", "channel")
+    expected.setdefault("geometry", "channel")
+    differs = sorted(key for key in expected if key not in ("name", "run_id") and found.get(key) != expected[key])
+    if differs:
+        raise ConfigError(f"{run.run_id}: packing.decompress_from: the starting packing {start.path} is not "
+                          f"{run.start_id} of this sweep (differs in {', '.join(differs)})")
+    grains = start.grains
+    return {"types": np.asarray(grains["types"], int), "diameters": np.asarray(grains["diameters"], float),
+            "positions": np.asarray(grains["positions"], float) - np.asarray(start.box_lo, float),
+            "box": np.asarray(start.box_lengths, float)}
 
 
 def wall_flags(x: np.ndarray, xlo: float, xhi: float, thickness: float) -> np.ndarray:

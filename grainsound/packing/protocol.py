@@ -52,9 +52,10 @@ import numpy as np
 from analysis import layout
 from analysis.atomic import atomic_write_text
 from analysis.packing import JAMMING_PHI
+from analysis.results import load_packing
 from grainsound.common import lammps_shim
 from grainsound.common.decks import render_deck
-from grainsound.packing.plan import initial_configuration, wall_flags
+from grainsound.packing.plan import initial_configuration, start_configuration, wall_flags
 from grainsound.packing.data import write_initial_data
 from grainsound.packing.pressure_control import PressureController
 from grainsound.common.runner import first_error, run_program
@@ -145,7 +146,7 @@ def _box(lmp, dim: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def build_packing(run: PackingRun, workdir: Path, templates: dict[str, Path], progress=print,
-                  mpi_ranks: int = 1) -> PackingOutcome:
+                  mpi_ranks: int = 1, start: Path | None = None) -> PackingOutcome:
     """Run the protocol in ``workdir`` (initial.data, log.lammps, packing.data are written there).
 
     Parameters
@@ -161,6 +162,9 @@ def build_packing(run: PackingRun, workdir: Path, templates: dict[str, Path], pr
     mpi_ranks : int
         MPI ranks of the LAMMPS driver (1 = serial); started like every LAMMPS run
         (:func:`grainsound.common.lammps_shim.mpi_argv`), atoms read with ``gather_atoms``.
+    start : Path, optional
+        ``packing.h5`` of ``run.start`` (required exactly when ``run.start_pressure`` is set): the
+        initial state is that packing, which the same deck and refiner decompress to the target.
 
     Raises
     ------
@@ -170,7 +174,10 @@ def build_packing(run: PackingRun, workdir: Path, templates: dict[str, Path], pr
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
     dim = run.dimension
-    config = initial_configuration(run)
+    if (start is None) != (run.start_pressure is None):
+        raise ValueError(f"{run.run_id}: a start packing is needed exactly when start_pressure is set "
+                         f"(start_pressure = {run.start_pressure}, start = {start})")
+    config = initial_configuration(run) if start is None else start_configuration(run, load_packing(start))
     write_initial_data(workdir / layout.INITIAL_DATA, run, config)
     # Force tolerance.  Contact forces scale as P̂ d^(D-1): converge the largest residual to
     # 1e-10 of that, far below what the stress tolerance needs; cap it at 1e-12 κd, since a

@@ -6,7 +6,7 @@ Units are the project's dimensionless ones (κ = m_small = d_small = 1); see
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -55,6 +55,10 @@ class PackingRun:
         ``channel`` (long in x, wall slabs at the x faces, y and z periodic) or ``periodic`` (a
         square or cubic box periodic in every direction, no walls); see
         :data:`analysis.packing.GEOMETRIES`.
+    start_pressure : float or None
+        None: the build starts from the seeded random state.  A P̂: it starts from the packing of
+        the same spec at that target pressure (:attr:`start_id`), which it decompresses (config key
+        ``packing.decompress_from``).
     """
 
     name: str
@@ -74,11 +78,27 @@ class PackingRun:
     check_time: float = 20.0
     kappa: float = 1.0
     geometry: str = "channel"
+    start_pressure: float | None = None
+
+    #: Keys of :meth:`as_dict` derived from the fields (ignored by ``spec_from_dict``).
+    DERIVED_KEYS = ("start_id",)
 
     @property
     def run_id(self) -> str:
         """Stable folder name, e.g. ``d2_p0.01_s1``."""
         return f"d{self.dimension}_p{self.pressure_target:.6g}_s{self.seed}"
+
+    @property
+    def start(self) -> "PackingRun | None":
+        """The spec of the packing this build starts from (None: the seeded random state)."""
+        if self.start_pressure is None:
+            return None
+        return replace(self, pressure_target=float(self.start_pressure), start_pressure=None)
+
+    @property
+    def start_id(self) -> str | None:
+        """Folder name of :attr:`start` in the same sweep, or None."""
+        return None if self.start is None else self.start.run_id
 
     @property
     def n_species_types(self) -> int:
@@ -101,5 +121,9 @@ class PackingRun:
             # the default is left out, so that packings made before the key existed keep their params
             # (and their files' parameters); a reader takes an absent geometry as a channel
             del out["geometry"]
+        if out["start_pressure"] is None:
+            del out["start_pressure"]  # likewise: a packing built from random keeps its params
+        else:
+            out["start_id"] = self.start_id
         out["run_id"] = self.run_id
         return out

@@ -19,6 +19,8 @@ rule build_packing:
     input:
         deck=str(TEMPLATES / "packing.lmp"),
         check_deck=str(TEMPLATES / "packing_check.lmp"),
+        # packing.decompress_from: the same seed's packing at the higher pressure it starts from
+        start=PACKINGS.optional_path_of(PACKING_RUN.file(layout.PACKING_H5), "start_id"),
     output:
         h5=PACKING_RUN.file(layout.PACKING_H5),
         data=PACKING_RUN.file(layout.PACKING_DATA),
