@@ -120,14 +120,13 @@ def health_overhead(tmp: Path, repeat: int) -> dict:
     return out
 
 
-#: The health section's parts, each timed alone (``--breakdown``): the equal-style variable a
-#: ``fix ave/time 1 1 1`` evaluates every step (the deck's own variables; ``chunks`` and ``vsq`` are
-#: the two reductions inside D).
-BREAKDOWN = {"W (w_step)": "v_w_step", "D (d_step)": "v_d_step", "D: pair-chunk sums only": "v_hb_chunks",
-             "D: sum of vx^2 only": "v_hb_vsq", "openings (open_step)": "v_open_step",
-             "all three (the deck)": "v_w_step v_d_step v_open_step",
-             "D as signed pair sums": "v_hb_dsigned",
-             "pair-chunk sums of property/atom vx": "v_hb_pchunks"}
+#: The health section's parts, each timed alone (``--breakdown``): what a ``fix ave/time 1 1 1``
+#: evaluates every step (the deck's own variables and computes; ``kia kib`` the two pair reductions
+#: inside D; "D before" the deck's earlier D, pair-chunk sums of vx squared through vector variables).
+BREAKDOWN = {"W (w_step)": "v_w_step", "D (d_step)": "v_d_step", "D: pair internal KE only": "c_kia c_kib",
+             "openings (the compute)": "c_ncs", "openings (open_step formula)": "v_open_step",
+             "all three (the deck)": "v_w_step v_d_step c_ncs",
+             "D before (pair-chunk sums)": "v_hb_d_before", "D before: pair-chunk sums only": "v_hb_chunks"}
 #: Strided cases (the health fix's Nevery = Nfreq = k; the openings every step): what a stride costs.
 BREAKDOWN_STRIDED = {"k = 1 deck before (+ health.txt every step)": (1, "v_w_step v_d_step"),
                      "W, D every 4 + openings every step": (4, "v_w_step v_d_step"),
@@ -149,25 +148,19 @@ def health_breakdown(tmp: Path, repeat: int, steps: int = 3200) -> dict:
     n_total = steps * repeat * (len(BREAKDOWN) + len(BREAKDOWN_STRIDED) + 1) + 10
     text = _deck(run, n_total, 1, tmp / "breakdown").read_text()
     text = text.replace(f"delay {10 * n_total}", f"delay {100 * n_total}")  # no frames at all
-    for fix in ("health", "openings", "health_log"):
+    for fix in ("health_sample", "health", "openings", "health_log"):
         text = re.sub(rf"\nfix +{fix} .*?(?<!&)\n", "\n", text, flags=re.S)
     text = text.replace(" v_w_total v_d_total v_opened", "").replace(" ke v_opened", " ke")
     text = text[:text.index("run             ")]
-    text += ("variable hb_chunks equal sum(v_vsa_sq)+sum(v_vsb_sq)\n"
-             "variable hb_vsq equal dt*c_vsq\n"
-             # Σ_c (v_c − v_{c+1})² as squared pair sums of s_i = (−1)^i v_i: no Σv², no cancellation
-             "variable hb_s atom vx*(1-2*(id%2))\n"
-             "compute hb_sa all reduce/chunk cha sum v_hb_s\n"
-             "compute hb_sb all reduce/chunk chb sum v_hb_s\n"
-             "variable hb_sa_sq vector c_hb_sa^2\n"
-             "variable hb_sb_sq vector c_hb_sb^2\n"
-             "compute hb_pvx all property/atom vx\n"
-             "compute hb_pa all reduce/chunk cha sum c_hb_pvx\n"
-             "compute hb_pb all reduce/chunk chb sum c_hb_pvx\n"
-             "variable hb_pa_sq vector c_hb_pa^2\n"
-             "variable hb_pb_sq vector c_hb_pb^2\n"
-             "variable hb_pchunks equal sum(v_hb_pa_sq)+sum(v_hb_pb_sq)\n"
-             "variable hb_dsigned equal dt*${gamma}*(sum(v_hb_sa_sq)+sum(v_hb_sb_sq))\n"
+    text += ("variable hb_vx atom vx\n"
+             "compute hb_vsa all reduce/chunk cha sum v_hb_vx\n"
+             "compute hb_vsb all reduce/chunk chb sum v_hb_vx\n"
+             "compute hb_vsq all reduce sumsq vx\n"
+             "variable hb_vsa_sq vector c_hb_vsa^2\n"
+             "variable hb_vsb_sq vector c_hb_vsb^2\n"
+             "variable hb_chunks equal sum(v_hb_vsa_sq)+sum(v_hb_vsb_sq)\n"
+             "variable hb_d_before equal (step>0)*dt*${gamma}*(4.0*c_hb_vsq-2.0*vx[1]^2-sum(v_hb_vsa_sq)"
+             "-sum(v_hb_vsb_sq)-(vx[1]-vx[2])^2+0.5*(vx[1]-vx[2]+0.5*dt*fx[2]/${mass})*(vx[1]+v_e_next-2.0*vx[2]))\n"
              f"thermo {10 * n_total}\n")
     cases = {"bare": None, **BREAKDOWN, **BREAKDOWN_STRIDED}
     for _ in range(repeat):
@@ -178,7 +171,7 @@ def health_breakdown(tmp: Path, repeat: int, steps: int = 3200) -> dict:
             elif isinstance(ref, tuple):
                 k, refs = ref
                 text += (f"fix hb all ave/time {k} 1 {k} {refs} ave running\n"
-                         f"fix hbo all ave/time 1 1 1 v_open_step ave running\n")
+                         f"fix hbo all ave/time 1 1 1 c_ncs ave running\n")
                 if k == 1:  # the print of the deck's health.txt as it was at k = 1
                     text += ('fix hbp all print 1 "$(step) $(v_w_step:%.17g) $(v_d_step:%.17g) $(v_open_step) '
                              '$(v_du_half:%.17g)" file hb_health.txt screen no\n')
@@ -219,7 +212,7 @@ def compare_sums(tmp: Path, points) -> list[dict]:
         render_run(run.as_dict(), TEMPLATE, base / "in.chain.lmp", base / "params.json")
         plan = json.loads((base / "params.json").read_text())["plan"]
         out = {}
-        for k in (1, plan["health_every"]):
+        for k in sorted({1, plan["health_every"]}):  # a run at 1 step per frame samples every step
             folder = base / f"k{k}"
             folder.mkdir()
             text = (base / "in.chain.lmp").read_text().replace(
