@@ -52,14 +52,16 @@ def test_geometry_key_defaults_to_channel_and_is_validated():
 
 
 def test_the_shipped_periodic_config_expands_to_its_square_packings():
-    """config/periodic_packings.yaml (merged over config.yaml, as Snakemake does): three 10⁵-disc
-    square periodic packings at P̂ = 1e-3, 1e-2, 1e-1, passing every check before any LAMMPS time."""
+    """config/periodic_packings.yaml (merged over config.yaml, as Snakemake does): four 10⁵-disc
+    square periodic packings at P̂ = 1e-3, 3e-3, 1e-2, 1e-1, the first decompressed from the second,
+    passing every check before any LAMMPS time."""
     from grainsound.common.config import load_config
 
     root = Path(__file__).resolve().parent.parent
     config = load_config(root / "config" / "periodic_packings.yaml", base=root / "config" / "config.yaml")
     runs = expand(config)
-    assert [run.pressure_target for run in runs] == [1e-3, 1e-2, 1e-1]
+    assert [run.pressure_target for run in runs] == [1e-3, 3e-3, 1e-2, 1e-1]
+    assert [run.start_id for run in runs] == ["d2_p0.003_s1", None, None, None]
     assert all(run.geometry == "periodic" and run.n_grains == 100000 and run.dimension == 2 for run in runs)
     check_config(config)
 
