@@ -28,7 +28,7 @@ are printed by the deck.
 Sampled sums (continuous drive)
 -------------------------------
 Evaluating W^n and D^n every step costs 1.6–2× the run (docs/performance.md), so the deck
-samples them every k = ``health_every`` steps (the frame stride, 32 per drive period) and
+samples them every k = ``health_every`` steps (32 per drive period, ``grainsound.chain.plan.health_stride``) and
 writes the samples to ``health.txt``.  The rectangle rule R = k Σ_m g(mk) differs from the
 step sum S = Σ_{n=1..N} g(n) by a boundary term only: the run starts from rest with a smooth
 ramp (g and its first derivatives vanish at n = 0) and ends after whole periods in the

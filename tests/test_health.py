@@ -21,6 +21,9 @@ pytestmark = pytest.mark.lammps
 #: Both drives, undamped to strongly damped (short chains: the balance holds at any length).
 BALANCE_CASES = [make_run(1.0, 1.0, n_grains=120), make_run(0.5, 0.0, n_grains=120),
                  make_run(1.5, 10.0, n_grains=60),
+                 # 8 frames per period, strongly damped: the health stride keeps 32 samples per period
+                 # (with the frame stride the sampled residual was 2.8e-6 here, above ENERGY_RTOL)
+                 dataclasses.replace(make_run(1.3, 40.0, n_grains=150), samples_per_period=8),
                  dataclasses.replace(make_run(0.8, 0.3, mode="pulse", n_grains=150), pulse_cycles=2.0,
                                      pulse_peak_factor=2.0)]
 

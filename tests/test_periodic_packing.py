@@ -331,51 +331,88 @@ def test_decompress_from_names_a_sweep_pressure_and_only_lower_targets_start_fro
     assert path(Wildcards(name="p", packing_id="d2_p0.01_s1")) == []
     with pytest.raises(ConfigError, match=r"packing\.decompress_from = 0\.005.*Allowed: one of sweep\.pressure"):
         expand(validate_config({**base, "packing": {"geometry": "periodic", "decompress_from": 5e-3}}))
+    # a near miss names no packing of the sweep either (it would make P̂ = 3e-3 start from itself)
+    with pytest.raises(ConfigError, match=r"packing\.decompress_from"):
+        expand(validate_config({**base, "packing": {"geometry": "periodic", "decompress_from": 0.0030000000000001}}))
+    with pytest.raises(ConfigError, match=r"packing\.decompress_from = nan"):
+        expand(validate_config({**base, "packing": {"geometry": "periodic", "decompress_from": float("nan")}}))
     with pytest.raises(ConfigError, match=r"packing\.decompress_from"):
         validate_config({**base, "packing": {"decompress_from": -1.0}})
 
 
+#: Seed of the decompression tests: its path from random does not pass the P̂ = 1e-2 packing (seed 1's
+#: does, so both routes end in the same minimum there and a comparison could not tell them apart).
+DECOMPRESSION_SEED = 2
+
+
 @pytest.fixture(scope="module")
-def decompressed(periodic_packings, tmp_path_factory):
-    """The 400-disc P̂ = 1e-3 packing of seed 1 decompressed from the module's P̂ = 1e-2 packing of the
-    same seed, through the production job (as the rule runs it with its declared start input)."""
-    start = periodic_packings[(2, 1e-2)]
-    run = PackingRun(name="test", dimension=2, n_grains=N_2D, pressure_target=1e-3, seed=1, geometry="periodic",
-                     start_pressure=1e-2)
-    folder = tmp_path_factory.mktemp("decompressed")
-    run_packing_job(run.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
-                    PACKING_TEMPLATES, progress=lambda message: None, start_h5=start.path)
-    return load_packing(folder / "packing.h5")
+def decompressed(tmp_path_factory):
+    """400 discs of seed 2: P̂ = 1e-2 and 1e-3 from random, and 1e-3 decompressed from that P̂ = 1e-2
+    packing, through the production job (the decompressed one as the rule runs it, start input declared)."""
+    base = tmp_path_factory.mktemp("decompressed")
+    out = {}
+    for label, pressure, start in (("start", 1e-2, None), ("random", 1e-3, None), ("decompressed", 1e-3, 1e-2)):
+        run = PackingRun(name="test", dimension=2, n_grains=N_2D, pressure_target=pressure, seed=DECOMPRESSION_SEED,
+                         geometry="periodic", start_pressure=start)
+        folder = base / label
+        run_packing_job(run.as_dict(), folder / "packing.h5", folder / "packing.data", folder / "log.lammps",
+                        PACKING_TEMPLATES, progress=lambda message: None,
+                        start_h5=out["start"].path if start is not None else None)
+        out[label] = load_packing(folder / "packing.h5")
+    return out
+
+
+def _first_deck_pressure(packing) -> float:
+    """P̂ after the deck's first relaxation (``grainsound-deck cycle 1`` in the packing's LAMMPS log)."""
+    for line in (packing.path.parent / "log.lammps").read_text().splitlines():
+        if line.startswith("grainsound-deck cycle 1: P = "):
+            return float(line.split("P = ")[1].split(",")[0])
+    raise AssertionError("no deck cycle in the log")
 
 
 @pytest.mark.lammps
-def test_a_decompressed_packing_meets_the_requirements_and_the_ensemble(decompressed, periodic_packings):
-    """Decompressed from P̂ = 1e-2 to 1e-3, the packing meets what a packing compressed from random
-    must (every diagonal stress within pressure_tolerance, force balance below 1e-6 of the mean
-    contact force, the static check), records where it started, and belongs to the same ensemble:
-    φ and Z_nr within the 3σ of one 400-disc seed about the channels' N = 1024 mean (as
-    test_periodic_packing_statistics_match_the_channels: 0.0025 in φ, 0.05 in Z_nr) and of the packing
-    of the same seed compressed from random (two such seeds: √2 × those bounds); φ − φ_J and Z_nr
-    within O'Hern et al.'s window at 1e-3 (test_periodic_packings_follow_the_jamming_literature)."""
+def test_a_decompressed_packing_starts_from_its_start_and_meets_the_requirements(decompressed):
+    """Decompressed from P̂ = 1e-2 to 1e-3 (seed 2), the build starts from the start packing itself: the
+    deck's first relaxation of it gives its pressure to 1e-6 (the positions round-trip exactly through the
+    data file, and the contact-level and LAMMPS virials agree to the job's 1e-8; a build from random
+    relaxes at φ_init instead, tens of per cent off); it meets what a packing compressed from random must
+    (every diagonal stress within pressure_tolerance, force balance below 1e-6 of the mean contact force,
+    the static check), records where it started, and belongs to the same ensemble: φ and Z_nr within the
+    3σ of one 400-disc seed about the channels' N = 1024 mean (as
+    test_periodic_packing_statistics_match_the_channels: 0.0025 in φ, 0.05 in Z_nr) and of the packing of
+    the same seed compressed from random (two such seeds: √2 × those bounds); φ − φ_J and Z_nr within
+    O'Hern et al.'s window at 1e-3 (test_periodic_packings_follow_the_jamming_literature)."""
     import pandas as pd
 
-    pk = decompressed
+    pk, start, from_random = decompressed["decompressed"], decompressed["start"], decompressed["random"]
+    assert abs(_first_deck_pressure(pk) / start.stats["pressure"] - 1) < 1e-6
+    assert abs(_first_deck_pressure(from_random) / start.stats["pressure"] - 1) > 0.1  # the control
     tolerance = float(pk.parameters["pressure_tolerance"])
     assert np.abs(np.diag(pk.stress) / 1e-3 - 1).max() < tolerance
     assert abs(pk.check["pressure_after_check"] / 1e-3 - 1) < tolerance
     assert pk.check["ke_mean_per_grain_max"] < STATIC_KE_PER_GRAIN
     assert pk.stats["max_force_residual"] < 1e-6
-    assert pk.parameters["start_pressure"] == 1e-2 and pk.parameters["start_id"] == "d2_p0.01_s1"
+    assert pk.parameters["start_pressure"] == 1e-2 and pk.parameters["start_id"] == f"d2_p0.01_s{DECOMPRESSION_SEED}"
     table = pd.read_csv(CHANNEL_STATISTICS)
     reference = table[(table["dimension"] == 2) & np.isclose(table["pressure_target"], 1e-3)]
     assert abs(pk.stats["phi"] - reference["phi"].mean()) < 0.0025
     assert abs(pk.stats["z_no_rattlers"] - reference["z_no_rattlers"].mean()) < 0.05
-    from_random = periodic_packings[(2, 1e-3)].stats
-    assert abs(pk.stats["phi"] - from_random["phi"]) < 0.0025 * np.sqrt(2)
-    assert abs(pk.stats["z_no_rattlers"] - from_random["z_no_rattlers"]) < 0.05 * np.sqrt(2)
+    assert abs(pk.stats["phi"] - from_random.stats["phi"]) < 0.0025 * np.sqrt(2)
+    assert abs(pk.stats["z_no_rattlers"] - from_random.stats["z_no_rattlers"]) < 0.05 * np.sqrt(2)
     assert 0 < pk.stats["phi"] - JAMMING_PHI[2] < 0.015
     n_backbone = N_2D * (1 - pk.stats["rattler_fraction"])
     assert 4 - 2 / n_backbone - 1e-9 <= pk.stats["z_no_rattlers"] < 4.5
+
+
+@pytest.mark.lammps
+def test_packings_that_read_params_take_a_decompressed_one(decompressed):
+    """The readers that rebuild a packing's spec from its file accept the derived start_id (the waves
+    plan's bounds, through spec_from_dict) and give the spec the build had."""
+    from grainsound.common.specs import spec_from_dict
+
+    pk = decompressed["decompressed"]
+    run = spec_from_dict(PackingRun, pk.parameters)
+    assert run.start_pressure == 1e-2 and run.start_id == pk.parameters["start_id"] and run.run_id == "d2_p0.001_s2"
 
 
 @pytest.mark.lammps

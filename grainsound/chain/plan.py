@@ -52,7 +52,8 @@ from grainsound.common.timestep import TimestepPlan, plan_timestep
 
 __all__ = ["SYSTEM", "ChainPlan", "expand", "check", "check_config", "targets", "result_files",
            "plan_chain_run", "deck_variables", "sized_chain", "MIN_PULSE_GRAINS", "AMPLITUDE_OVERLAP_FRACTION",
-           "POSITION_ROUNDOFF", "FLOOR_HEADROOM_EFOLDS", "REFLECTION_MARGIN", "SETTLING_PERIODS", "CONTACT_MODEL", "CONSUMES", "cost_jobs"]
+           "POSITION_ROUNDOFF", "FLOOR_HEADROOM_EFOLDS", "REFLECTION_MARGIN", "SETTLING_PERIODS", "CONTACT_MODEL", "CONSUMES", "cost_jobs",
+           "HEALTH_SAMPLES_PER_PERIOD", "health_stride"]
 
 SYSTEM = "chain"
 #: Systems this one consumes (none).
@@ -73,6 +74,12 @@ FLOOR_HEADROOM_EFOLDS = 2.0
 #: Sizing: a far-end reflection arrives at the noise-floor grain at most this fraction of the local wave
 #: (100x below the extraction's MAX_REFLECTION = 1e-4).
 REFLECTION_MARGIN = 1.0e-6
+#: Continuous drive: health samples (W^n, D^n) per drive period, at least, whatever the frames per period.
+#: At 32 the sampled sums match the every-step ones within 1.6e-7 on the nine-point sweep (the
+#: end-state boundary term of analysis.health.strided_sum_correction; docs/performance.md); with 8 or 16
+#: (what a run of drive.samples_per_period 8 or 16 had when the health stride was the frame stride) they
+#: missed by up to 8e-6 and 1.1e-6, above energy_ok's 1e-6, from the ramp's start and end.
+HEALTH_SAMPLES_PER_PERIOD = 32
 #: Continuous drive: periods between the ramp and the lock-in (as before: 2).
 SETTLING_PERIODS = 2
 #: The LAMMPS pair style of the chain's contacts.  Every grain has mass m, so ``gran/hooke`` with
@@ -252,12 +259,23 @@ def plan_chain_run(run: ChainRun) -> ChainPlan:
         sample_start = 0
     n_steps = n_periods * tplan.steps_per_period
     thermo_every = max(tplan.sample_every, (n_steps // 20) // tplan.sample_every * tplan.sample_every)
-    # Health sums every frame stride (continuous drive): the strided sum plus the periodic end-state
-    # correction of analysis.health.strided_sum_correction; a pulse's end state is not periodic, so
-    # pulses keep summing every step.
+    # Health sums at 32 samples per period (continuous drive; the frame stride at the default 32 frames
+    # per period): the strided sum plus the periodic end-state correction of
+    # analysis.health.strided_sum_correction; a pulse's end state is not periodic, so pulses keep
+    # summing every step.
     return ChainPlan(timestep=tplan, n_periods=n_periods, n_steps=n_steps, sample_start=sample_start,
                      thermo_every=thermo_every, n_grains=n_grains, n_grains_reason=reason,
-                     health_every=tplan.sample_every if run.mode == "continuous" else 1)
+                     health_every=health_stride(tplan.steps_per_period) if run.mode == "continuous" else 1)
+
+
+def health_stride(steps_per_period: int) -> int:
+    """Steps k between health samples of a continuous run: the largest divisor of the period P (in
+    steps) that leaves at least :data:`HEALTH_SAMPLES_PER_PERIOD` samples per period (1, every step,
+    when P has fewer steps).  k divides P, so a run of whole periods ends on a sample, as the boundary
+    term requires; with the default 32 frames per period it is the frame stride."""
+    period = int(steps_per_period)
+    return max((k for k in range(1, period + 1) if period % k == 0 and period // k >= HEALTH_SAMPLES_PER_PERIOD),
+               default=1)
 
 
 def deck_variables(run: ChainRun, plan: ChainPlan | None = None) -> dict:

@@ -120,8 +120,23 @@ class SpecTable:
 
     def optional_path_of(self, pattern: str, id_key: str, **fixed):
         """An input function for a file of another spec that a spec may name (e.g. the packing a build
-        starts from, ``start_id``): ``pattern`` filled as :meth:`path_of` does, with the table's wildcard
-        set to the spec's ``id_key`` value; no file (``[]``) when the spec has none."""
+        starts from, ``start_id``).
+
+        Parameters
+        ----------
+        pattern : str
+            Path pattern, filled as :meth:`path_of` does, with the table's wildcard set to the spec's
+            ``id_key`` value.
+        id_key : str
+            Key of the spec's :meth:`as_dict` that holds the other spec's id; absent or None: no file.
+        **fixed
+            Values that override the spec's and the wildcards' (as in :meth:`path_of`).
+
+        Returns
+        -------
+        callable
+            ``wildcards -> str`` (the other spec's file) or ``[]`` (none).
+        """
 
         def path(wildcards):
             spec = self.by_id[getattr(wildcards, self.wildcard)]

@@ -10,6 +10,7 @@ import numpy as np
 from analysis.linear_response import LinearSystem, bonded_pairs
 from analysis.results import PackingResult, load_packing
 from grainsound.packing.plan import species_diameters
+from grainsound.common.specs import spec_from_dict
 from grainsound.packing.spec import PackingRun
 
 __all__ = ["write_initial_data", "write_bonded_data", "write_cropped_data"]
@@ -42,7 +43,7 @@ def write_cropped_data(packing_data: Path, cropped: PackingResult, out: Path) ->
         Where the cropped data file goes.
     """
     walls = {int(i): int(w) for i, w in zip(cropped.grains["ids"], cropped.grains["walls"])}
-    n_species = PackingRun(**{k: v for k, v in cropped.parameters.items() if k != "run_id"}).n_species_types
+    n_species = spec_from_dict(PackingRun, cropped.parameters).n_species_types
     x_hi = float(cropped.box_lo[0]) + float(cropped.box_lengths[0]) + float(np.max(cropped.grains["diameters"]))
     out_lines = []
     for section, words, line in _data_lines(packing_data):

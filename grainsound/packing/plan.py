@@ -100,7 +100,8 @@ def _sweep_points(config: dict):
     """Each (pressure, seed) of the sweep as the config spells it, with its packing."""
     block, sweep = config["packing"], config["sweep"]
     source = block.get("decompress_from")
-    if source is not None and not any(math.isclose(float(source), float(p), rel_tol=1e-12) for p in sweep["pressure"]):
+    # exact: the value names the packing (its run_id) the lower pressures start from
+    if source is not None and float(source) not in [float(p) for p in sweep["pressure"]]:
         raise ConfigError(
             f"packing.decompress_from = {source} is not a pressure of the sweep: the packing it names is built "
             f"by the same sweep. Allowed: one of sweep.pressure = {list(sweep['pressure'])}, or null")

@@ -34,7 +34,7 @@ from analysis.results import IncompleteResult, PackingResult, load_packing, read
 from analysis import layout
 from grainsound.packing.plan import check as check_packing
 from grainsound.packing.plan import initial_configuration, packing_sweep, packings_of, reuses_packings
-from grainsound.common.specs import ConfigError, unique_runs
+from grainsound.common.specs import ConfigError, spec_from_dict, unique_runs
 from grainsound.packing.spec import PackingRun
 from grainsound.waves.crop import CropPlan, plan_crop
 from grainsound.waves.spec import WavesRun
@@ -428,7 +428,7 @@ def packing_bounds(packing: PackingResult) -> PackingBounds:
     modulus = float(np.sum(branch**2 * normal[:, 0] ** 4)) / volume
     density = float(mass.sum()) / volume
     c_aff = math.sqrt(modulus / density)
-    n_species = PackingRun(**{k: v for k, v in packing.parameters.items() if k != "run_id"}).n_species_types
+    n_species = spec_from_dict(PackingRun, packing.parameters).n_species_types
     # one static sparse solve (0.02 s for 3000 discs), as the result's c_L_hat
     c_l = longitudinal_modulus(LinearSystem.from_packing(packing), wall_skip=WALL_SKIP).c_longitudinal
     return PackingBounds(mu_max=mu_max, stiffness_scale=scale, branch_max=float(branch.max()),

@@ -57,9 +57,8 @@ properties:
       N' grains lasts N'-1 time units (t̂ = t√(κ/m)) so that no signal can reach the fixed far end
       and come back; longer chains fit weaker decay. Packing: grains
       in the channel, whose length is about N d / W^(D-1) (packing.width_factor W; thesis 10,000).
-      At most 10⁶: the largest size the linear engine is benchmarked at (docs/performance.md).
     minimum: 20
-    maximum: 1000000
+    maximum: 200000
     default: 400
   overlap:
     type: number
@@ -258,9 +257,9 @@ properties:
           null (the default): every packing is compressed from its seeded random state. A pressure
           P̂_s of sweep.pressure: every packing with a lower target starts from the same seed's
           packing at P̂_s (built from random by the same sweep) and is decompressed to its target,
-          the standard route near jamming, where compressing 10⁵ random discs to P̂ = 10⁻³ takes
-          hours (docs/packings.md, "Decompressed packings"). Packings at P̂_s and above are built
-          from random as before.
+          the standard route near jamming, where 10⁵ random discs had not been compressed to
+          P̂ = 10⁻³ after 40 min of CPU (docs/packings.md, "Decompressed packings"). Packings at P̂_s
+          and above are built from random as before. Must equal one of sweep.pressure exactly.
         exclusiveMinimum: 0.0
         maximum: 1.0
         default: null
