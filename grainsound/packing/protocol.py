@@ -42,6 +42,7 @@ import ctypes
 import json
 import math
 import os
+import re
 import sys
 import time
 from dataclasses import dataclass
@@ -63,7 +64,7 @@ from grainsound.packing.spec import PackingRun
 from grainsound.common.specs import spec_from_dict
 
 __all__ = ["PackingFailed", "PackingOutcome", "build_packing", "STATIC_KE_PER_GRAIN", "MAX_ITERATIONS",
-           "CHECK_DT", "TEMPLATE_NAMES", "templates"]
+           "CHECK_DT", "TEMPLATE_NAMES", "templates", "fire_iterations"]
 
 #: Kinetic energy per grain below which a packing is static (thesis §3.1.2), in κ d².
 STATIC_KE_PER_GRAIN = 1.0e-20
@@ -97,6 +98,11 @@ TEMPLATE_NAMES = {"packing": "packing.lmp", "check": "packing_check.lmp"}
 def templates(folder: str | Path) -> dict[str, Path]:
     """The protocol's deck templates by role (:data:`TEMPLATE_NAMES`) in ``folder``, a checkout's ``lammps_inputs/``."""
     return {role: Path(folder) / name for role, name in TEMPLATE_NAMES.items()}
+
+
+def fire_iterations(log_text: str) -> list[int]:
+    """FIRE iterations of every minimisation in a packing's LAMMPS log (``log.lammps``), in order."""
+    return [int(m) for m in re.findall(r"Iterations, force evaluations\s*=\s*(\d+)", log_text)]
 
 
 class PackingFailed(RuntimeError):

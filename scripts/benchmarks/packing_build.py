@@ -33,7 +33,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import resource
 import shutil
 import subprocess
@@ -50,7 +49,7 @@ import grainsound
 from analysis.packing import rattler_mask
 from analysis.results import load_packing
 from grainsound.packing.jobs import run_packing_job
-from grainsound.packing.protocol import templates
+from grainsound.packing.protocol import fire_iterations, templates
 from grainsound.packing.spec import PackingRun
 
 matplotlib.use("Agg")
@@ -80,7 +79,7 @@ def build_one(dim: int, n_grains: int, pressure: float, ranks: int, seed: int, g
             keep.parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(folder / "packing.h5", keep)
         log = (folder / "log.lammps").read_text(errors="replace")
-    iterations = [int(m) for m in re.findall(r"Iterations, force evaluations\s*=\s*(\d+)", log)]
+    iterations = fire_iterations(log)
     stress = np.diag(packing.stress)
     return {"wall_s": wall, "protocol_s": float(packing.protocol["wall_seconds"]),
             "cycles": int(packing.protocol["n_cycles"]), "fire_iterations": int(sum(iterations)),

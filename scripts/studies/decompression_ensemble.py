@@ -15,16 +15,10 @@ from pathlib import Path
 
 from analysis.results import load_packing
 from grainsound.packing.jobs import run_packing_job
-from grainsound.packing.protocol import templates
+from grainsound.packing.protocol import fire_iterations, templates
 from grainsound.packing.spec import PackingRun
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def fire_iterations(log: Path) -> int:
-    """FIRE iterations summed over every minimisation of a packing's LAMMPS log."""
-    return sum(int(line.split()[-2]) for line in log.read_text().splitlines()
-               if "Iterations, force evaluations" in line)
 
 
 def build(run: PackingRun, folder: Path, start: Path | None = None):
@@ -50,8 +44,8 @@ def main() -> None:
                                  Path(tmp) / f"s{seed}_decompressed", start=start.path)
             print(f"{seed} | {plain.stats['phi']:.5f} / {decompressed.stats['phi']:.5f} | "
                   f"{plain.stats['z_no_rattlers']:.3f} / {decompressed.stats['z_no_rattlers']:.3f} | "
-                  f"{fire_iterations(plain.path.parent / 'log.lammps')} / "
-                  f"{fire_iterations(decompressed.path.parent / 'log.lammps')}", flush=True)
+                  f"{sum(fire_iterations((plain.path.parent / 'log.lammps').read_text()))} / "
+                  f"{sum(fire_iterations((decompressed.path.parent / 'log.lammps').read_text()))}", flush=True)
 
 
 if __name__ == "__main__":
